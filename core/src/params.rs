@@ -1,0 +1,374 @@
+//! Scene parameters: everything about a scene except its particles.
+//!
+//! Parameters are plain `f64` configuration (SI units); [`crate::World::configure`] validates
+//! them and converts what the step needs into the world's scalar type once.
+
+use crate::kernel::KernelKind;
+use crate::wall::WallModel;
+
+/// How density evolves.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum DensityMethod {
+    /// Continuity equation (Eq. 12), integrated by the leapfrog: `dρ_i/dt = Σ m_j v_ij·∇_i W_ij`.
+    #[default]
+    Continuity,
+    /// Summation density `ρ_i = Σ m_j W_ij` (self term included); with `normalise`, divided by
+    /// the Shepard sum `Σ (m_j/ρ_j) W_ij` of the previous densities (Liu & Liu's `nor_density`).
+    Summation {
+        /// Apply the Shepard normalisation.
+        normalise: bool,
+    },
+}
+
+/// Equation of state.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Eos {
+    /// Eq. 17, `p = c² ρ` (Morris 1997; the paper's and Liu & Liu's choice for closed flows).
+    #[default]
+    Linear,
+    /// Eq. 16, Tait: `p = (ρ0 c²/γ)((ρ/ρ0)^γ - 1)`, integer γ (7 for water).
+    Tait {
+        /// Exponent γ.
+        gamma: u32,
+    },
+}
+
+/// Viscous term of the momentum equation.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Viscosity {
+    /// Inviscid.
+    None,
+    /// Stress form (Eqs. 9 and 11, Liu & Liu's `int_force`): strain rate `ε` per particle in a
+    /// first pass, `τ = μ ε` with `μ = ρ0 ν`, then `Σ m_j (τ_i/ρ_i² + τ_j/ρ_j²)·∇_i W_ij`.
+    #[default]
+    Stress,
+    /// Morris et al. (1997) laminar form
+    /// `Σ m_j (μ_i+μ_j) (x_ij·∇_i W_ij) v_ij / (ρ_i ρ_j (r_ij² + 0.01 h²))`.
+    Morris,
+    /// Monaghan (1992) artificial viscosity for free-surface scenes:
+    /// `Π_ij = (-α c μ_ij + β μ_ij²)/ρ̄_ij` for approaching pairs,
+    /// `μ_ij = h v_ij·x_ij / (r_ij² + 0.01 h²)`. The physical ν is not used.
+    Artificial {
+        /// Linear coefficient α.
+        alpha: f64,
+        /// Quadratic coefficient β.
+        beta: f64,
+    },
+}
+
+/// An axis-aligned box `[x0, x1] × [y0, y1]` (metres).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Aabb {
+    /// Lower-left corner.
+    pub min: [f64; 2],
+    /// Upper-right corner.
+    pub max: [f64; 2],
+}
+
+impl Aabb {
+    /// A box from its corners.
+    pub const fn new(min: [f64; 2], max: [f64; 2]) -> Self {
+        Self { min, max }
+    }
+}
+
+/// The fixed domain the neighbour grid covers, with its periodic axes.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Domain {
+    /// The domain box. On a periodic axis its extent is the period.
+    pub bounds: Aabb,
+    /// Periodic in x, in y.
+    pub periodic: [bool; 2],
+}
+
+/// Most solid bodies a scene can declare for penetration checks.
+pub const MAX_SOLIDS: usize = 4;
+
+/// Where fluid must stay: the regions the penetration count checks.
+///
+/// A fluid particle has penetrated when, at the end of a step, it is outside `container`
+/// (on the non-periodic axes only) or strictly inside one of `solids` (SPEC §3).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Barriers {
+    /// The walls' inner lines, as a box; `None` checks no container.
+    pub container: Option<Aabb>,
+    /// Solid bodies (e.g. the square cylinder).
+    pub solids: [Option<Aabb>; MAX_SOLIDS],
+}
+
+/// Every parameter of a scene, SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    /// Kernel. Default quintic.
+    pub kernel: KernelKind,
+    /// Smoothing length h (m). Required: default 0 is rejected.
+    pub h: f64,
+    /// Time step (s). Required.
+    pub dt: f64,
+    /// Reference density ρ0 (kg/m³). Default 1000.
+    pub rho0: f64,
+    /// Artificial sound speed c (m/s). Required.
+    pub c: f64,
+    /// Kinematic viscosity ν (m²/s); the dynamic viscosity is `μ = ρ0 ν`. Default 0.
+    pub nu: f64,
+    /// Equation of state. Default [`Eos::Linear`].
+    pub eos: Eos,
+    /// Density method. Default continuity.
+    pub density: DensityMethod,
+    /// Viscous term. Default stress form.
+    pub viscosity: Viscosity,
+    /// Integrate the internal energy (Eq. 14). No EOS here depends on it, so default off.
+    pub energy: bool,
+    /// XSPH factor ε (0 = off). The correction `ε Σ (m_j/ρ̄_ij) v_ji W_ij` is added to the
+    /// stored velocity, as Liu & Liu do.
+    pub xsph: f64,
+    /// Body force (m/s²).
+    pub body_force: [f64; 2],
+    /// Wall reaction-force model.
+    pub wall: WallModel,
+    /// Wall particles take part as neighbours in the density, pressure, viscous and XSPH sums.
+    /// Default true (Liu & Liu's Monaghan-type virtual particles).
+    pub walls_are_sources: bool,
+    /// Grid domain and periodic axes.
+    pub domain: Domain,
+    /// Penetration checks.
+    pub barriers: Barriers,
+}
+
+impl Params {
+    /// Defaults; `h`, `dt`, `c` and the domain must still be set.
+    pub const DEFAULT: Params = Params {
+        kernel: KernelKind::Quintic,
+        h: 0.0,
+        dt: 0.0,
+        rho0: 1000.0,
+        c: 0.0,
+        nu: 0.0,
+        eos: Eos::Linear,
+        density: DensityMethod::Continuity,
+        viscosity: Viscosity::Stress,
+        energy: false,
+        xsph: 0.0,
+        body_force: [0.0, 0.0],
+        wall: WallModel::None,
+        walls_are_sources: true,
+        domain: Domain {
+            bounds: Aabb { min: [0.0, 0.0], max: [0.0, 0.0] },
+            periodic: [false, false],
+        },
+        barriers: Barriers { container: None, solids: [None; MAX_SOLIDS] },
+    };
+
+    /// Support radius κh.
+    pub fn support(&self) -> f64 {
+        self.kernel.support() * self.h
+    }
+
+    /// Dynamic viscosity μ = ρ0 ν.
+    pub fn mu(&self) -> f64 {
+        self.rho0 * self.nu
+    }
+
+    /// Checks every parameter; the first problem found is returned.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use ParamError as E;
+        let positive = |v: f64, what: Param| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(E::NotPositive { what, value: v })
+            }
+        };
+        let non_negative = |v: f64, what: Param| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(E::Negative { what, value: v })
+            }
+        };
+        positive(self.h, Param::H)?;
+        positive(self.dt, Param::Dt)?;
+        positive(self.rho0, Param::Rho0)?;
+        positive(self.c, Param::SoundSpeed)?;
+        non_negative(self.nu, Param::Nu)?;
+        non_negative(self.xsph, Param::Xsph)?;
+        for (k, v) in self.body_force.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(E::NotFinite { what: Param::BodyForce, index: k as u8, value: *v });
+            }
+        }
+        if let Eos::Tait { gamma } = self.eos {
+            if gamma == 0 || gamma > 16 {
+                return Err(E::BadExponent { what: Param::Gamma, value: gamma });
+            }
+        }
+        if let Viscosity::Artificial { alpha, beta } = self.viscosity {
+            non_negative(alpha, Param::Alpha)?;
+            non_negative(beta, Param::Beta)?;
+        }
+        if matches!(self.viscosity, Viscosity::Stress | Viscosity::Morris) && self.nu <= 0.0 {
+            return Err(E::NotPositive { what: Param::Nu, value: self.nu });
+        }
+        self.wall.validate()?;
+        let b = self.domain.bounds;
+        for a in 0..2 {
+            if !(b.min[a].is_finite() && b.max[a].is_finite() && b.max[a] > b.min[a]) {
+                return Err(E::EmptyDomain { axis: a as u8 });
+            }
+            if self.domain.periodic[a] && (b.max[a] - b.min[a]) < 3.0 * self.support() {
+                return Err(E::PeriodTooShort {
+                    axis: a as u8,
+                    period: b.max[a] - b.min[a],
+                    support: self.support(),
+                });
+            }
+        }
+        let boxes = self.barriers.container.iter().chain(self.barriers.solids.iter().flatten());
+        for bx in boxes {
+            for a in 0..2 {
+                if !(bx.min[a].is_finite() && bx.max[a].is_finite() && bx.max[a] > bx.min[a]) {
+                    return Err(E::EmptyBarrier);
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Names a parameter in a [`ParamError`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[allow(missing_docs)]
+pub enum Param {
+    H,
+    Dt,
+    Rho0,
+    SoundSpeed,
+    Nu,
+    Xsph,
+    BodyForce,
+    Gamma,
+    Alpha,
+    Beta,
+    WallD,
+    WallR0,
+    WallDp,
+    WallExponents,
+}
+
+impl Param {
+    /// The name used in case files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Param::H => "h",
+            Param::Dt => "dt",
+            Param::Rho0 => "rho0",
+            Param::SoundSpeed => "c",
+            Param::Nu => "nu",
+            Param::Xsph => "xsph",
+            Param::BodyForce => "body_force",
+            Param::Gamma => "gamma",
+            Param::Alpha => "alpha",
+            Param::Beta => "beta",
+            Param::WallD => "wall.d",
+            Param::WallR0 => "wall.r0",
+            Param::WallDp => "wall.d_p",
+            Param::WallExponents => "wall.n1/n2",
+        }
+    }
+}
+
+/// Why a set of parameters was refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ParamError {
+    /// Must be finite and > 0.
+    NotPositive {
+        /// Which.
+        what: Param,
+        /// Value given.
+        value: f64,
+    },
+    /// Must be finite and >= 0.
+    Negative {
+        /// Which.
+        what: Param,
+        /// Value given.
+        value: f64,
+    },
+    /// Must be finite.
+    NotFinite {
+        /// Which.
+        what: Param,
+        /// Component.
+        index: u8,
+        /// Value given.
+        value: f64,
+    },
+    /// An integer exponent out of range.
+    BadExponent {
+        /// Which.
+        what: Param,
+        /// Value given.
+        value: u32,
+    },
+    /// The domain has no extent on an axis.
+    EmptyDomain {
+        /// 0 = x, 1 = y.
+        axis: u8,
+    },
+    /// A periodic axis shorter than three support radii (the 3-cell stencil would see a
+    /// particle twice).
+    PeriodTooShort {
+        /// 0 = x, 1 = y.
+        axis: u8,
+        /// Period (m).
+        period: f64,
+        /// Support radius (m).
+        support: f64,
+    },
+    /// A container or solid box with no extent.
+    EmptyBarrier,
+}
+
+impl core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            ParamError::NotPositive { what, value } => {
+                write!(f, "`{}` must be a finite number > 0, got {value}", what.name())
+            }
+            ParamError::Negative { what, value } => {
+                write!(f, "`{}` must be a finite number >= 0, got {value}", what.name())
+            }
+            ParamError::NotFinite { what, index, value } => {
+                write!(f, "`{}[{index}]` must be finite, got {value}", what.name())
+            }
+            ParamError::BadExponent { what, value } => {
+                write!(f, "`{}` must be an integer in 1..=16, got {value}", what.name())
+            }
+            ParamError::EmptyDomain { axis } => {
+                write!(f, "the domain has no extent along {}", axis_name(axis))
+            }
+            ParamError::PeriodTooShort { axis, period, support } => write!(
+                f,
+                "periodic axis {} is {period} m long, shorter than 3 support radii (3 × {support} m)",
+                axis_name(axis)
+            ),
+            ParamError::EmptyBarrier => write!(f, "a container or solid box has no extent"),
+        }
+    }
+}
+
+impl core::error::Error for ParamError {}
+
+pub(crate) fn axis_name(axis: u8) -> &'static str {
+    if axis == 0 {
+        "x"
+    } else {
+        "y"
+    }
+}
