@@ -1,2 +1,47 @@
+//! # wcsph-core
+//!
+//! A `no_std`, allocation-free weakly-compressible SPH kernel in 2-D, after Wang & Wang (2018),
+//! *Modeling of the new boundary of reaction force based on particle collision in SPH*, with
+//! both of its wall models: Lennard-Jones repulsion and the particle-collision reaction force.
+//!
+//! - [`World`] owns the particles in fixed-capacity structure-of-arrays storage
+//!   (`World<R, N, C>`: scalar type, particles, grid cells); it can live in a `static`.
+//! - [`Params`] describes a scene; [`World::configure`] validates it.
+//! - [`World::step`] runs one leapfrog step and returns a [`StepReport`]; [`World::digest`]
+//!   hashes the state bit for bit.
+//!
+//! The step, in order (see [`World::step`]): predict → bin particles → density → EOS → strain
+//! rate → forces (pressure, viscous, body, wall model) → integrate → diagnostics.
+//!
+//! ## Non-finite values
+//! The core never panics on a value. Inputs are checked where they enter
+//! ([`World::configure`], `push_*`). During a run, non-finite values are counted at the end of
+//! every step ([`StepReport::non_finite`], [`StepReport::first_non_finite`]); a particle whose
+//! position is non-finite drops out of the grid and is counted as out of domain. Stopping the
+//! run is the caller's decision.
+//!
+//! ## Determinism
+//! Same scene, same build ⇒ the same bits after every step: particles are binned in index order,
+//! cells scanned in a fixed stencil order, every sum is accumulated in that order, no fused
+//! multiply-add is used, square roots come from libm, and integer powers are written out.
 #![no_std]
-//! wcsph core
+#![deny(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod digest;
+pub mod grid;
+pub mod kernel;
+pub mod params;
+pub mod real;
+pub mod report;
+pub mod stages;
+pub mod wall;
+pub mod world;
+
+pub use kernel::KernelKind;
+pub use params::{Aabb, Barriers, DensityMethod, Domain, Eos, Param, ParamError, Params, Viscosity, MAX_SOLIDS};
+pub use real::Real;
+pub use report::{DtLimits, StepReport};
+pub use stages::Kind;
+pub use wall::WallModel;
+pub use world::{CapacityError, ParticleInit, Resource, World, WorldError};

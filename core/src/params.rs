@@ -210,6 +210,9 @@ impl Params {
             return Err(E::NotPositive { what: Param::Nu, value: self.nu });
         }
         self.wall.validate()?;
+        if self.wall.range() > self.support() {
+            return Err(E::WallRangeTooLarge { range: self.wall.range(), support: self.support() });
+        }
         let b = self.domain.bounds;
         for a in 0..2 {
             if !(b.min[a].is_finite() && b.max[a].is_finite() && b.max[a] > b.min[a]) {
@@ -333,6 +336,13 @@ pub enum ParamError {
     },
     /// A container or solid box with no extent.
     EmptyBarrier,
+    /// The wall model reaches further than the kernel support (the grid would miss pairs).
+    WallRangeTooLarge {
+        /// Wall model range r0 (m).
+        range: f64,
+        /// Support radius (m).
+        support: f64,
+    },
 }
 
 impl core::fmt::Display for ParamError {
@@ -359,6 +369,10 @@ impl core::fmt::Display for ParamError {
                 axis_name(axis)
             ),
             ParamError::EmptyBarrier => write!(f, "a container or solid box has no extent"),
+            ParamError::WallRangeTooLarge { range, support } => write!(
+                f,
+                "`wall.r0` = {range} m reaches beyond the kernel support {support} m"
+            ),
         }
     }
 }

@@ -123,7 +123,7 @@ impl Real for f32 {
     #[inline(always)]
     fn floor_i32(self) -> Option<i32> {
         let f = libm::floorf(self);
-        if f.is_finite() && f >= -2_147_483_648.0 && f < 2_147_483_648.0 {
+        if (-2_147_483_648.0..2_147_483_648.0).contains(&f) {
             Some(f as i32)
         } else {
             None
@@ -162,7 +162,7 @@ impl Real for f64 {
     #[inline(always)]
     fn floor_i32(self) -> Option<i32> {
         let f = libm::floor(self);
-        if f.is_finite() && f >= -2_147_483_648.0 && f < 2_147_483_648.0 {
+        if (-2_147_483_648.0..2_147_483_648.0).contains(&f) {
             Some(f as i32)
         } else {
             None

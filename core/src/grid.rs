@@ -1,0 +1,245 @@
+//! Static neighbour buckets: a uniform cell grid over the scene's fixed domain.
+//!
+//! Cells are at least one support radius wide, so every neighbour of a particle lies in the 3×3
+//! block of cells around it. The grid is rebuilt every step by a stable counting sort in
+//! particle-index order: within a cell, particles appear in increasing index. Cells are scanned
+//! in a fixed stencil order (rows bottom to top, columns left to right), so the order in which a
+//! particle meets its neighbours is a function of the positions alone.
+//!
+//! On a periodic axis the cell width divides the period exactly and the stencil wraps, shifting
+//! the neighbour's coordinate by one period (minimum image); validation requires at least three
+//! cells along a periodic axis so no particle is met twice. On a non-periodic axis the grid
+//! covers the domain; particles outside it (or with non-finite coordinates) are not binned: they
+//! are nobody's neighbour and are counted in the step report as out of domain, never wrapped or
+//! dropped silently.
+
+use crate::params::Domain;
+use crate::real::Real;
+
+/// Marks a particle that is not in any cell.
+pub const NO_CELL: u32 = u32::MAX;
+
+/// Grid geometry, in the world's scalar type.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Grid<R> {
+    origin: [R; 2],
+    extent: [R; 2],
+    inv_cell: [R; 2],
+    n: [u32; 2],
+    periodic: [bool; 2],
+}
+
+impl<R: Real> Grid<R> {
+    /// A 1×1 placeholder grid (an unconfigured world).
+    pub const EMPTY: Self = Self {
+        origin: [R::ZERO; 2],
+        extent: [R::ONE; 2],
+        inv_cell: [R::ONE; 2],
+        n: [1, 1],
+        periodic: [false, false],
+    };
+}
+
+/// The grid needs more cells than the world has.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CellsNeeded(pub usize);
+
+impl<R: Real> Grid<R> {
+    /// A grid over `domain` with cells of at least `support`.
+    pub fn new(domain: &Domain, support: f64) -> Result<Self, CellsNeeded> {
+        let mut n = [0u32; 2];
+        let mut inv = [R::ZERO; 2];
+        for a in 0..2 {
+            let len = domain.bounds.max[a] - domain.bounds.min[a];
+            // floor: the cell width len/cells is then at least one support radius
+            let cells = libm::floor(len / support);
+            let cells = if cells < 1.0 { 1.0 } else { cells };
+            if cells > 1.0e6 {
+                return Err(CellsNeeded(usize::MAX));
+            }
+            n[a] = cells as u32;
+            inv[a] = R::from_f64(cells / len);
+        }
+        Ok(Self {
+            origin: [R::from_f64(domain.bounds.min[0]), R::from_f64(domain.bounds.min[1])],
+            extent: [
+                R::from_f64(domain.bounds.max[0] - domain.bounds.min[0]),
+                R::from_f64(domain.bounds.max[1] - domain.bounds.min[1]),
+            ],
+            inv_cell: inv,
+            n,
+            periodic: domain.periodic,
+        })
+    }
+
+    /// Cells along x and y.
+    pub fn dims(&self) -> [u32; 2] {
+        self.n
+    }
+
+    /// Total cells.
+    pub fn cells(&self) -> usize {
+        self.n[0] as usize * self.n[1] as usize
+    }
+
+    /// Period (domain extent) along an axis.
+    pub fn extent(&self, axis: usize) -> R {
+        self.extent[axis]
+    }
+
+    /// Lower domain corner.
+    pub fn origin(&self) -> [R; 2] {
+        self.origin
+    }
+
+    /// Is the axis periodic.
+    pub fn periodic(&self, axis: usize) -> bool {
+        self.periodic[axis]
+    }
+
+    /// Cell coordinate of a point along one axis, or `None` outside the domain.
+    #[inline(always)]
+    fn axis_cell(&self, v: R, a: usize) -> Option<u32> {
+        let rel = v - self.origin[a];
+        let inside = rel >= R::ZERO && rel < self.extent[a];
+        if !inside {
+            return None;
+        }
+        let c = (rel * self.inv_cell[a]).floor_i32()?;
+        // rounding can put a point just below the upper bound into cell n
+        let c = if c < 0 { 0 } else { c as u32 };
+        Some(if c >= self.n[a] { self.n[a] - 1 } else { c })
+    }
+
+    /// `(cx, cy)` of a point, or `None` outside the domain.
+    #[inline(always)]
+    pub fn cell_xy(&self, x: R, y: R) -> Option<(u32, u32)> {
+        Some((self.axis_cell(x, 0)?, self.axis_cell(y, 1)?))
+    }
+
+    /// Linear cell index of a point, or [`NO_CELL`].
+    #[inline(always)]
+    pub fn cell_of(&self, x: R, y: R) -> u32 {
+        match self.cell_xy(x, y) {
+            Some((cx, cy)) => cy * self.n[0] + cx,
+            None => NO_CELL,
+        }
+    }
+
+    /// Wraps a coordinate back into the domain on a periodic axis (one period at most).
+    #[inline(always)]
+    pub fn wrap(&self, v: R, a: usize) -> R {
+        if !self.periodic[a] {
+            return v;
+        }
+        let hi = self.origin[a] + self.extent[a];
+        if v >= hi {
+            v - self.extent[a]
+        } else if v < self.origin[a] {
+            v + self.extent[a]
+        } else {
+            v
+        }
+    }
+}
+
+/// A binned particle set: `sorted[start[c]..start[c+1]]` are the particles of cell `c` in
+/// increasing index order.
+pub struct Bins<'a> {
+    /// Cell start offsets, `cells + 1` entries used.
+    pub start: &'a [u32],
+    /// Particle indices ordered by cell.
+    pub sorted: &'a [u32],
+}
+
+/// Counting sort of particles `0..x.len()` into cells. `start` needs `cells + 1` entries and
+/// `sorted` `x.len()`; returns the number of particles binned (the others are out of domain).
+pub fn bin<R: Real>(grid: &Grid<R>, x: &[R], y: &[R], start: &mut [u32], sorted: &mut [u32]) -> u32 {
+    let cells = grid.cells();
+    let start = &mut start[..cells + 1];
+    start.fill(0);
+    for (xi, yi) in x.iter().zip(y) {
+        let c = grid.cell_of(*xi, *yi);
+        if c != NO_CELL {
+            start[c as usize + 1] += 1;
+        }
+    }
+    for c in 0..cells {
+        start[c + 1] += start[c];
+    }
+    // `start[c+1]` is now the end of cell c: fill backwards so each cell's particles come out
+    // in increasing index and `start[c+1]` ends at the start of cell c+1 ... shift by one.
+    let binned = start[cells];
+    for i in (0..x.len()).rev() {
+        let c = grid.cell_of(x[i], y[i]);
+        if c != NO_CELL {
+            let end = &mut start[c as usize + 1];
+            *end -= 1;
+            sorted[*end as usize] = i as u32;
+        }
+    }
+    // now start[c+1] holds the start of cell c; shift down
+    for c in 0..cells {
+        start[c] = start[c + 1];
+    }
+    start[cells] = binned;
+    binned
+}
+
+/// Calls `f(j, x_ij, y_ij, r²)` for every binned particle j in the 3×3 cells around the point
+/// `(xi, yi)` (i itself included, at r = 0), in the fixed stencil order. `x_ij = x_i - x_j`
+/// with the periodic image shift applied.
+#[inline(always)]
+pub fn for_each_near<R: Real, F: FnMut(u32, R, R, R)>(
+    grid: &Grid<R>,
+    bins: &Bins<'_>,
+    x: &[R],
+    y: &[R],
+    xi: R,
+    yi: R,
+    mut f: F,
+) {
+    let Some((cx, cy)) = grid.cell_xy(xi, yi) else { return };
+    let [nx, ny] = grid.n;
+    for dy in -1i32..=1 {
+        let mut ky = cy as i32 + dy;
+        let mut sy = R::ZERO;
+        if ky < 0 || ky >= ny as i32 {
+            if !grid.periodic[1] {
+                continue;
+            }
+            if ky < 0 {
+                ky += ny as i32;
+                sy = -grid.extent[1];
+            } else {
+                ky -= ny as i32;
+                sy = grid.extent[1];
+            }
+        }
+        for dx in -1i32..=1 {
+            let mut kx = cx as i32 + dx;
+            let mut sx = R::ZERO;
+            if kx < 0 || kx >= nx as i32 {
+                if !grid.periodic[0] {
+                    continue;
+                }
+                if kx < 0 {
+                    kx += nx as i32;
+                    sx = -grid.extent[0];
+                } else {
+                    kx -= nx as i32;
+                    sx = grid.extent[0];
+                }
+            }
+            let c = ky as usize * nx as usize + kx as usize;
+            let (s, e) = (bins.start[c] as usize, bins.start[c + 1] as usize);
+            for &j in &bins.sorted[s..e] {
+                let ju = j as usize;
+                // x_ij = x_i - (x_j + shift)
+                let xij = xi - (x[ju] + sx);
+                let yij = yi - (y[ju] + sy);
+                f(j, xij, yij, xij * xij + yij * yij);
+            }
+        }
+    }
+}

@@ -1,0 +1,63 @@
+//! What a step reports.
+
+/// Time-step limits of SPEC §4 at the last evaluation (s).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct DtLimits {
+    /// `0.25 h / (c + |v|max)`.
+    pub cfl: f64,
+    /// `0.125 h² / ν` (infinite when ν = 0).
+    pub viscous: f64,
+    /// `0.25 sqrt(h / |a|max)` (infinite when no particle accelerates).
+    pub force: f64,
+}
+
+impl DtLimits {
+    /// The smallest limit and its name.
+    pub fn min(&self) -> (f64, &'static str) {
+        let mut best = (self.cfl, "CFL 0.25 h/(c + |v|max)");
+        if self.viscous < best.0 {
+            best = (self.viscous, "viscous 0.125 h²/ν");
+        }
+        if self.force < best.0 {
+            best = (self.force, "force 0.25 sqrt(h/|a|max)");
+        }
+        best
+    }
+}
+
+/// Counters and extremes of one step, taken at its end.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct StepReport {
+    /// Steps taken so far (this step included).
+    pub step: u64,
+    /// Simulated time after the step (s).
+    pub time: f64,
+    /// Fluid particles.
+    pub fluid: u32,
+    /// Largest number of neighbours (within the support, self excluded) of a fluid particle.
+    pub max_neighbours: u32,
+    /// Largest number of particles in one grid cell. The counting-sort grid has no per-cell
+    /// limit, so no bucket can overflow; this tells how crowded the densest cell is.
+    pub max_cell_occupancy: u32,
+    /// Particles (fluid or wall) outside the grid domain, or with non-finite positions: not
+    /// binned, so nobody's neighbour. They are still integrated (body force only).
+    pub out_of_domain: u32,
+    /// Fluid particles outside the container or inside a solid (SPEC §3).
+    pub penetrations: u32,
+    /// Non-finite values among position, velocity, density, pressure (and energy).
+    pub non_finite: u32,
+    /// Index of the first particle with a non-finite value.
+    pub first_non_finite: Option<u32>,
+    /// Fluid–wall pairs at r = 0 that the Lennard-Jones model skipped (no direction).
+    pub coincident_pairs: u32,
+    /// Largest fluid speed (m/s).
+    pub max_speed: f64,
+    /// Smallest fluid density (kg/m³).
+    pub rho_min: f64,
+    /// Largest fluid density (kg/m³).
+    pub rho_max: f64,
+    /// Fluid kinetic energy `Σ ½ m |v|²` (J per unit depth).
+    pub kinetic_energy: f64,
+    /// Time-step limits at this step's evaluation.
+    pub limits: DtLimits,
+}

@@ -1,0 +1,641 @@
+//! The world: particle storage with compile-time capacity, and the WCSPH step.
+//!
+//! Storage is structure-of-arrays in fixed-size arrays (`N` particles, `C` cell slots), so a
+//! world can live in a `static` on a microcontroller and never allocates. The stage functions
+//! in [`crate::stages`] work on slices and are written in gather form: each computes the sums of
+//! one particle from read-only inputs and writes only that particle's outputs, so the result does
+//! not depend on the order in which particles are visited or on how a caller splits them.
+
+use crate::grid::{self, Bins, Grid, NO_CELL};
+use crate::kernel::{CubicSpline, Kernel, KernelKind, Quintic, WendlandC2};
+use crate::params::{DensityMethod, Params, ParamError};
+use crate::real::Real;
+use crate::report::{DtLimits, StepReport};
+use crate::stages::{self, Consts, Fields, Kind, Rates};
+
+/// What ran out of room.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Resource {
+    /// Particle slots (`N`).
+    Particles,
+    /// Grid cell slots (`C`; the grid needs its cell count + 1).
+    Cells,
+}
+
+/// A compile-time capacity was too small.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CapacityError {
+    /// What ran out.
+    pub what: Resource,
+    /// How many were needed.
+    pub needed: usize,
+    /// How many there are.
+    pub capacity: usize,
+}
+
+impl core::fmt::Display for CapacityError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let what = match self.what {
+            Resource::Particles => "particles",
+            Resource::Cells => "grid cells",
+        };
+        write!(f, "capacity exceeded: {} {what} needed, capacity {}", self.needed, self.capacity)
+    }
+}
+
+impl core::error::Error for CapacityError {}
+
+/// Why a world could not be set up or stepped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WorldError {
+    /// Invalid parameters.
+    Param(ParamError),
+    /// A capacity is too small.
+    Capacity(CapacityError),
+    /// A particle value is not finite (index of the particle being added).
+    NonFiniteInput {
+        /// Index the particle would have had.
+        index: u32,
+    },
+    /// A mass or density that is not > 0.
+    NonPositiveInput {
+        /// Index the particle would have had.
+        index: u32,
+    },
+    /// `step` or `push_*` before `configure`.
+    NotConfigured,
+}
+
+impl From<ParamError> for WorldError {
+    fn from(e: ParamError) -> Self {
+        WorldError::Param(e)
+    }
+}
+impl From<CapacityError> for WorldError {
+    fn from(e: CapacityError) -> Self {
+        WorldError::Capacity(e)
+    }
+}
+
+impl core::fmt::Display for WorldError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            WorldError::Param(e) => write!(f, "{e}"),
+            WorldError::Capacity(e) => write!(f, "{e}"),
+            WorldError::NonFiniteInput { index } => {
+                write!(f, "particle {index}: position, velocity, density or mass is not finite")
+            }
+            WorldError::NonPositiveInput { index } => {
+                write!(f, "particle {index}: mass and density must be > 0")
+            }
+            WorldError::NotConfigured => write!(f, "the world has no parameters yet (configure first)"),
+        }
+    }
+}
+
+impl core::error::Error for WorldError {}
+
+/// A particle to add.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleInit {
+    /// Position (m).
+    pub x: [f64; 2],
+    /// Velocity (m/s); for a wall particle its prescribed velocity.
+    pub v: [f64; 2],
+    /// Density (kg/m³); wall particles always carry ρ0 (this value is ignored for them).
+    pub rho: f64,
+    /// Mass (kg per unit depth).
+    pub mass: f64,
+}
+
+/// A fluid world of at most `N` particles on a grid of at most `C - 1` cells, computing in `R`.
+///
+/// Particles keep the index they were added with. Fluid and wall particles may be interleaved.
+pub struct World<R: Real, const N: usize, const C: usize> {
+    params: Params,
+    consts: Consts<R>,
+    grid: Grid<R>,
+    configured: bool,
+    n: usize,
+    step: u64,
+    kind: [Kind; N],
+    x: [R; N],
+    y: [R; N],
+    /// Velocity at the half step (the leapfrog's stored velocity); walls: prescribed.
+    vx: [R; N],
+    vy: [R; N],
+    /// Velocity at the full step, where rates are evaluated.
+    vpx: [R; N],
+    vpy: [R; N],
+    ax: [R; N],
+    ay: [R; N],
+    /// Integrated density (half step for the continuity equation).
+    rho: [R; N],
+    /// Density where rates are evaluated.
+    rhoe: [R; N],
+    drho: [R; N],
+    p: [R; N],
+    m: [R; N],
+    exx: [R; N],
+    exy: [R; N],
+    eyy: [R; N],
+    xsx: [R; N],
+    xsy: [R; N],
+    u: [R; N],
+    ue: [R; N],
+    du: [R; N],
+    start: [u32; C],
+    sorted: [u32; N],
+}
+
+impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
+    /// An empty, unconfigured world (`const`, so it can be a `static`).
+    pub const fn new() -> Self {
+        Self {
+            params: Params::DEFAULT,
+            consts: Consts::EMPTY,
+            grid: Grid::EMPTY,
+            configured: false,
+            n: 0,
+            step: 0,
+            kind: [Kind::Fluid; N],
+            x: [R::ZERO; N],
+            y: [R::ZERO; N],
+            vx: [R::ZERO; N],
+            vy: [R::ZERO; N],
+            vpx: [R::ZERO; N],
+            vpy: [R::ZERO; N],
+            ax: [R::ZERO; N],
+            ay: [R::ZERO; N],
+            rho: [R::ZERO; N],
+            rhoe: [R::ZERO; N],
+            drho: [R::ZERO; N],
+            p: [R::ZERO; N],
+            m: [R::ZERO; N],
+            exx: [R::ZERO; N],
+            exy: [R::ZERO; N],
+            eyy: [R::ZERO; N],
+            xsx: [R::ZERO; N],
+            xsy: [R::ZERO; N],
+            u: [R::ZERO; N],
+            ue: [R::ZERO; N],
+            du: [R::ZERO; N],
+            start: [0; C],
+            sorted: [0; N],
+        }
+    }
+
+    /// Bytes of static memory this world type takes.
+    pub const fn static_bytes() -> usize {
+        core::mem::size_of::<Self>()
+    }
+
+    /// Particle capacity `N`.
+    pub const fn capacity() -> usize {
+        N
+    }
+
+    /// Validates `params`, sets up the grid and removes all particles.
+    pub fn configure(&mut self, params: &Params) -> Result<(), WorldError> {
+        params.validate()?;
+        let grid = Grid::new(&params.domain, params.support())
+            .map_err(|e| CapacityError { what: Resource::Cells, needed: e.0, capacity: C })?;
+        if grid.cells() + 1 > C {
+            return Err(CapacityError { what: Resource::Cells, needed: grid.cells() + 1, capacity: C }
+                .into());
+        }
+        self.params = *params;
+        self.consts = Consts::new(params);
+        self.grid = grid;
+        self.configured = true;
+        self.n = 0;
+        self.step = 0;
+        Ok(())
+    }
+
+    fn push(&mut self, kind: Kind, p: &ParticleInit) -> Result<u32, WorldError> {
+        if !self.configured {
+            return Err(WorldError::NotConfigured);
+        }
+        let index = self.n as u32;
+        if self.n >= N {
+            return Err(CapacityError { what: Resource::Particles, needed: self.n + 1, capacity: N }
+                .into());
+        }
+        let vals = [p.x[0], p.x[1], p.v[0], p.v[1], p.rho, p.mass];
+        if vals.iter().any(|v| !v.is_finite()) {
+            return Err(WorldError::NonFiniteInput { index });
+        }
+        if p.mass <= 0.0 || (kind == Kind::Fluid && p.rho <= 0.0) {
+            return Err(WorldError::NonPositiveInput { index });
+        }
+        let i = self.n;
+        let rho = if kind == Kind::Wall { self.consts.rho0 } else { R::from_f64(p.rho) };
+        self.kind[i] = kind;
+        self.x[i] = R::from_f64(p.x[0]);
+        self.y[i] = R::from_f64(p.x[1]);
+        self.vx[i] = R::from_f64(p.v[0]);
+        self.vy[i] = R::from_f64(p.v[1]);
+        self.vpx[i] = self.vx[i];
+        self.vpy[i] = self.vy[i];
+        self.ax[i] = R::ZERO;
+        self.ay[i] = R::ZERO;
+        self.rho[i] = rho;
+        self.rhoe[i] = rho;
+        self.drho[i] = R::ZERO;
+        self.p[i] = self.consts.pressure(rho);
+        self.m[i] = R::from_f64(p.mass);
+        self.exx[i] = R::ZERO;
+        self.exy[i] = R::ZERO;
+        self.eyy[i] = R::ZERO;
+        self.xsx[i] = R::ZERO;
+        self.xsy[i] = R::ZERO;
+        self.u[i] = R::ZERO;
+        self.ue[i] = R::ZERO;
+        self.du[i] = R::ZERO;
+        self.n += 1;
+        Ok(index)
+    }
+
+    /// Adds a fluid particle; returns its index.
+    pub fn push_fluid(&mut self, p: &ParticleInit) -> Result<u32, WorldError> {
+        self.push(Kind::Fluid, p)
+    }
+
+    /// Adds a wall particle (fixed, prescribed velocity, density ρ0); returns its index.
+    pub fn push_wall(&mut self, p: &ParticleInit) -> Result<u32, WorldError> {
+        self.push(Kind::Wall, p)
+    }
+
+    /// Particles stored.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+    /// No particles.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+    /// Steps taken.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+    /// Simulated time, `steps × dt` (never an accumulated sum).
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.params.dt
+    }
+    /// The parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+    /// Grid cells along x and y.
+    pub fn grid_dims(&self) -> [u32; 2] {
+        self.grid.dims()
+    }
+    /// Particle kinds.
+    pub fn kinds(&self) -> &[Kind] {
+        &self.kind[..self.n]
+    }
+    /// x coordinates.
+    pub fn x(&self) -> &[R] {
+        &self.x[..self.n]
+    }
+    /// y coordinates.
+    pub fn y(&self) -> &[R] {
+        &self.y[..self.n]
+    }
+    /// x velocities (the leapfrog's half-step velocity; walls: prescribed).
+    pub fn vx(&self) -> &[R] {
+        &self.vx[..self.n]
+    }
+    /// y velocities.
+    pub fn vy(&self) -> &[R] {
+        &self.vy[..self.n]
+    }
+    /// Densities (the integrated value).
+    pub fn rho(&self) -> &[R] {
+        &self.rho[..self.n]
+    }
+    /// Pressures at the last evaluation.
+    pub fn p(&self) -> &[R] {
+        &self.p[..self.n]
+    }
+    /// Masses.
+    pub fn mass(&self) -> &[R] {
+        &self.m[..self.n]
+    }
+    /// Strain rate `(ε_xx, ε_xy, ε_yy)` at the last evaluation (stress viscosity only).
+    pub fn strain_rate(&self) -> (&[R], &[R], &[R]) {
+        (&self.exx[..self.n], &self.exy[..self.n], &self.eyy[..self.n])
+    }
+    /// Accelerations at the last evaluation.
+    pub fn acceleration(&self) -> (&[R], &[R]) {
+        (&self.ax[..self.n], &self.ay[..self.n])
+    }
+    /// Internal energies (zero unless the energy equation is on).
+    pub fn energy(&self) -> &[R] {
+        &self.u[..self.n]
+    }
+
+    /// FNV-1a (64 bit) over the step count and the bit patterns of every value the next step
+    /// depends on: kind, position, half-step velocity, density, density rate, acceleration,
+    /// energy and its rate, for every particle in index order. NaNs hash canonically.
+    pub fn digest(&self) -> u64 {
+        let mut h = crate::digest::Fnv1a::new();
+        h.write_u64(self.step);
+        h.write_u64(self.n as u64);
+        for i in 0..self.n {
+            h.write_u64(self.kind[i] as u64);
+            for v in [
+                self.x[i], self.y[i], self.vx[i], self.vy[i], self.rho[i], self.drho[i],
+                self.ax[i], self.ay[i], self.u[i], self.du[i],
+            ] {
+                h.write_u64(v.digest_bits());
+            }
+        }
+        h.finish()
+    }
+
+    /// Evaluates the rates at the current state without advancing it and returns the time-step
+    /// limits they imply (for checking a time step before a run). Only valid before the first
+    /// step; afterwards it returns the limits of the last step's report.
+    pub fn initial_limits(&mut self) -> Result<DtLimits, WorldError> {
+        if !self.configured {
+            return Err(WorldError::NotConfigured);
+        }
+        let summary = self.evaluate();
+        Ok(self.limits(summary.vmax, summary.amax))
+    }
+
+    fn limits(&self, vmax: R, amax: R) -> DtLimits {
+        let h = self.params.h;
+        let vmax = vmax.to_f64();
+        let amax = amax.to_f64();
+        DtLimits {
+            cfl: 0.25 * h / (self.params.c + vmax),
+            viscous: if self.params.nu > 0.0 {
+                0.125 * h * h / self.params.nu
+            } else {
+                f64::INFINITY
+            },
+            force: if amax > 0.0 { 0.25 * libm::sqrt(h / amax) } else { f64::INFINITY },
+        }
+    }
+
+    /// One leapfrog step (SPEC §4). The stages, in order: predict → bin particles → density →
+    /// EOS → strain rate → forces (pressure, viscous, body, wall model) → integrate →
+    /// diagnostics.
+    pub fn step(&mut self) -> Result<StepReport, WorldError> {
+        if !self.configured {
+            return Err(WorldError::NotConfigured);
+        }
+        let n = self.n;
+        let c = self.consts;
+        let continuity = matches!(self.params.density, DensityMethod::Continuity);
+
+        // predict: values at the full step, from the half-step state and the last rates
+        for i in 0..n {
+            if self.kind[i] != Kind::Fluid {
+                continue;
+            }
+            if self.step > 0 {
+                self.vpx[i] = self.vx[i] + c.half_dt * self.ax[i];
+                self.vpy[i] = self.vy[i] + c.half_dt * self.ay[i];
+                if continuity {
+                    self.rhoe[i] = self.rho[i] + c.half_dt * self.drho[i];
+                }
+                self.ue[i] = self.u[i] + c.half_dt * self.du[i];
+            } else {
+                self.vpx[i] = self.vx[i];
+                self.vpy[i] = self.vy[i];
+                self.rhoe[i] = self.rho[i];
+                self.ue[i] = self.u[i];
+            }
+        }
+
+        let eval = self.evaluate();
+
+        // integrate
+        let first = self.step == 0;
+        let kdt = if first { c.half_dt } else { c.dt };
+        for i in 0..n {
+            if self.kind[i] != Kind::Fluid {
+                continue;
+            }
+            self.vx[i] += kdt * self.ax[i];
+            self.vy[i] += kdt * self.ay[i];
+            if continuity {
+                self.rho[i] += kdt * self.drho[i];
+            } else {
+                self.rho[i] = self.rhoe[i];
+            }
+            if c.energy {
+                self.u[i] += kdt * self.du[i];
+            }
+            if c.xsph_on {
+                self.vx[i] += self.xsx[i];
+                self.vy[i] += self.xsy[i];
+            }
+            self.x[i] = self.grid.wrap(self.x[i] + c.dt * self.vx[i], 0);
+            self.y[i] = self.grid.wrap(self.y[i] + c.dt * self.vy[i], 1);
+        }
+        self.step += 1;
+
+        Ok(self.diagnose(&eval))
+    }
+
+    /// Bins the particles and evaluates every rate at the current (predicted) state.
+    fn evaluate(&mut self) -> EvalSummary<R> {
+        let n = self.n;
+        grid::bin(&self.grid, &self.x[..n], &self.y[..n], &mut self.start, &mut self.sorted[..n]);
+        match self.params.kernel {
+            KernelKind::Quintic => self.evaluate_with::<Quintic>(),
+            KernelKind::CubicSpline => self.evaluate_with::<CubicSpline>(),
+            KernelKind::WendlandC2 => self.evaluate_with::<WendlandC2>(),
+        }
+    }
+
+    fn evaluate_with<K: Kernel>(&mut self) -> EvalSummary<R> {
+        let n = self.n;
+        let cells = self.grid.cells();
+        let c = &self.consts;
+        let bins = Bins { start: &self.start[..cells + 1], sorted: &self.sorted[..n] };
+
+        // density
+        {
+            let f = Fields {
+                kind: &self.kind[..n],
+                x: &self.x[..n],
+                y: &self.y[..n],
+                vx: &self.vpx[..n],
+                vy: &self.vpy[..n],
+                rho: &self.rhoe[..n],
+                p: &self.p[..n],
+                m: &self.m[..n],
+                exx: &self.exx[..n],
+                exy: &self.exy[..n],
+                eyy: &self.eyy[..n],
+            };
+            match self.params.density {
+                DensityMethod::Continuity => {
+                    stages::continuity::<R, K>(c, &self.grid, &bins, &f, 0, &mut self.drho[..n]);
+                }
+                DensityMethod::Summation { normalise } => {
+                    // computed into `drho` first so every sum sees the previous densities
+                    stages::summation::<R, K>(c, &self.grid, &bins, &f, normalise, 0, &mut self.drho[..n]);
+                    for i in 0..n {
+                        if self.kind[i] == Kind::Fluid {
+                            self.rhoe[i] = self.drho[i];
+                        }
+                    }
+                }
+            }
+        }
+        // EOS (fluid; walls keep EOS(ρ0))
+        for i in 0..n {
+            if self.kind[i] == Kind::Fluid {
+                self.p[i] = c.pressure(self.rhoe[i]);
+            }
+        }
+        // strain rate
+        if c.stress {
+            let f = Fields {
+                kind: &self.kind[..n],
+                x: &self.x[..n],
+                y: &self.y[..n],
+                vx: &self.vpx[..n],
+                vy: &self.vpy[..n],
+                rho: &self.rhoe[..n],
+                p: &self.p[..n],
+                m: &self.m[..n],
+                exx: &[],
+                exy: &[],
+                eyy: &[],
+            };
+            stages::strain_rate::<R, K>(
+                c,
+                &self.grid,
+                &bins,
+                &f,
+                0,
+                (&mut self.exx[..n], &mut self.exy[..n], &mut self.eyy[..n]),
+            );
+        }
+        // forces
+        let f = Fields {
+            kind: &self.kind[..n],
+            x: &self.x[..n],
+            y: &self.y[..n],
+            vx: &self.vpx[..n],
+            vy: &self.vpy[..n],
+            rho: &self.rhoe[..n],
+            p: &self.p[..n],
+            m: &self.m[..n],
+            exx: &self.exx[..n],
+            exy: &self.exy[..n],
+            eyy: &self.eyy[..n],
+        };
+        let mut out = Rates {
+            ax: &mut self.ax[..n],
+            ay: &mut self.ay[..n],
+            du: &mut self.du[..n],
+            xsx: &mut self.xsx[..n],
+            xsy: &mut self.xsy[..n],
+        };
+        let pairs = stages::forces::<R, K>(c, &self.grid, &bins, &f, &self.ue[..n], 0, &mut out);
+
+        // reductions for the time-step limits
+        let mut vmax2 = R::ZERO;
+        let mut amax2 = R::ZERO;
+        for i in 0..n {
+            vmax2 = vmax2.max(self.vpx[i] * self.vpx[i] + self.vpy[i] * self.vpy[i]);
+            if self.kind[i] == Kind::Fluid {
+                amax2 = amax2.max(self.ax[i] * self.ax[i] + self.ay[i] * self.ay[i]);
+            }
+        }
+        EvalSummary {
+            vmax: vmax2.sqrt(),
+            amax: amax2.sqrt(),
+            max_neighbours: pairs.max_neighbours,
+            coincident: pairs.coincident,
+        }
+    }
+
+    fn diagnose(&self, eval: &EvalSummary<R>) -> StepReport {
+        let n = self.n;
+        let b = &self.params.barriers;
+        let periodic = self.params.domain.periodic;
+        let mut r = StepReport {
+            step: self.step,
+            time: self.time(),
+            max_neighbours: eval.max_neighbours,
+            coincident_pairs: eval.coincident,
+            limits: self.limits(eval.vmax, eval.amax),
+            rho_min: f64::INFINITY,
+            rho_max: f64::NEG_INFINITY,
+            ..StepReport::default()
+        };
+        let mut ke = R::ZERO;
+        let mut vmax2 = R::ZERO;
+        let mut occupancy = 0u32;
+        let cells = self.grid.cells();
+        for c in 0..cells {
+            occupancy = occupancy.max(self.start[c + 1] - self.start[c]);
+        }
+        r.max_cell_occupancy = occupancy;
+        let half = R::from_f64(0.5);
+        for i in 0..n {
+            let vals = [self.x[i], self.y[i], self.vx[i], self.vy[i], self.rho[i], self.p[i]];
+            let bad = vals.iter().filter(|v| !v.is_finite()).count() as u32
+                + u32::from(self.params.energy && !self.u[i].is_finite());
+            r.non_finite += bad;
+            if bad > 0 && r.first_non_finite.is_none() {
+                r.first_non_finite = Some(i as u32);
+            }
+            if self.grid.cell_of(self.x[i], self.y[i]) == NO_CELL {
+                r.out_of_domain += 1;
+            }
+            if self.kind[i] != Kind::Fluid {
+                continue;
+            }
+            r.fluid += 1;
+            let v2 = self.vx[i] * self.vx[i] + self.vy[i] * self.vy[i];
+            vmax2 = vmax2.max(v2);
+            ke += half * self.m[i] * v2;
+            let rho = self.rho[i].to_f64();
+            r.rho_min = r.rho_min.min(rho);
+            r.rho_max = r.rho_max.max(rho);
+            let (x, y) = (self.x[i].to_f64(), self.y[i].to_f64());
+            let mut pen = false;
+            if let Some(cb) = b.container {
+                let outside = |v: f64, a: usize| !(periodic[a] || (v >= cb.min[a] && v <= cb.max[a]));
+                pen |= outside(x, 0) || outside(y, 1);
+            }
+            for s in b.solids.iter().flatten() {
+                pen |= x > s.min[0] && x < s.max[0] && y > s.min[1] && y < s.max[1];
+            }
+            if pen {
+                r.penetrations += 1;
+            }
+        }
+        r.kinetic_energy = ke.to_f64();
+        r.max_speed = vmax2.sqrt().to_f64();
+        if r.fluid == 0 {
+            r.rho_min = 0.0;
+            r.rho_max = 0.0;
+        }
+        r
+    }
+}
+
+impl<R: Real, const N: usize, const C: usize> Default for World<R, N, C> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+struct EvalSummary<R> {
+    vmax: R,
+    amax: R,
+    max_neighbours: u32,
+    coincident: u32,
+}
