@@ -2,5 +2,12 @@
 //! `wcsph-core` kernel.
 
 pub mod case;
+pub mod cli;
+pub mod compare;
+pub mod output;
+pub mod probe;
 pub mod reference;
+pub mod reference_cli;
+pub mod run;
 pub mod scene;
+pub mod sim;

@@ -1,1 +1,11 @@
-fn main() {}
+//! `wcsph`: the command-line front end.
+
+use clap::Parser;
+
+fn main() {
+    let cli = wcsph::cli::Cli::parse();
+    if let Err(e) = wcsph::cli::main_with(cli) {
+        eprintln!("Error: {e:#}");
+        std::process::exit(1);
+    }
+}

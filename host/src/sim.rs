@@ -1,0 +1,196 @@
+//! Building a core world from a scene: capacity presets and a type-erased engine.
+//!
+//! The core's capacity is a compile-time constant, so the host compiles a few presets and
+//! picks the smallest that fits the scene. A world lives on the stack of the thread that runs
+//! it (a preset can be tens of megabytes, more than a default stack and more than a `Box` can
+//! be built without a temporary), so [`with_engine`] runs the caller's closure on a scoped
+//! thread with a stack sized for the preset.
+
+use anyhow::{anyhow, Context, Result};
+use wcsph_core::{DtLimits, Kind as CoreKind, ParticleInit, Real, StepReport, World, WorldError};
+
+use crate::scene::{Kind, Scene};
+
+/// Particle and cell capacities compiled into the host, smallest first.
+pub const PRESETS: [(usize, usize); 5] =
+    [(2_048, 4_096), (8_192, 16_384), (32_768, 65_536), (131_072, 262_144), (524_288, 1_048_576)];
+
+/// The particle data of a world, in `f64`, for output.
+#[derive(Clone, Debug, Default)]
+pub struct Snapshot {
+    /// Steps taken.
+    pub step: u64,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Kinds.
+    pub kind: Vec<Kind>,
+    /// Positions.
+    pub x: Vec<f64>,
+    /// Positions.
+    pub y: Vec<f64>,
+    /// Velocities (half-step velocity for fluid; prescribed for walls).
+    pub vx: Vec<f64>,
+    /// Velocities.
+    pub vy: Vec<f64>,
+    /// Densities.
+    pub rho: Vec<f64>,
+    /// Pressures.
+    pub p: Vec<f64>,
+    /// Masses.
+    pub mass: Vec<f64>,
+    /// Shear stress τ_xy = μ ε_xy (0 unless the stress viscosity is on).
+    pub tau_xy: Vec<f64>,
+}
+
+impl Snapshot {
+    /// Particle count.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    /// No particles.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+}
+
+/// A world of any capacity and scalar type.
+pub trait Engine {
+    /// One step.
+    fn step(&mut self) -> Result<StepReport, WorldError>;
+    /// State digest.
+    fn digest(&self) -> u64;
+    /// Time-step limits at the initial state.
+    fn initial_limits(&mut self) -> Result<DtLimits, WorldError>;
+    /// Copy of the particle data.
+    fn snapshot(&self) -> Snapshot;
+    /// `(particles, cells)` capacity.
+    fn capacity(&self) -> (usize, usize);
+    /// Static memory of the world (bytes).
+    fn static_bytes(&self) -> usize;
+    /// Bytes per particle slot of the scalar type (for reports).
+    fn scalar_bytes(&self) -> usize;
+    /// Steps taken.
+    fn step_count(&self) -> u64;
+}
+
+impl<R: Real, const N: usize, const C: usize> Engine for World<R, N, C> {
+    fn step(&mut self) -> Result<StepReport, WorldError> {
+        World::step(self)
+    }
+    fn digest(&self) -> u64 {
+        World::digest(self)
+    }
+    fn initial_limits(&mut self) -> Result<DtLimits, WorldError> {
+        World::initial_limits(self)
+    }
+    fn snapshot(&self) -> Snapshot {
+        let f = |s: &[R]| s.iter().map(|v| v.to_f64()).collect::<Vec<f64>>();
+        let mu = self.params().mu();
+        let (_, exy, _) = self.strain_rate();
+        Snapshot {
+            step: self.step_count(),
+            time: self.time(),
+            kind: self
+                .kinds()
+                .iter()
+                .map(|k| if *k == CoreKind::Fluid { Kind::Fluid } else { Kind::Wall })
+                .collect(),
+            x: f(self.x()),
+            y: f(self.y()),
+            vx: f(self.vx()),
+            vy: f(self.vy()),
+            rho: f(self.rho()),
+            p: f(self.p()),
+            mass: f(self.mass()),
+            tau_xy: exy.iter().map(|v| mu * v.to_f64()).collect(),
+        }
+    }
+    fn capacity(&self) -> (usize, usize) {
+        (N, C)
+    }
+    fn static_bytes(&self) -> usize {
+        World::<R, N, C>::static_bytes()
+    }
+    fn scalar_bytes(&self) -> usize {
+        R::BYTES
+    }
+    fn step_count(&self) -> u64 {
+        World::step_count(self)
+    }
+}
+
+/// Grid cells the scene needs (its cell count + 1 slots).
+pub fn cells_needed(scene: &Scene) -> usize {
+    let p = &scene.params;
+    let s = p.support();
+    let mut cells = 1usize;
+    for a in 0..2 {
+        let len = p.domain.bounds.max[a] - p.domain.bounds.min[a];
+        cells = cells.saturating_mul(((len / s).floor().max(1.0)) as usize);
+    }
+    cells.saturating_add(1)
+}
+
+/// The smallest preset that holds the scene.
+pub fn pick_preset(scene: &Scene) -> Result<(usize, usize)> {
+    let n = scene.particles.len();
+    let cells = cells_needed(scene);
+    PRESETS.iter().copied().find(|&(pn, pc)| n <= pn && cells <= pc).ok_or_else(|| {
+        let (pn, pc) = PRESETS[PRESETS.len() - 1];
+        anyhow!(
+            "the scene needs {n} particles and {cells} grid cells; the largest capacity compiled \
+             in is {pn} particles and {pc} cells (use a coarser dx or a smaller domain)"
+        )
+    })
+}
+
+fn fill<R: Real, const N: usize, const C: usize>(w: &mut World<R, N, C>, scene: &Scene) -> Result<()> {
+    w.configure(&scene.params).map_err(|e| anyhow!("{e}"))?;
+    for (i, p) in scene.particles.iter().enumerate() {
+        let init = ParticleInit { x: p.x, v: p.v, rho: p.rho, mass: p.mass };
+        match p.kind {
+            Kind::Fluid => w.push_fluid(&init),
+            Kind::Wall => w.push_wall(&init),
+        }
+        .map_err(|e| anyhow!("{e}"))
+        .with_context(|| format!("adding particle {i}"))?;
+    }
+    Ok(())
+}
+
+fn run_on<R, const N: usize, const C: usize, T, F>(scene: &Scene, f: F) -> Result<T>
+where
+    R: Real + Send,
+    T: Send,
+    F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
+{
+    let stack = World::<R, N, C>::static_bytes() * 2 + (16 << 20);
+    std::thread::scope(|s| {
+        let h = std::thread::Builder::new()
+            .name("wcsph-world".into())
+            .stack_size(stack)
+            .spawn_scoped(s, move || {
+                let mut w = World::<R, N, C>::new();
+                fill(&mut w, scene)?;
+                f(&mut w)
+            })
+            .context("starting the simulation thread")?;
+        h.join().map_err(|_| anyhow!("the simulation thread panicked"))?
+    })
+}
+
+/// Builds the scene in the smallest preset world of scalar `R` and runs `f` on it.
+pub fn with_engine<R, T, F>(scene: &Scene, f: F) -> Result<T>
+where
+    R: Real + Send,
+    T: Send,
+    F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
+{
+    match pick_preset(scene)? {
+        (2_048, _) => run_on::<R, 2_048, 4_096, T, F>(scene, f),
+        (8_192, _) => run_on::<R, 8_192, 16_384, T, F>(scene, f),
+        (32_768, _) => run_on::<R, 32_768, 65_536, T, F>(scene, f),
+        (131_072, _) => run_on::<R, 131_072, 262_144, T, F>(scene, f),
+        _ => run_on::<R, 524_288, 1_048_576, T, F>(scene, f),
+    }
+}
