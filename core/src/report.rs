@@ -44,8 +44,11 @@ pub struct StepReport {
     pub out_of_domain: u32,
     /// Fluid particles outside the container or inside a solid (SPEC §3).
     pub penetrations: u32,
-    /// Non-finite values among position, velocity, density, pressure (and energy).
+    /// Non-finite values among position, velocity, density, pressure (and energy), plus one
+    /// if the kinetic energy or the largest speed overflowed.
     pub non_finite: u32,
+    /// Fluid particles with density <= 0 (the state has left the EOS's range).
+    pub nonpositive_density: u32,
     /// Index of the first particle with a non-finite value.
     pub first_non_finite: Option<u32>,
     /// Fluid–wall pairs at r = 0 that the Lennard-Jones model skipped (no direction).

@@ -602,6 +602,9 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
             vmax2 = vmax2.max(v2);
             ke += half * self.m[i] * v2;
             let rho = self.rho[i].to_f64();
+            if !(rho > 0.0) {
+                r.nonpositive_density += 1;
+            }
             r.rho_min = r.rho_min.min(rho);
             r.rho_max = r.rho_max.max(rho);
             let (x, y) = (self.x[i].to_f64(), self.y[i].to_f64());
@@ -619,6 +622,10 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
         }
         r.kinetic_energy = ke.to_f64();
         r.max_speed = vmax2.sqrt().to_f64();
+        // finite velocities whose squares overflow: the state has blown up
+        if !r.kinetic_energy.is_finite() || !r.max_speed.is_finite() {
+            r.non_finite += 1;
+        }
         if r.fluid == 0 {
             r.rho_min = 0.0;
             r.rho_max = 0.0;

@@ -217,10 +217,17 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         bar.inc(1);
         if r.non_finite > 0 {
             status = format!(
-                "stopped at step {}: {} non-finite values (first at particle {})",
+                "the run blew up: stopped at step {} with {} non-finite values (first at particle {})",
                 r.step,
                 r.non_finite,
-                r.first_non_finite.map_or("?".into(), |i| i.to_string())
+                r.first_non_finite.map_or("none".into(), |i| i.to_string())
+            );
+            break;
+        }
+        if r.nonpositive_density > 0 {
+            status = format!(
+                "the run blew up: stopped at step {} with {} fluid particles at density <= 0",
+                r.step, r.nonpositive_density
             );
             break;
         }
