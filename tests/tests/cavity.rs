@@ -3,7 +3,7 @@
 //! These step the solver for thousands of steps; the test profile builds with opt-level 3.
 
 use wcsph::case;
-use wcsph::run::{run, Precision, RunOptions, Summary};
+use wcsph::run::{run, RunOptions, Summary};
 use wcsph::scene::Scene;
 use wcsph::sim::{with_engine, Engine, Snapshot};
 use wcsph_tests::repo;

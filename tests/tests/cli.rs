@@ -1,0 +1,173 @@
+//! The `wcsph` command line: outputs of a run, overrides, and bad case files.
+
+use std::fs;
+use std::path::Path;
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use wcsph_tests::repo;
+
+fn wcsph() -> Command {
+    Command::cargo_bin("wcsph").expect("binary")
+}
+
+fn header(path: &Path) -> String {
+    fs::read_to_string(path).expect("file").lines().next().unwrap_or("").to_string()
+}
+
+#[test]
+fn run_writes_every_output() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().join("cavity");
+    wcsph()
+        .args(["run", "cases/cavity_paper.toml", "--steps", "20", "--output-every", "10", "--vtk", "--out"])
+        .arg(&out)
+        .current_dir(repo(""))
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("1600 fluid + 160 wall particles"));
+    for f in ["particles_000000.csv", "particles_000010.csv", "particles_000020.csv", "particles_final.csv"] {
+        assert!(header(&out.join(f)).starts_with("id,kind,x,y,vx,vy,rho,p"), "{f}");
+    }
+    assert!(out.join("particles_final.vtk").exists());
+    let rows = fs::read_to_string(out.join("particles_final.csv")).expect("csv");
+    assert_eq!(rows.lines().count(), 1 + 1760);
+    assert_eq!(rows.lines().filter(|l| l.contains(",wall,")).count(), 160);
+    assert_eq!(
+        header(&out.join("log.csv")),
+        "step,t,kinetic_energy,max_speed,rho_min,rho_max,penetrations,out_of_domain,non_finite,digest"
+    );
+    let log = fs::read_to_string(out.join("log.csv")).expect("log");
+    assert_eq!(log.lines().count(), 3, "header and rows for steps 10 and 20");
+    for probe in ["line_vertical.csv", "line_horizontal.csv"] {
+        assert_eq!(header(&out.join(probe)), "s,x,y,vx,vy,p,rho");
+        assert_eq!(fs::read_to_string(out.join(probe)).expect("probe").lines().count(), 42);
+    }
+    let s: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).expect("json")).expect("valid json");
+    for key in [
+        "fluid_particles", "wall_particles", "steps", "simulated_time", "wall_seconds",
+        "particle_steps_per_second", "final_digest", "penetrations", "out_of_domain",
+    ] {
+        assert!(s.get(key).is_some(), "summary.json lacks {key}");
+    }
+    assert_eq!(s["steps"], 20);
+    assert_eq!(s["wall_model"], "collision");
+    // the digest in the log's last row is the final digest
+    let last = log.lines().last().unwrap_or("");
+    assert!(last.ends_with(s["final_digest"].as_str().unwrap_or("?")), "{last}");
+    // no temporary files are left behind
+    for e in fs::read_dir(&out).expect("dir") {
+        let name = e.expect("entry").file_name();
+        assert!(!name.to_string_lossy().ends_with(".tmp"));
+    }
+}
+
+#[test]
+fn command_line_overrides_the_case() {
+    let dir = tempfile::tempdir().expect("tmp");
+    wcsph()
+        .args(["run", "cases/cavity_paper.toml", "--wall", "lennard-jones", "--steps", "3", "--json", "--out"])
+        .arg(dir.path())
+        .current_dir(repo(""))
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("\"wall_model\": \"lennard-jones\""))
+        .stdout(predicate::str::contains("\"steps\": 3"));
+}
+
+#[test]
+fn same_run_twice_gives_the_same_digest() {
+    let digest = || {
+        let dir = tempfile::tempdir().expect("tmp");
+        let out = wcsph()
+            .args(["run", "cases/cavity_paper.toml", "--steps", "50", "--json", "--out"])
+            .arg(dir.path())
+            .current_dir(repo(""))
+            .output()
+            .expect("runs");
+        let s: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+        s["final_digest"].as_str().unwrap_or("").to_string()
+    };
+    let a = digest();
+    assert_eq!(a.len(), 16);
+    assert_eq!(a, digest());
+}
+
+#[test]
+fn unknown_wall_model_is_refused() {
+    wcsph()
+        .args(["run", "cases/cavity_paper.toml", "--wall", "mirror"])
+        .current_dir(repo(""))
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("unknown wall model `mirror`"));
+}
+
+#[test]
+fn unstable_time_step_is_refused_unless_allowed() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let text = fs::read_to_string(repo("cases/cavity_paper.toml")).expect("case");
+    let case = dir.path().join("unstable.toml");
+    fs::write(&case, text.replace("dt = 5e-5", "dt = 2e-4")).expect("write");
+    let out = dir.path().join("out");
+    wcsph()
+        .args(["run"])
+        .arg(&case)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("exceeds the viscous 0.125 h²/ν stability limit"))
+        .stderr(predicate::str::contains("--allow-unstable"));
+    assert!(!out.exists(), "a refused run must not create its output directory");
+    wcsph()
+        .args(["run"])
+        .arg(&case)
+        .args(["--allow-unstable", "--steps", "2", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+}
+
+/// Every bad case file fails with exit code 1, its expected message, no panic, and no output.
+#[test]
+fn bad_case_files_give_clear_errors() {
+    let dir = repo("tests/cases/bad");
+    let mut n = 0;
+    let mut entries: Vec<_> = fs::read_dir(&dir).expect("bad cases").map(|e| e.expect("entry").path()).collect();
+    entries.sort();
+    for case in entries.iter().filter(|p| p.extension().is_some_and(|e| e == "toml")) {
+        let expected = fs::read_to_string(case.with_extension("expected")).expect("expected file");
+        let tmp = tempfile::tempdir().expect("tmp");
+        let out = tmp.path().join("out");
+        let assert = wcsph().arg("run").arg(case).arg("--out").arg(&out).assert().code(1);
+        let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
+        assert!(stderr.starts_with("Error: "), "{}: {stderr}", case.display());
+        assert!(stderr.contains(expected.trim()), "{}: expected `{}` in {stderr}", case.display(), expected.trim());
+        assert!(!stderr.contains("panicked"), "{}", case.display());
+        assert!(!out.exists(), "{}: output directory created", case.display());
+        n += 1;
+    }
+    assert!(n >= 15, "only {n} bad cases");
+}
+
+#[test]
+fn missing_case_file_is_an_error() {
+    wcsph()
+        .args(["run", "no/such/case.toml"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("no/such/case.toml"));
+}
+
+#[test]
+fn info_reports_memory() {
+    wcsph()
+        .args(["info", "cases/cavity_paper.toml"])
+        .current_dir(repo(""))
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("1600 fluid + 160 wall = 1760"))
+        .stdout(predicate::str::contains("bytes per particle slot"));
+}
