@@ -44,4 +44,4 @@ pub use real::Real;
 pub use report::{DtLimits, StepReport};
 pub use stages::Kind;
 pub use wall::WallModel;
-pub use world::{CapacityError, ParticleInit, Resource, World, WorldError};
+pub use world::{CapacityError, ParticleInit, Resource, State, World, WorldError};

@@ -64,6 +64,8 @@ pub enum WorldError {
     },
     /// `step` or `push_*` before `configure`.
     NotConfigured,
+    /// A [`State`] whose arrays have different lengths.
+    StateMismatch,
 }
 
 impl From<ParamError> for WorldError {
@@ -89,6 +91,7 @@ impl core::fmt::Display for WorldError {
                 write!(f, "particle {index}: mass and density must be > 0")
             }
             WorldError::NotConfigured => write!(f, "the world has no parameters yet (configure first)"),
+            WorldError::StateMismatch => write!(f, "a saved state's arrays differ in length"),
         }
     }
 }
@@ -106,6 +109,39 @@ pub struct ParticleInit {
     pub rho: f64,
     /// Mass (kg per unit depth).
     pub mass: f64,
+}
+
+/// Everything a world needs to continue a run exactly (checkpoint/restore): the values
+/// [`World::digest`] covers, plus the masses. Pressures, predicted values and strain rates are
+/// recomputed by the next step.
+#[derive(Clone, Copy, Debug)]
+pub struct State<'a, R> {
+    /// Steps taken.
+    pub step: u64,
+    /// Kinds.
+    pub kind: &'a [Kind],
+    /// Positions.
+    pub x: &'a [R],
+    /// Positions.
+    pub y: &'a [R],
+    /// Half-step velocities.
+    pub vx: &'a [R],
+    /// Half-step velocities.
+    pub vy: &'a [R],
+    /// Densities.
+    pub rho: &'a [R],
+    /// Last density rates.
+    pub drho: &'a [R],
+    /// Last accelerations.
+    pub ax: &'a [R],
+    /// Last accelerations.
+    pub ay: &'a [R],
+    /// Internal energies.
+    pub u: &'a [R],
+    /// Last energy rates.
+    pub du: &'a [R],
+    /// Masses.
+    pub mass: &'a [R],
 }
 
 /// A fluid world of at most `N` particles on a grid of at most `C - 1` cells, computing in `R`.
@@ -334,6 +370,70 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
     /// Internal energies (zero unless the energy equation is on).
     pub fn energy(&self) -> &[R] {
         &self.u[..self.n]
+    }
+
+    /// The state, for a checkpoint.
+    pub fn state(&self) -> State<'_, R> {
+        let n = self.n;
+        State {
+            step: self.step,
+            kind: &self.kind[..n],
+            x: &self.x[..n],
+            y: &self.y[..n],
+            vx: &self.vx[..n],
+            vy: &self.vy[..n],
+            rho: &self.rho[..n],
+            drho: &self.drho[..n],
+            ax: &self.ax[..n],
+            ay: &self.ay[..n],
+            u: &self.u[..n],
+            du: &self.du[..n],
+            mass: &self.m[..n],
+        }
+    }
+
+    /// Configures the world with `params` and loads a saved state: the next step continues
+    /// bit for bit as the saved world would have.
+    pub fn restore(&mut self, params: &Params, s: &State<'_, R>) -> Result<(), WorldError> {
+        let n = s.kind.len();
+        let lens = [
+            s.x.len(), s.y.len(), s.vx.len(), s.vy.len(), s.rho.len(), s.drho.len(),
+            s.ax.len(), s.ay.len(), s.u.len(), s.du.len(), s.mass.len(),
+        ];
+        if lens.iter().any(|&l| l != n) {
+            return Err(WorldError::StateMismatch);
+        }
+        self.configure(params)?;
+        if n > N {
+            return Err(CapacityError { what: Resource::Particles, needed: n, capacity: N }.into());
+        }
+        for i in 0..n {
+            let init = ParticleInit {
+                x: [s.x[i].to_f64(), s.y[i].to_f64()],
+                v: [s.vx[i].to_f64(), s.vy[i].to_f64()],
+                rho: self.params.rho0,
+                mass: 1.0,
+            };
+            self.push(s.kind[i], &init)?;
+            // exact values, not their f64 round trip
+            self.x[i] = s.x[i];
+            self.y[i] = s.y[i];
+            self.vx[i] = s.vx[i];
+            self.vy[i] = s.vy[i];
+            self.vpx[i] = s.vx[i];
+            self.vpy[i] = s.vy[i];
+            self.rho[i] = s.rho[i];
+            self.rhoe[i] = s.rho[i];
+            self.drho[i] = s.drho[i];
+            self.ax[i] = s.ax[i];
+            self.ay[i] = s.ay[i];
+            self.u[i] = s.u[i];
+            self.du[i] = s.du[i];
+            self.m[i] = s.mass[i];
+            self.p[i] = self.consts.pressure(self.rhoe[i]);
+        }
+        self.step = s.step;
+        Ok(())
     }
 
     /// FNV-1a (64 bit) over the step count and the bit patterns of every value the next step

@@ -104,3 +104,25 @@ fn capacity_errors_are_values() {
     let e = small.configure(&p).expect_err("too few cells");
     assert!(e.to_string().contains("grid cells needed"), "{e}");
 }
+
+/// A world restored from a mid-run state continues bit for bit.
+#[test]
+fn restore_continues_bit_for_bit() {
+    let (p, parts) = periodic_box(KernelKind::Quintic, Viscosity::Stress);
+    let mut a = World::<f32, 512, 512>::new();
+    a.configure(&p).expect("configure");
+    for q in &parts {
+        a.push_fluid(q).expect("push");
+    }
+    for _ in 0..20 {
+        a.step().expect("step");
+    }
+    let mut b = World::<f32, 512, 512>::new();
+    b.restore(&p, &a.state()).expect("restore");
+    assert_eq!(a.digest(), b.digest());
+    for _ in 0..30 {
+        a.step().expect("step");
+        b.step().expect("step");
+    }
+    assert_eq!(a.digest(), b.digest());
+}
