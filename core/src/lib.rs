@@ -34,6 +34,7 @@ pub mod kernel;
 pub mod params;
 pub mod real;
 pub mod report;
+pub mod scenes;
 pub mod stages;
 pub mod wall;
 pub mod world;

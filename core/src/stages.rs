@@ -155,7 +155,8 @@ pub(crate) struct Fields<'a, R> {
     pub eyy: &'a [R],
 }
 
-/// Outputs of the force stage for particles `lo..`.
+/// Outputs of the force stage for particles `lo..`. `du`, `xsx` and `xsy` are written only
+/// when the scene uses the energy equation or XSPH, and may be empty otherwise.
 pub(crate) struct Rates<'a, R> {
     pub ax: &'a mut [R],
     pub ay: &'a mut [R],
@@ -297,22 +298,23 @@ pub(crate) fn forces<R: Real, K: Kernel>(
     grid: &Grid<R>,
     bins: &Bins<'_>,
     f: &Fields<'_, R>,
-    u: &[R],
     lo: usize,
     out: &mut Rates<'_, R>,
 ) -> PairStats {
-    let _ = u; // the EOS does not depend on u; kept for EOS forms that will
     let mut stats = PairStats { max_neighbours: 0, coincident: 0 };
     let half = R::from_f64(0.5);
     let wall_on = !c.wall.is_none();
     for k in 0..out.ax.len() {
         let i = lo + k;
+        let aux = k < out.du.len();
         if f.kind[i] != Kind::Fluid {
             out.ax[k] = R::ZERO;
             out.ay[k] = R::ZERO;
-            out.du[k] = R::ZERO;
-            out.xsx[k] = R::ZERO;
-            out.xsy[k] = R::ZERO;
+            if aux {
+                out.du[k] = R::ZERO;
+                out.xsx[k] = R::ZERO;
+                out.xsy[k] = R::ZERO;
+            }
             continue;
         }
         let (xi, yi) = (f.x[i], f.y[i]);
@@ -401,9 +403,11 @@ pub(crate) fn forces<R: Real, K: Kernel>(
         }
         out.ax[k] = ax + c.body[0];
         out.ay[k] = ay + c.body[1];
-        out.du[k] = du;
-        out.xsx[k] = c.xsph * xsx;
-        out.xsy[k] = c.xsph * xsy;
+        if aux {
+            out.du[k] = du;
+            out.xsx[k] = c.xsph * xsx;
+            out.xsy[k] = c.xsph * xsy;
+        }
         stats.max_neighbours = stats.max_neighbours.max(neighbours);
     }
     stats

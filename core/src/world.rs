@@ -20,6 +20,8 @@ pub enum Resource {
     Particles,
     /// Grid cell slots (`C`; the grid needs its cell count + 1).
     Cells,
+    /// Auxiliary slots (`A`) for the energy equation and XSPH.
+    Auxiliary,
 }
 
 /// A compile-time capacity was too small.
@@ -38,6 +40,7 @@ impl core::fmt::Display for CapacityError {
         let what = match self.what {
             Resource::Particles => "particles",
             Resource::Cells => "grid cells",
+            Resource::Auxiliary => "auxiliary (energy/XSPH) slots",
         };
         write!(f, "capacity exceeded: {} {what} needed, capacity {}", self.needed, self.capacity)
     }
@@ -136,9 +139,9 @@ pub struct State<'a, R> {
     pub ax: &'a [R],
     /// Last accelerations.
     pub ay: &'a [R],
-    /// Internal energies.
+    /// Internal energies (empty when the world has no auxiliary arrays in use).
     pub u: &'a [R],
-    /// Last energy rates.
+    /// Last energy rates (empty like `u`).
     pub du: &'a [R],
     /// Masses.
     pub mass: &'a [R],
@@ -146,8 +149,13 @@ pub struct State<'a, R> {
 
 /// A fluid world of at most `N` particles on a grid of at most `C - 1` cells, computing in `R`.
 ///
+/// `A` is the capacity of the auxiliary arrays that only some scenes need: the internal energy
+/// (three values per particle) and the XSPH correction (two). A scene that asks for neither
+/// does not pay for them: with the default `A = 0` they take no memory, and a scene that does
+/// ask needs `A >= ` its particle count.
+///
 /// Particles keep the index they were added with. Fluid and wall particles may be interleaved.
-pub struct World<R: Real, const N: usize, const C: usize> {
+pub struct World<R: Real, const N: usize, const C: usize, const A: usize = 0> {
     params: Params,
     consts: Consts<R>,
     grid: Grid<R>,
@@ -175,16 +183,16 @@ pub struct World<R: Real, const N: usize, const C: usize> {
     exx: [R; N],
     exy: [R; N],
     eyy: [R; N],
-    xsx: [R; N],
-    xsy: [R; N],
-    u: [R; N],
-    ue: [R; N],
-    du: [R; N],
+    xsx: [R; A],
+    xsy: [R; A],
+    u: [R; A],
+    ue: [R; A],
+    du: [R; A],
     start: [u32; C],
     sorted: [u32; N],
 }
 
-impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
+impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> {
     /// An empty, unconfigured world (`const`, so it can be a `static`).
     pub const fn new() -> Self {
         Self {
@@ -211,11 +219,11 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
             exx: [R::ZERO; N],
             exy: [R::ZERO; N],
             eyy: [R::ZERO; N],
-            xsx: [R::ZERO; N],
-            xsy: [R::ZERO; N],
-            u: [R::ZERO; N],
-            ue: [R::ZERO; N],
-            du: [R::ZERO; N],
+            xsx: [R::ZERO; A],
+            xsy: [R::ZERO; A],
+            u: [R::ZERO; A],
+            ue: [R::ZERO; A],
+            du: [R::ZERO; A],
             start: [0; C],
             sorted: [0; N],
         }
@@ -224,6 +232,20 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
     /// Bytes of static memory this world type takes.
     pub const fn static_bytes() -> usize {
         core::mem::size_of::<Self>()
+    }
+
+    /// Does the scene need the auxiliary arrays (energy or XSPH)?
+    fn aux(&self) -> bool {
+        self.params.energy || self.params.xsph > 0.0
+    }
+
+    /// Length of the auxiliary slices in use.
+    fn na(&self) -> usize {
+        if self.aux() {
+            self.n
+        } else {
+            0
+        }
     }
 
     /// Particle capacity `N`.
@@ -265,6 +287,10 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
         if p.mass <= 0.0 || (kind == Kind::Fluid && p.rho <= 0.0) {
             return Err(WorldError::NonPositiveInput { index });
         }
+        if self.aux() && self.n >= A {
+            return Err(CapacityError { what: Resource::Auxiliary, needed: self.n + 1, capacity: A }
+                .into());
+        }
         let i = self.n;
         let rho = if kind == Kind::Wall { self.consts.rho0 } else { R::from_f64(p.rho) };
         self.kind[i] = kind;
@@ -284,11 +310,13 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
         self.exx[i] = R::ZERO;
         self.exy[i] = R::ZERO;
         self.eyy[i] = R::ZERO;
-        self.xsx[i] = R::ZERO;
-        self.xsy[i] = R::ZERO;
-        self.u[i] = R::ZERO;
-        self.ue[i] = R::ZERO;
-        self.du[i] = R::ZERO;
+        if self.aux() {
+            self.xsx[i] = R::ZERO;
+            self.xsy[i] = R::ZERO;
+            self.u[i] = R::ZERO;
+            self.ue[i] = R::ZERO;
+            self.du[i] = R::ZERO;
+        }
         self.n += 1;
         Ok(index)
     }
@@ -367,9 +395,9 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
     pub fn acceleration(&self) -> (&[R], &[R]) {
         (&self.ax[..self.n], &self.ay[..self.n])
     }
-    /// Internal energies (zero unless the energy equation is on).
+    /// Internal energies (empty unless the scene uses the energy equation or XSPH).
     pub fn energy(&self) -> &[R] {
-        &self.u[..self.n]
+        &self.u[..self.na()]
     }
 
     /// The state, for a checkpoint.
@@ -386,8 +414,8 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
             drho: &self.drho[..n],
             ax: &self.ax[..n],
             ay: &self.ay[..n],
-            u: &self.u[..n],
-            du: &self.du[..n],
+            u: &self.u[..self.na()],
+            du: &self.du[..self.na()],
             mass: &self.m[..n],
         }
     }
@@ -398,9 +426,10 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
         let n = s.kind.len();
         let lens = [
             s.x.len(), s.y.len(), s.vx.len(), s.vy.len(), s.rho.len(), s.drho.len(),
-            s.ax.len(), s.ay.len(), s.u.len(), s.du.len(), s.mass.len(),
+            s.ax.len(), s.ay.len(), s.mass.len(),
         ];
-        if lens.iter().any(|&l| l != n) {
+        let aux_ok = |l: usize| l == n || l == 0;
+        if lens.iter().any(|&l| l != n) || !aux_ok(s.u.len()) || s.u.len() != s.du.len() {
             return Err(WorldError::StateMismatch);
         }
         self.configure(params)?;
@@ -427,8 +456,10 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
             self.drho[i] = s.drho[i];
             self.ax[i] = s.ax[i];
             self.ay[i] = s.ay[i];
-            self.u[i] = s.u[i];
-            self.du[i] = s.du[i];
+            if self.aux() {
+                self.u[i] = s.u.get(i).copied().unwrap_or(R::ZERO);
+                self.du[i] = s.du.get(i).copied().unwrap_or(R::ZERO);
+            }
             self.m[i] = s.mass[i];
             self.p[i] = self.consts.pressure(self.rhoe[i]);
         }
@@ -443,11 +474,15 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
         let mut h = crate::digest::Fnv1a::new();
         h.write_u64(self.step);
         h.write_u64(self.n as u64);
+        let na = self.na();
         for i in 0..self.n {
             h.write_u64(self.kind[i] as u64);
+            // energy and its rate are hashed as 0 when the scene does not use them, so worlds
+            // with and without auxiliary storage hash alike
+            let (u, du) = if i < na { (self.u[i], self.du[i]) } else { (R::ZERO, R::ZERO) };
             for v in [
                 self.x[i], self.y[i], self.vx[i], self.vy[i], self.rho[i], self.drho[i],
-                self.ax[i], self.ay[i], self.u[i], self.du[i],
+                self.ax[i], self.ay[i], u, du,
             ] {
                 h.write_u64(v.digest_bits());
             }
@@ -503,12 +538,16 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
                 if continuity {
                     self.rhoe[i] = self.rho[i] + c.half_dt * self.drho[i];
                 }
-                self.ue[i] = self.u[i] + c.half_dt * self.du[i];
+                if c.energy {
+                    self.ue[i] = self.u[i] + c.half_dt * self.du[i];
+                }
             } else {
                 self.vpx[i] = self.vx[i];
                 self.vpy[i] = self.vy[i];
                 self.rhoe[i] = self.rho[i];
-                self.ue[i] = self.u[i];
+                if c.energy {
+                    self.ue[i] = self.u[i];
+                }
             }
         }
 
@@ -634,14 +673,15 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
             exy: &self.exy[..n],
             eyy: &self.eyy[..n],
         };
+        let na = if self.params.energy || self.params.xsph > 0.0 { n } else { 0 };
         let mut out = Rates {
             ax: &mut self.ax[..n],
             ay: &mut self.ay[..n],
-            du: &mut self.du[..n],
-            xsx: &mut self.xsx[..n],
-            xsy: &mut self.xsy[..n],
+            du: &mut self.du[..na],
+            xsx: &mut self.xsx[..na],
+            xsy: &mut self.xsy[..na],
         };
-        let pairs = stages::forces::<R, K>(c, &self.grid, &bins, &f, &self.ue[..n], 0, &mut out);
+        let pairs = stages::forces::<R, K>(c, &self.grid, &bins, &f, 0, &mut out);
 
         // reductions for the time-step limits
         let mut vmax2 = R::ZERO;
@@ -687,6 +727,7 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
             let vals = [self.x[i], self.y[i], self.vx[i], self.vy[i], self.rho[i], self.p[i]];
             let bad = vals.iter().filter(|v| !v.is_finite()).count() as u32
                 + u32::from(self.params.energy && !self.u[i].is_finite());
+            // (energy on implies the auxiliary arrays hold n values)
             r.non_finite += bad;
             if bad > 0 && r.first_non_finite.is_none() {
                 r.first_non_finite = Some(i as u32);
@@ -734,7 +775,7 @@ impl<R: Real, const N: usize, const C: usize> World<R, N, C> {
     }
 }
 
-impl<R: Real, const N: usize, const C: usize> Default for World<R, N, C> {
+impl<R: Real, const N: usize, const C: usize, const A: usize> Default for World<R, N, C, A> {
     fn default() -> Self {
         Self::new()
     }

@@ -73,7 +73,7 @@ pub trait Engine {
     fn step_count(&self) -> u64;
 }
 
-impl<R: Real, const N: usize, const C: usize> Engine for World<R, N, C> {
+impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R, N, C, A> {
     fn step(&mut self) -> Result<StepReport, WorldError> {
         World::step(self)
     }
@@ -109,7 +109,7 @@ impl<R: Real, const N: usize, const C: usize> Engine for World<R, N, C> {
         (N, C)
     }
     fn static_bytes(&self) -> usize {
-        World::<R, N, C>::static_bytes()
+        World::<R, N, C, A>::static_bytes()
     }
     fn scalar_bytes(&self) -> usize {
         R::BYTES
@@ -144,7 +144,10 @@ pub fn pick_preset(scene: &Scene) -> Result<(usize, usize)> {
     })
 }
 
-fn fill<R: Real, const N: usize, const C: usize>(w: &mut World<R, N, C>, scene: &Scene) -> Result<()> {
+fn fill<R: Real, const N: usize, const C: usize, const A: usize>(
+    w: &mut World<R, N, C, A>,
+    scene: &Scene,
+) -> Result<()> {
     w.configure(&scene.params).map_err(|e| anyhow!("{e}"))?;
     for (i, p) in scene.particles.iter().enumerate() {
         let init = ParticleInit { x: p.x, v: p.v, rho: p.rho, mass: p.mass };
@@ -164,13 +167,14 @@ where
     T: Send,
     F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
 {
-    let stack = World::<R, N, C>::static_bytes() * 2 + (16 << 20);
+    let stack = World::<R, N, C, N>::static_bytes() * 2 + (16 << 20);
     std::thread::scope(|s| {
         let h = std::thread::Builder::new()
             .name("wcsph-world".into())
             .stack_size(stack)
             .spawn_scoped(s, move || {
-                let mut w = World::<R, N, C>::new();
+                // the host always carries the auxiliary arrays (A = N), so any scene fits
+                let mut w = World::<R, N, C, N>::new();
                 fill(&mut w, scene)?;
                 f(&mut w)
             })
