@@ -30,6 +30,14 @@ enum Command {
     /// Grid reference solutions.
     #[command(subcommand)]
     Reference(crate::reference_cli::ReferenceCommand),
+    /// Run the validation cases against references.
+    Validate(crate::validate::Args),
+    /// Reproduce the paper's cavity comparison (Table 1, Figs. 4-8).
+    Paper(crate::paper::Args),
+    /// Speed against error at increasing resolution.
+    Bench(crate::bench::Args),
+    /// Run a case over a grid of parameter values.
+    Sweep(crate::sweep::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -132,5 +140,9 @@ pub fn main_with(cli: Cli) -> Result<()> {
         }
         Command::Compare(a) => compare::run(&a),
         Command::Reference(r) => crate::reference_cli::run(r),
+        Command::Validate(a) => crate::validate::run(&a),
+        Command::Paper(a) => crate::paper::run(&a),
+        Command::Bench(a) => crate::bench::run(&a),
+        Command::Sweep(a) => crate::sweep::run(&a),
     }
 }

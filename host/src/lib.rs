@@ -1,13 +1,17 @@
 //! The wcsph host: case files, the run loop, output, and reference solvers for the
 //! `wcsph-core` kernel.
 
+pub mod bench;
 pub mod case;
 pub mod cli;
 pub mod compare;
 pub mod output;
+pub mod paper;
 pub mod probe;
 pub mod reference;
 pub mod reference_cli;
 pub mod run;
 pub mod scene;
 pub mod sim;
+pub mod sweep;
+pub mod validate;
