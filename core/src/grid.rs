@@ -61,7 +61,10 @@ impl<R: Real> Grid<R> {
             inv[a] = R::from_f64(cells / len);
         }
         Ok(Self {
-            origin: [R::from_f64(domain.bounds.min[0]), R::from_f64(domain.bounds.min[1])],
+            origin: [
+                R::from_f64(domain.bounds.min[0]),
+                R::from_f64(domain.bounds.min[1]),
+            ],
             extent: [
                 R::from_f64(domain.bounds.max[0] - domain.bounds.min[0]),
                 R::from_f64(domain.bounds.max[1] - domain.bounds.min[1]),
@@ -154,7 +157,13 @@ pub struct Bins<'a> {
 
 /// Counting sort of particles `0..x.len()` into cells. `start` needs `cells + 1` entries and
 /// `sorted` `x.len()`; returns the number of particles binned (the others are out of domain).
-pub fn bin<R: Real>(grid: &Grid<R>, x: &[R], y: &[R], start: &mut [u32], sorted: &mut [u32]) -> u32 {
+pub fn bin<R: Real>(
+    grid: &Grid<R>,
+    x: &[R],
+    y: &[R],
+    start: &mut [u32],
+    sorted: &mut [u32],
+) -> u32 {
     let cells = grid.cells();
     let start = &mut start[..cells + 1];
     start.fill(0);
@@ -199,7 +208,9 @@ pub fn for_each_near<R: Real, F: FnMut(u32, R, R, R)>(
     yi: R,
     mut f: F,
 ) {
-    let Some((cx, cy)) = grid.cell_xy(xi, yi) else { return };
+    let Some((cx, cy)) = grid.cell_xy(xi, yi) else {
+        return;
+    };
     let [nx, ny] = grid.n;
     for dy in -1i32..=1 {
         let mut ky = cy as i32 + dy;

@@ -250,7 +250,10 @@ mod tests {
                 let e = 1e-6;
                 let num = (k.eval::<K>(r + e).0 - k.eval::<K>(r - e).0) / (2.0 * e);
                 let ana = k.eval::<K>(r).1;
-                assert!((num - ana).abs() < 1e-6 * (1.0 + ana.abs()), "r={r} {num} {ana}");
+                assert!(
+                    (num - ana).abs() < 1e-6 * (1.0 + ana.abs()),
+                    "r={r} {num} {ana}"
+                );
                 r += 0.0371;
             }
         }

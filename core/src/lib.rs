@@ -29,6 +29,7 @@
 #![warn(missing_docs)]
 
 pub mod digest;
+pub mod exec;
 pub mod grid;
 pub mod kernel;
 pub mod params;
@@ -39,8 +40,11 @@ pub mod stages;
 pub mod wall;
 pub mod world;
 
+pub use exec::{Executor, Serial};
 pub use kernel::KernelKind;
-pub use params::{Aabb, Barriers, DensityMethod, Domain, Eos, Param, ParamError, Params, Viscosity, MAX_SOLIDS};
+pub use params::{
+    Aabb, Barriers, DensityMethod, Domain, Eos, Param, ParamError, Params, Viscosity, MAX_SOLIDS,
+};
 pub use real::Real;
 pub use report::{DtLimits, StepReport};
 pub use stages::Kind;

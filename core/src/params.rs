@@ -153,10 +153,16 @@ impl Params {
         wall: WallModel::None,
         walls_are_sources: true,
         domain: Domain {
-            bounds: Aabb { min: [0.0, 0.0], max: [0.0, 0.0] },
+            bounds: Aabb {
+                min: [0.0, 0.0],
+                max: [0.0, 0.0],
+            },
             periodic: [false, false],
         },
-        barriers: Barriers { container: None, solids: [None; MAX_SOLIDS] },
+        barriers: Barriers {
+            container: None,
+            solids: [None; MAX_SOLIDS],
+        },
     };
 
     /// Support radius κh.
@@ -194,12 +200,19 @@ impl Params {
         non_negative(self.xsph, Param::Xsph)?;
         for (k, v) in self.body_force.iter().enumerate() {
             if !v.is_finite() {
-                return Err(E::NotFinite { what: Param::BodyForce, index: k as u8, value: *v });
+                return Err(E::NotFinite {
+                    what: Param::BodyForce,
+                    index: k as u8,
+                    value: *v,
+                });
             }
         }
         if let Eos::Tait { gamma } = self.eos {
             if gamma == 0 || gamma > 16 {
-                return Err(E::BadExponent { what: Param::Gamma, value: gamma });
+                return Err(E::BadExponent {
+                    what: Param::Gamma,
+                    value: gamma,
+                });
             }
         }
         if let Viscosity::Artificial { alpha, beta } = self.viscosity {
@@ -207,11 +220,17 @@ impl Params {
             non_negative(beta, Param::Beta)?;
         }
         if matches!(self.viscosity, Viscosity::Stress | Viscosity::Morris) && self.nu <= 0.0 {
-            return Err(E::NotPositive { what: Param::Nu, value: self.nu });
+            return Err(E::NotPositive {
+                what: Param::Nu,
+                value: self.nu,
+            });
         }
         self.wall.validate()?;
         if self.wall.range() > self.support() {
-            return Err(E::WallRangeTooLarge { range: self.wall.range(), support: self.support() });
+            return Err(E::WallRangeTooLarge {
+                range: self.wall.range(),
+                support: self.support(),
+            });
         }
         let b = self.domain.bounds;
         for a in 0..2 {
@@ -226,7 +245,11 @@ impl Params {
                 });
             }
         }
-        let boxes = self.barriers.container.iter().chain(self.barriers.solids.iter().flatten());
+        let boxes = self
+            .barriers
+            .container
+            .iter()
+            .chain(self.barriers.solids.iter().flatten());
         for bx in boxes {
             for a in 0..2 {
                 if !(bx.min[a].is_finite() && bx.max[a].is_finite() && bx.max[a] > bx.min[a]) {

@@ -54,13 +54,20 @@ pub const PAPER_PER_SIDE: u32 = 40;
 
 /// The paper's particle-collision wall (`r0 = dx`, `d_p = h`, every pair inside r0), as in
 /// `cases/cavity_paper.toml`.
-pub const PAPER_COLLISION: WallModel =
-    WallModel::Collision { r0: PAPER_DX, d_p: PAPER_DX, approach_only: false };
+pub const PAPER_COLLISION: WallModel = WallModel::Collision {
+    r0: PAPER_DX,
+    d_p: PAPER_DX,
+    approach_only: false,
+};
 
 /// Lennard-Jones with Liu & Liu's constants (`D = 1e-2`, `r0 = dx/2`, 12-4), as in
 /// `cases/cavity_paper.toml`.
-pub const PAPER_LENNARD_JONES: WallModel =
-    WallModel::LennardJones { d: 1e-2, r0: 0.5 * PAPER_DX, n1: 12, n2: 4 };
+pub const PAPER_LENNARD_JONES: WallModel = WallModel::LennardJones {
+    d: 1e-2,
+    r0: 0.5 * PAPER_DX,
+    n1: 12,
+    n2: 4,
+};
 
 /// `k · dx` as the double nearest to its decimal value (see the module documentation).
 fn lattice(k: i64) -> f64 {
@@ -109,7 +116,10 @@ pub fn paper_cavity(per_side: u32, wall: WallModel) -> Params {
         body_force: [0.0, 0.0],
         wall,
         walls_are_sources: true,
-        domain: Domain { bounds: Aabb::new([lo, lo], [hi, hi]), periodic: [false, false] },
+        domain: Domain {
+            bounds: Aabb::new([lo, lo], [hi, hi]),
+            periodic: [false, false],
+        },
         barriers: Barriers {
             container: Some(Aabb::new([0.0, 0.0], [side, side])),
             solids: [None; MAX_SOLIDS],
@@ -127,7 +137,15 @@ pub fn paper_cavity_particles(per_side: u32, mut f: impl FnMut(Kind, ParticleIni
     for i in 0..n {
         for j in 0..n {
             let x = [0.0 + (i as f64 + 0.5) * dx, 0.0 + (j as f64 + 0.5) * dx];
-            f(Kind::Fluid, ParticleInit { x, v: [0.0, 0.0], rho: rho0, mass });
+            f(
+                Kind::Fluid,
+                ParticleInit {
+                    x,
+                    v: [0.0, 0.0],
+                    rho: rho0,
+                    mass,
+                },
+            );
         }
     }
     if n == 0 {
@@ -136,28 +154,84 @@ pub fn paper_cavity_particles(per_side: u32, mut f: impl FnMut(Kind, ParticleIni
     let l = paper_cavity_side(per_side);
     let lid = [PAPER_LID_SPEED, 0.0];
     let rest = [0.0, 0.0];
-    // (from, to, velocity, first k, last k) of each line of n spacings, as the loader runs it
-    let lines: [([f64; 2], [f64; 2], [f64; 2], u64, u64); 4] = [
-        ([0.0, l], [l, l], lid, 0, n),         // lid, both endpoints
-        ([0.0, 0.0], [l, 0.0], rest, 0, n),    // bottom, both endpoints
-        ([0.0, 0.0], [0.0, l], rest, 1, n - 1), // left, no endpoints
-        ([l, 0.0], [l, l], rest, 1, n - 1),    // right, no endpoints
+    // each line has n spacings and holds the points k0..=k1, as the loader runs it
+    let lines = [
+        // the lid, corners included
+        WallLine {
+            from: [0.0, l],
+            to: [l, l],
+            v: lid,
+            k0: 0,
+            k1: n,
+        },
+        // the bottom, corners included
+        WallLine {
+            from: [0.0, 0.0],
+            to: [l, 0.0],
+            v: rest,
+            k0: 0,
+            k1: n,
+        },
+        // the left side, no corners
+        WallLine {
+            from: [0.0, 0.0],
+            to: [0.0, l],
+            v: rest,
+            k0: 1,
+            k1: n - 1,
+        },
+        // the right side, no corners
+        WallLine {
+            from: [l, 0.0],
+            to: [l, l],
+            v: rest,
+            k0: 1,
+            k1: n - 1,
+        },
     ];
-    for (a, b, v, k0, k1) in lines {
+    for WallLine {
+        from: a,
+        to: b,
+        v,
+        k0,
+        k1,
+    } in lines
+    {
         for k in k0..=k1 {
             let t = k as f64 / n as f64;
-            let x = if k == n { b } else { [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])] };
-            f(Kind::Wall, ParticleInit { x, v, rho: rho0, mass });
+            let x = if k == n {
+                b
+            } else {
+                [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+            };
+            f(
+                Kind::Wall,
+                ParticleInit {
+                    x,
+                    v,
+                    rho: rho0,
+                    mass,
+                },
+            );
         }
     }
+}
+
+/// A wall line of the cavity: points `k0..=k1` of `from + (k/n)(to - from)`.
+struct WallLine {
+    from: [f64; 2],
+    to: [f64; 2],
+    v: [f64; 2],
+    k0: u64,
+    k1: u64,
 }
 
 /// Configures `world` with [`paper_cavity`] and adds [`paper_cavity_particles`].
 ///
 /// Fails when the parameters are refused or a capacity is too small (size the world with
 /// [`paper_cavity_len`] and [`paper_cavity_cells`]).
-pub fn build_paper_cavity<R: Real, const N: usize, const C: usize>(
-    world: &mut World<R, N, C>,
+pub fn build_paper_cavity<R: Real, const N: usize, const C: usize, const A: usize>(
+    world: &mut World<R, N, C, A>,
     per_side: u32,
     wall: WallModel,
 ) -> Result<(), WorldError> {
@@ -220,9 +294,15 @@ mod tests {
     fn cells_cover_the_grid() {
         for per_side in 1..=64u32 {
             let mut w = World::<f32, 4, 1024>::new();
-            assert_eq!(w.configure(&paper_cavity(per_side, PAPER_COLLISION)), Ok(()));
+            assert_eq!(
+                w.configure(&paper_cavity(per_side, PAPER_COLLISION)),
+                Ok(())
+            );
             let [nx, ny] = w.grid_dims();
-            assert!(((nx * ny) as usize) < paper_cavity_cells(per_side), "{per_side}");
+            assert!(
+                ((nx * ny) as usize) < paper_cavity_cells(per_side),
+                "{per_side}"
+            );
         }
     }
 }

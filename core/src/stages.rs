@@ -1,13 +1,13 @@
 //! The equations of a step (SPEC §2-3), as functions over slices.
 //!
-//! Each stage is a loop over particles `lo..lo + out.len()` in gather form: particle i's sums
-//! run over its neighbours j in the grid's fixed order and write only i's outputs. A caller may
-//! therefore split the output slices into chunks and evaluate them on several threads, with
+//! Each stage is a function of one particle in gather form: particle i's sums run over its
+//! neighbours j in the grid's fixed order and produce only i's outputs, from read-only inputs.
+//! [`crate::exec::fill`] applies them over all particles, serially or split over threads, with
 //! bit-identical results. Pair quantities follow PySPH's names: `x_ij = x_i - x_j`,
 //! `v_ij = v_i - v_j`, `∇_i W_ij = (x_ij / r_ij) dW/dr`.
 
 use crate::grid::{for_each_near, Bins, Grid};
-use crate::kernel::{Kernel, KernelConsts, KernelKind, Quintic, CubicSpline, WendlandC2};
+use crate::kernel::{CubicSpline, Kernel, KernelConsts, KernelKind, Quintic, WendlandC2};
 use crate::params::{Eos, Params, Viscosity};
 use crate::real::{powi, Real};
 use crate::wall::WallConsts;
@@ -28,9 +28,17 @@ pub enum Kind {
 pub(crate) enum Visc<R> {
     #[default]
     None,
-    Stress { mu: R },
-    Morris { two_mu: R },
-    Artificial { alpha_c: R, beta: R, h: R },
+    Stress {
+        mu: R,
+    },
+    Morris {
+        two_mu: R,
+    },
+    Artificial {
+        alpha_c: R,
+        beta: R,
+        h: R,
+    },
 }
 
 /// Everything the stages need that is fixed for a scene, converted to `R` once.
@@ -98,8 +106,12 @@ impl<R: Real> Consts<R> {
         let mu = p.mu();
         let visc = match p.viscosity {
             Viscosity::None => Visc::None,
-            Viscosity::Stress => Visc::Stress { mu: R::from_f64(mu) },
-            Viscosity::Morris => Visc::Morris { two_mu: R::from_f64(2.0 * mu) },
+            Viscosity::Stress => Visc::Stress {
+                mu: R::from_f64(mu),
+            },
+            Viscosity::Morris => Visc::Morris {
+                two_mu: R::from_f64(2.0 * mu),
+            },
             Viscosity::Artificial { alpha, beta } => Visc::Artificial {
                 alpha_c: R::from_f64(alpha * p.c),
                 beta: R::from_f64(beta),
@@ -155,169 +167,151 @@ pub(crate) struct Fields<'a, R> {
     pub eyy: &'a [R],
 }
 
-/// Outputs of the force stage for particles `lo..`. `du`, `xsx` and `xsy` are written only
-/// when the scene uses the energy equation or XSPH, and may be empty otherwise.
-pub(crate) struct Rates<'a, R> {
-    pub ax: &'a mut [R],
-    pub ay: &'a mut [R],
-    pub du: &'a mut [R],
-    pub xsx: &'a mut [R],
-    pub xsy: &'a mut [R],
+/// What a stage reads: constants, grid, bins and fields.
+pub(crate) struct Ctx<'a, R> {
+    pub c: &'a Consts<R>,
+    pub grid: &'a Grid<R>,
+    pub bins: Bins<'a>,
+    pub f: Fields<'a, R>,
+}
+
+/// Force-stage outputs of one particle.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct ForceOut<R> {
+    pub ax: R,
+    pub ay: R,
+    pub du: R,
+    pub xsx: R,
+    pub xsy: R,
 }
 
 /// Pair counters of the force stage.
+#[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct PairStats {
     pub max_neighbours: u32,
     pub coincident: u32,
 }
 
-/// Calls `f(j, x_ij, y_ij, r, W, dW/dr)` for every source neighbour j of i inside the support
-/// (i itself included, at r = 0). Wall particles are sources unless the scene says otherwise.
-#[inline(always)]
-fn for_each_pair<R: Real, K: Kernel, F: FnMut(usize, R, R, R, R, R)>(
-    c: &Consts<R>,
-    grid: &Grid<R>,
-    bins: &Bins<'_>,
-    f: &Fields<'_, R>,
-    i: usize,
-    mut g: F,
-) {
-    let sources = c.sources;
-    for_each_near(grid, bins, f.x, f.y, f.x[i], f.y[i], |j, xij, yij, r2| {
-        let j = j as usize;
-        if r2 >= c.kernel.support2 || (!sources && f.kind[j] == Kind::Wall) {
-            return;
+impl crate::exec::Stat for PairStats {
+    fn merge(self, o: Self) -> Self {
+        Self {
+            max_neighbours: self.max_neighbours.max(o.max_neighbours),
+            coincident: self.coincident + o.coincident,
         }
-        let r = r2.sqrt();
-        let (w, dw) = c.kernel.eval::<K>(r);
-        g(j, xij, yij, r, w, dw);
-    });
-}
-
-/// `(∂W/∂x, ∂W/∂y)` from `dW/dr`, 0 at r = 0.
-#[inline(always)]
-fn grad<R: Real>(xij: R, yij: R, r: R, dw: R) -> (R, R) {
-    if r > R::ZERO {
-        let s = dw / r;
-        (s * xij, s * yij)
-    } else {
-        (R::ZERO, R::ZERO)
     }
 }
 
-/// Continuity (Eq. 12): `dρ_i/dt = Σ m_j v_ij · ∇_i W_ij` for fluid particles; 0 for walls.
-pub(crate) fn continuity<R: Real, K: Kernel>(
-    c: &Consts<R>,
-    grid: &Grid<R>,
-    bins: &Bins<'_>,
-    f: &Fields<'_, R>,
-    lo: usize,
-    out: &mut [R],
-) {
-    for (k, o) in out.iter_mut().enumerate() {
-        let i = lo + k;
+impl<R: Real> Ctx<'_, R> {
+    /// Calls `g(j, x_ij, y_ij, r, W, dW/dr)` for every source neighbour j of i inside the
+    /// support (i itself included, at r = 0). Walls are sources unless the scene says otherwise.
+    #[inline(always)]
+    fn for_each_pair<K: Kernel, F: FnMut(usize, R, R, R, R, R)>(&self, i: usize, mut g: F) {
+        let c = self.c;
+        let f = &self.f;
+        let sources = c.sources;
+        for_each_near(
+            self.grid,
+            &self.bins,
+            f.x,
+            f.y,
+            f.x[i],
+            f.y[i],
+            |j, xij, yij, r2| {
+                let j = j as usize;
+                if r2 >= c.kernel.support2 || (!sources && f.kind[j] == Kind::Wall) {
+                    return;
+                }
+                let r = r2.sqrt();
+                let (w, dw) = c.kernel.eval::<K>(r);
+                g(j, xij, yij, r, w, dw);
+            },
+        );
+    }
+
+    /// Continuity (Eq. 12): `dρ_i/dt = Σ m_j v_ij · ∇_i W_ij` for fluid; 0 for walls.
+    #[inline]
+    pub(crate) fn continuity<K: Kernel>(&self, i: usize) -> R {
+        let f = &self.f;
         let mut sum = R::ZERO;
         if f.kind[i] == Kind::Fluid {
             let (vxi, vyi) = (f.vx[i], f.vy[i]);
-            for_each_pair::<R, K, _>(c, grid, bins, f, i, |j, xij, yij, r, _w, dw| {
+            self.for_each_pair::<K, _>(i, |j, xij, yij, r, _w, dw| {
                 let (gx, gy) = grad(xij, yij, r, dw);
                 sum += f.m[j] * ((vxi - f.vx[j]) * gx + (vyi - f.vy[j]) * gy);
             });
         }
-        *o = sum;
+        sum
     }
-}
 
-/// Summation density `Σ m_j W_ij` (self included), optionally divided by the Shepard sum
-/// `Σ (m_j/ρ_j) W_ij` of the current densities. Walls: their density is returned unchanged.
-pub(crate) fn summation<R: Real, K: Kernel>(
-    c: &Consts<R>,
-    grid: &Grid<R>,
-    bins: &Bins<'_>,
-    f: &Fields<'_, R>,
-    normalise: bool,
-    lo: usize,
-    out: &mut [R],
-) {
-    for (k, o) in out.iter_mut().enumerate() {
-        let i = lo + k;
+    /// Summation density `Σ m_j W_ij` (self included), optionally divided by the Shepard sum
+    /// `Σ (m_j/ρ_j) W_ij` of the current densities. Walls keep their density.
+    #[inline]
+    pub(crate) fn summation<K: Kernel>(&self, i: usize, normalise: bool) -> R {
+        let f = &self.f;
         if f.kind[i] != Kind::Fluid {
-            *o = f.rho[i];
-            continue;
+            return f.rho[i];
         }
         let mut sum = R::ZERO;
         let mut shepard = R::ZERO;
-        for_each_pair::<R, K, _>(c, grid, bins, f, i, |j, _x, _y, _r, w, _dw| {
+        self.for_each_pair::<K, _>(i, |j, _x, _y, _r, w, _dw| {
             sum += f.m[j] * w;
             if normalise {
                 shepard += f.m[j] / f.rho[j] * w;
             }
         });
-        *o = if normalise && shepard > R::ZERO { sum / shepard } else { sum };
+        if normalise && shepard > R::ZERO {
+            sum / shepard
+        } else {
+            sum
+        }
     }
-}
 
-/// Strain rate (Eq. 11, Liu & Liu's `int_force`), for every particle:
-/// `ε^ab = Σ (m_j/ρ_j) [v_ji^a ∂_b W + v_ji^b ∂_a W] - (2/3) δ_ab Σ (m_j/ρ_j) v_ji·∇W`.
-pub(crate) fn strain_rate<R: Real, K: Kernel>(
-    c: &Consts<R>,
-    grid: &Grid<R>,
-    bins: &Bins<'_>,
-    f: &Fields<'_, R>,
-    lo: usize,
-    out: (&mut [R], &mut [R], &mut [R]),
-) {
-    let (oxx, oxy, oyy) = out;
-    let two = R::from_f64(2.0);
-    let two_thirds = R::from_f64(2.0 / 3.0);
-    for k in 0..oxx.len() {
-        let i = lo + k;
+    /// Strain rate (Eq. 11, Liu & Liu's `int_force`), for every particle:
+    /// `ε^ab = Σ (m_j/ρ_j) [v_ji^a ∂_b W + v_ji^b ∂_a W] - (2/3) δ_ab Σ (m_j/ρ_j) v_ji·∇W`,
+    /// and with `with_continuity` the continuity rate from the same pairs (one pass instead of
+    /// two; each sum is accumulated in the same order either way).
+    #[inline]
+    pub(crate) fn strain_rate<K: Kernel>(&self, i: usize, with_continuity: bool) -> ((R, R, R), R) {
+        let f = &self.f;
+        let c = self.c;
+        let two = R::from_f64(2.0);
+        let two_thirds = R::from_f64(2.0 / 3.0);
         let (vxi, vyi) = (f.vx[i], f.vy[i]);
+        let fluid = f.kind[i] == Kind::Fluid;
         let (mut sxx, mut sxy, mut syy) = (R::ZERO, R::ZERO, R::ZERO);
-        if f.kind[i] == Kind::Fluid || c.sources {
-            for_each_pair::<R, K, _>(c, grid, bins, f, i, |j, xij, yij, r, _w, dw| {
+        let mut drho = R::ZERO;
+        if fluid || c.sources {
+            let cont = with_continuity && fluid;
+            self.for_each_pair::<K, _>(i, |j, xij, yij, r, _w, dw| {
                 let (gx, gy) = grad(xij, yij, r, dw);
-                let vol = f.m[j] / f.rho[j];
                 let (dvx, dvy) = (f.vx[j] - vxi, f.vy[j] - vyi);
                 let div = dvx * gx + dvy * gy;
+                if cont {
+                    // v_ij · ∇W = -(v_ji · ∇W)
+                    drho += f.m[j] * ((vxi - f.vx[j]) * gx + (vyi - f.vy[j]) * gy);
+                }
+                let vol = f.m[j] / f.rho[j];
                 sxx += vol * (two * dvx * gx - two_thirds * div);
                 sxy += vol * (dvx * gy + dvy * gx);
                 syy += vol * (two * dvy * gy - two_thirds * div);
             });
         }
-        oxx[k] = sxx;
-        oxy[k] = sxy;
-        oyy[k] = syy;
+        ((sxx, sxy, syy), drho)
     }
-}
 
-/// Momentum (Eq. 13 with the viscous term, body force and wall model), the optional energy
-/// equation (Eq. 14) and the XSPH correction, for fluid particles; walls get zeros.
-pub(crate) fn forces<R: Real, K: Kernel>(
-    c: &Consts<R>,
-    grid: &Grid<R>,
-    bins: &Bins<'_>,
-    f: &Fields<'_, R>,
-    lo: usize,
-    out: &mut Rates<'_, R>,
-) -> PairStats {
-    let mut stats = PairStats { max_neighbours: 0, coincident: 0 };
-    let half = R::from_f64(0.5);
-    let wall_on = !c.wall.is_none();
-    for k in 0..out.ax.len() {
-        let i = lo + k;
-        let aux = k < out.du.len();
+    /// Momentum (Eq. 13 with the viscous term, body force and wall model), the optional energy
+    /// equation (Eq. 14) and the XSPH correction, for fluid particles; walls get zeros.
+    #[inline]
+    pub(crate) fn forces<K: Kernel>(&self, i: usize) -> (ForceOut<R>, PairStats) {
+        let c = self.c;
+        let f = &self.f;
+        let mut stats = PairStats::default();
         if f.kind[i] != Kind::Fluid {
-            out.ax[k] = R::ZERO;
-            out.ay[k] = R::ZERO;
-            if aux {
-                out.du[k] = R::ZERO;
-                out.xsx[k] = R::ZERO;
-                out.xsy[k] = R::ZERO;
-            }
-            continue;
+            return (ForceOut::default(), stats);
         }
-        let (xi, yi) = (f.x[i], f.y[i]);
+        let half = R::from_f64(0.5);
+        let wall_on = !c.wall.is_none();
+        let sources = c.sources;
         let (vxi, vyi) = (f.vx[i], f.vy[i]);
         let rhoi = f.rho[i];
         let pri = f.p[i] / (rhoi * rhoi);
@@ -329,71 +323,86 @@ pub(crate) fn forces<R: Real, K: Kernel>(
             _ => (R::ZERO, R::ZERO, R::ZERO),
         };
         let (mut ax, mut ay, mut du) = (R::ZERO, R::ZERO, R::ZERO);
+        let (mut wx, mut wy) = (R::ZERO, R::ZERO);
         let (mut xsx, mut xsy) = (R::ZERO, R::ZERO);
         let mut neighbours = 0u32;
-        for_each_pair::<R, K, _>(c, grid, bins, f, i, |j, xij, yij, r, w, dw| {
-            if j == i {
-                return;
-            }
-            neighbours += 1;
-            let (gx, gy) = grad(xij, yij, r, dw);
-            let mj = f.m[j];
-            let rhoj = f.rho[j];
-            let (vxij, vyij) = (vxi - f.vx[j], vyi - f.vy[j]);
-            let prj = f.p[j] / (rhoj * rhoj);
-            // pressure
-            let pp = pri + prj;
-            let mut fx = -pp * gx;
-            let mut fy = -pp * gy;
-            match c.visc {
-                Visc::None => {}
-                Visc::Stress { mu } => {
-                    let s = mu / (rhoj * rhoj);
-                    let (txx, txy, tyy) = (txxi + s * f.exx[j], txyi + s * f.exy[j], tyyi + s * f.eyy[j]);
-                    fx += txx * gx + txy * gy;
-                    fy += txy * gx + tyy * gy;
-                }
-                Visc::Morris { two_mu } => {
-                    let s = two_mu * (xij * gx + yij * gy) / (rhoi * rhoj * (r * r + c.eta2));
-                    fx += s * vxij;
-                    fy += s * vyij;
-                }
-                Visc::Artificial { alpha_c, beta, h } => {
-                    let vr = vxij * xij + vyij * yij;
-                    if vr < R::ZERO {
-                        let mu_ij = h * vr / (r * r + c.eta2);
-                        let pi = (-alpha_c * mu_ij + beta * mu_ij * mu_ij) / (half * (rhoi + rhoj));
-                        fx -= pi * gx;
-                        fy -= pi * gy;
-                    }
-                }
-            }
-            ax += mj * fx;
-            ay += mj * fy;
-            if c.energy {
-                du += half * mj * pp * (vxij * gx + vyij * gy);
-            }
-            if c.xsph_on {
-                let s = mj * w / (half * (rhoi + rhoj));
-                xsx -= s * vxij;
-                xsy -= s * vyij;
-            }
-        });
-        // wall model: every wall particle inside its range, whether or not walls are sources
-        if wall_on {
-            for_each_near(grid, bins, f.x, f.y, xi, yi, |j, xij, yij, r2| {
+        for_each_near(
+            self.grid,
+            &self.bins,
+            f.x,
+            f.y,
+            f.x[i],
+            f.y[i],
+            |j, xij, yij, r2| {
                 let j = j as usize;
-                if f.kind[j] != Kind::Wall || r2 >= c.wall_r2 {
+                if r2 >= c.kernel.support2 || j == i {
                     return;
                 }
-                let kick = c.wall.acceleration(xij, yij, r2, vxi - f.vx[j], vyi - f.vy[j]);
-                ax += kick.ax;
-                ay += kick.ay;
-                if kick.coincident {
-                    stats.coincident += 1;
+                let wall = f.kind[j] == Kind::Wall;
+                let (vxij, vyij) = (vxi - f.vx[j], vyi - f.vy[j]);
+                // wall model: every wall particle inside its range, whether or not walls are sources
+                if wall && wall_on && r2 < c.wall_r2 {
+                    let kick = c.wall.acceleration(xij, yij, r2, vxij, vyij);
+                    wx += kick.ax;
+                    wy += kick.ay;
+                    if kick.coincident {
+                        stats.coincident += 1;
+                    }
                 }
-            });
-        }
+                if wall && !sources {
+                    return;
+                }
+                neighbours += 1;
+                let r = r2.sqrt();
+                let (w, dw) = c.kernel.eval::<K>(r);
+                let (gx, gy) = grad(xij, yij, r, dw);
+                let mj = f.m[j];
+                let rhoj = f.rho[j];
+                let prj = f.p[j] / (rhoj * rhoj);
+                // pressure
+                let pp = pri + prj;
+                let mut fx = -pp * gx;
+                let mut fy = -pp * gy;
+                match c.visc {
+                    Visc::None => {}
+                    Visc::Stress { mu } => {
+                        let s = mu / (rhoj * rhoj);
+                        let (txx, txy, tyy) = (
+                            txxi + s * f.exx[j],
+                            txyi + s * f.exy[j],
+                            tyyi + s * f.eyy[j],
+                        );
+                        fx += txx * gx + txy * gy;
+                        fy += txy * gx + tyy * gy;
+                    }
+                    Visc::Morris { two_mu } => {
+                        let s = two_mu * (xij * gx + yij * gy) / (rhoi * rhoj * (r2 + c.eta2));
+                        fx += s * vxij;
+                        fy += s * vyij;
+                    }
+                    Visc::Artificial { alpha_c, beta, h } => {
+                        let vr = vxij * xij + vyij * yij;
+                        if vr < R::ZERO {
+                            let mu_ij = h * vr / (r2 + c.eta2);
+                            let pi =
+                                (-alpha_c * mu_ij + beta * mu_ij * mu_ij) / (half * (rhoi + rhoj));
+                            fx -= pi * gx;
+                            fy -= pi * gy;
+                        }
+                    }
+                }
+                ax += mj * fx;
+                ay += mj * fy;
+                if c.energy {
+                    du += half * mj * pp * (vxij * gx + vyij * gy);
+                }
+                if c.xsph_on {
+                    let s = mj * w / (half * (rhoi + rhoj));
+                    xsx -= s * vxij;
+                    xsy -= s * vyij;
+                }
+            },
+        );
         if c.energy {
             if let Visc::Stress { mu } = c.visc {
                 let (exx, exy, eyy) = (f.exx[i], f.exy[i], f.eyy[i]);
@@ -401,14 +410,25 @@ pub(crate) fn forces<R: Real, K: Kernel>(
                 du += half * mu / rhoi * ee;
             }
         }
-        out.ax[k] = ax + c.body[0];
-        out.ay[k] = ay + c.body[1];
-        if aux {
-            out.du[k] = du;
-            out.xsx[k] = c.xsph * xsx;
-            out.xsy[k] = c.xsph * xsy;
-        }
-        stats.max_neighbours = stats.max_neighbours.max(neighbours);
+        stats.max_neighbours = neighbours;
+        let out = ForceOut {
+            ax: ax + wx + c.body[0],
+            ay: ay + wy + c.body[1],
+            du,
+            xsx: c.xsph * xsx,
+            xsy: c.xsph * xsy,
+        };
+        (out, stats)
     }
-    stats
+}
+
+/// `(∂W/∂x, ∂W/∂y)` from `dW/dr`, 0 at r = 0.
+#[inline(always)]
+fn grad<R: Real>(xij: R, yij: R, r: R, dw: R) -> (R, R) {
+    if r > R::ZERO {
+        let s = dw / r;
+        (s * xij, s * yij)
+    } else {
+        (R::ZERO, R::ZERO)
+    }
 }

@@ -80,7 +80,10 @@ impl WallModel {
                 pos(d, Param::WallD)?;
                 pos(r0, Param::WallR0)?;
                 if n1 <= n2 || n1 > 24 || n2 == 0 {
-                    return Err(ParamError::BadExponent { what: Param::WallExponents, value: n1 });
+                    return Err(ParamError::BadExponent {
+                        what: Param::WallExponents,
+                        value: n1,
+                    });
                 }
                 Ok(())
             }
@@ -97,8 +100,19 @@ impl WallModel {
 pub(crate) enum WallConsts<R> {
     #[default]
     None,
-    LennardJones { d: R, r0: R, r0sq: R, n1: u32, n2: u32 },
-    Collision { r0sq: R, five_over_dp2: R, inv_dt: R, approach_only: bool },
+    LennardJones {
+        d: R,
+        r0: R,
+        r0sq: R,
+        n1: u32,
+        n2: u32,
+    },
+    Collision {
+        r0sq: R,
+        five_over_dp2: R,
+        inv_dt: R,
+        approach_only: bool,
+    },
 }
 
 /// What one wall pair contributes.
@@ -119,7 +133,11 @@ impl<R: Real> WallConsts<R> {
                 n1,
                 n2,
             },
-            WallModel::Collision { r0, d_p, approach_only } => WallConsts::Collision {
+            WallModel::Collision {
+                r0,
+                d_p,
+                approach_only,
+            } => WallConsts::Collision {
                 r0sq: R::from_f64(r0 * r0),
                 five_over_dp2: R::from_f64(5.0 / (d_p * d_p)),
                 inv_dt: R::from_f64(1.0 / dt),
@@ -136,21 +154,43 @@ impl<R: Real> WallConsts<R> {
     /// `v_ij = v_i - v_j`.
     #[inline(always)]
     pub(crate) fn acceleration(&self, xij: R, yij: R, r2: R, vxij: R, vyij: R) -> WallKick<R> {
-        let zero = WallKick { ax: R::ZERO, ay: R::ZERO, coincident: false };
+        let zero = WallKick {
+            ax: R::ZERO,
+            ay: R::ZERO,
+            coincident: false,
+        };
         match *self {
             WallConsts::None => zero,
-            WallConsts::LennardJones { d, r0, r0sq, n1, n2 } => {
+            WallConsts::LennardJones {
+                d,
+                r0,
+                r0sq,
+                n1,
+                n2,
+            } => {
                 if r2 >= r0sq {
                     return zero;
                 }
                 if r2 <= R::ZERO {
-                    return WallKick { coincident: true, ..zero };
+                    return WallKick {
+                        coincident: true,
+                        ..zero
+                    };
                 }
                 let s = r0 / r2.sqrt();
                 let f = d * (powi(s, n1) - powi(s, n2)) / r2;
-                WallKick { ax: f * xij, ay: f * yij, coincident: false }
+                WallKick {
+                    ax: f * xij,
+                    ay: f * yij,
+                    coincident: false,
+                }
             }
-            WallConsts::Collision { r0sq, five_over_dp2, inv_dt, approach_only } => {
+            WallConsts::Collision {
+                r0sq,
+                five_over_dp2,
+                inv_dt,
+                approach_only,
+            } => {
                 if r2 >= r0sq {
                     return zero;
                 }
@@ -158,7 +198,11 @@ impl<R: Real> WallConsts<R> {
                     return zero;
                 }
                 let f = -inv_dt / (R::ONE + five_over_dp2 * r2);
-                WallKick { ax: f * vxij, ay: f * vyij, coincident: false }
+                WallKick {
+                    ax: f * vxij,
+                    ay: f * vyij,
+                    coincident: false,
+                }
             }
         }
     }
@@ -173,7 +217,11 @@ mod tests {
         // SPEC §3: ΔK = -m (v_i - v_j) / (1 + 5 r²/d_p²), a = ΔK/(m dt).
         let (dt, dp) = (5e-5, 2.5e-5);
         let w = WallConsts::<f64>::new(
-            &WallModel::Collision { r0: 2.5e-5, d_p: dp, approach_only: false },
+            &WallModel::Collision {
+                r0: 2.5e-5,
+                d_p: dp,
+                approach_only: false,
+            },
             dt,
         );
         let (x, y) = (1.0e-5, -0.5e-5);
@@ -191,7 +239,11 @@ mod tests {
     #[test]
     fn approach_only_ignores_separating_pairs() {
         let w = WallConsts::<f64>::new(
-            &WallModel::Collision { r0: 1.0, d_p: 1.0, approach_only: true },
+            &WallModel::Collision {
+                r0: 1.0,
+                d_p: 1.0,
+                approach_only: true,
+            },
             0.1,
         );
         // i at +x of j moving +x: separating
@@ -202,7 +254,12 @@ mod tests {
     #[test]
     fn lennard_jones_repels_and_is_bounded_at_zero() {
         let w = WallConsts::<f64>::new(
-            &WallModel::LennardJones { d: 1e-2, r0: 1.25e-5, n1: 12, n2: 4 },
+            &WallModel::LennardJones {
+                d: 1e-2,
+                r0: 1.25e-5,
+                n1: 12,
+                n2: 4,
+            },
             5e-5,
         );
         let k = w.acceleration(1e-5, 0.0, 1e-10, 0.0, 0.0);

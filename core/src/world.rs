@@ -6,12 +6,13 @@
 //! one particle from read-only inputs and writes only that particle's outputs, so the result does
 //! not depend on the order in which particles are visited or on how a caller splits them.
 
+use crate::exec::{self, Executor, Optional, Serial};
 use crate::grid::{self, Bins, Grid, NO_CELL};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, Quintic, WendlandC2};
-use crate::params::{DensityMethod, Params, ParamError};
+use crate::params::{DensityMethod, ParamError, Params};
 use crate::real::Real;
 use crate::report::{DtLimits, StepReport};
-use crate::stages::{self, Consts, Fields, Kind, Rates};
+use crate::stages::{Consts, Ctx, Fields, Kind, PairStats};
 
 /// What ran out of room.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,7 +43,11 @@ impl core::fmt::Display for CapacityError {
             Resource::Cells => "grid cells",
             Resource::Auxiliary => "auxiliary (energy/XSPH) slots",
         };
-        write!(f, "capacity exceeded: {} {what} needed, capacity {}", self.needed, self.capacity)
+        write!(
+            f,
+            "capacity exceeded: {} {what} needed, capacity {}",
+            self.needed, self.capacity
+        )
     }
 }
 
@@ -88,12 +93,17 @@ impl core::fmt::Display for WorldError {
             WorldError::Param(e) => write!(f, "{e}"),
             WorldError::Capacity(e) => write!(f, "{e}"),
             WorldError::NonFiniteInput { index } => {
-                write!(f, "particle {index}: position, velocity, density or mass is not finite")
+                write!(
+                    f,
+                    "particle {index}: position, velocity, density or mass is not finite"
+                )
             }
             WorldError::NonPositiveInput { index } => {
                 write!(f, "particle {index}: mass and density must be > 0")
             }
-            WorldError::NotConfigured => write!(f, "the world has no parameters yet (configure first)"),
+            WorldError::NotConfigured => {
+                write!(f, "the world has no parameters yet (configure first)")
+            }
             WorldError::StateMismatch => write!(f, "a saved state's arrays differ in length"),
         }
     }
@@ -256,11 +266,18 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
     /// Validates `params`, sets up the grid and removes all particles.
     pub fn configure(&mut self, params: &Params) -> Result<(), WorldError> {
         params.validate()?;
-        let grid = Grid::new(&params.domain, params.support())
-            .map_err(|e| CapacityError { what: Resource::Cells, needed: e.0, capacity: C })?;
+        let grid = Grid::new(&params.domain, params.support()).map_err(|e| CapacityError {
+            what: Resource::Cells,
+            needed: e.0,
+            capacity: C,
+        })?;
         if grid.cells() + 1 > C {
-            return Err(CapacityError { what: Resource::Cells, needed: grid.cells() + 1, capacity: C }
-                .into());
+            return Err(CapacityError {
+                what: Resource::Cells,
+                needed: grid.cells() + 1,
+                capacity: C,
+            }
+            .into());
         }
         self.params = *params;
         self.consts = Consts::new(params);
@@ -277,8 +294,12 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
         }
         let index = self.n as u32;
         if self.n >= N {
-            return Err(CapacityError { what: Resource::Particles, needed: self.n + 1, capacity: N }
-                .into());
+            return Err(CapacityError {
+                what: Resource::Particles,
+                needed: self.n + 1,
+                capacity: N,
+            }
+            .into());
         }
         let vals = [p.x[0], p.x[1], p.v[0], p.v[1], p.rho, p.mass];
         if vals.iter().any(|v| !v.is_finite()) {
@@ -288,11 +309,19 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             return Err(WorldError::NonPositiveInput { index });
         }
         if self.aux() && self.n >= A {
-            return Err(CapacityError { what: Resource::Auxiliary, needed: self.n + 1, capacity: A }
-                .into());
+            return Err(CapacityError {
+                what: Resource::Auxiliary,
+                needed: self.n + 1,
+                capacity: A,
+            }
+            .into());
         }
         let i = self.n;
-        let rho = if kind == Kind::Wall { self.consts.rho0 } else { R::from_f64(p.rho) };
+        let rho = if kind == Kind::Wall {
+            self.consts.rho0
+        } else {
+            R::from_f64(p.rho)
+        };
         self.kind[i] = kind;
         self.x[i] = R::from_f64(p.x[0]);
         self.y[i] = R::from_f64(p.x[1]);
@@ -389,7 +418,11 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
     }
     /// Strain rate `(ε_xx, ε_xy, ε_yy)` at the last evaluation (stress viscosity only).
     pub fn strain_rate(&self) -> (&[R], &[R], &[R]) {
-        (&self.exx[..self.n], &self.exy[..self.n], &self.eyy[..self.n])
+        (
+            &self.exx[..self.n],
+            &self.exy[..self.n],
+            &self.eyy[..self.n],
+        )
     }
     /// Accelerations at the last evaluation.
     pub fn acceleration(&self) -> (&[R], &[R]) {
@@ -425,8 +458,15 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
     pub fn restore(&mut self, params: &Params, s: &State<'_, R>) -> Result<(), WorldError> {
         let n = s.kind.len();
         let lens = [
-            s.x.len(), s.y.len(), s.vx.len(), s.vy.len(), s.rho.len(), s.drho.len(),
-            s.ax.len(), s.ay.len(), s.mass.len(),
+            s.x.len(),
+            s.y.len(),
+            s.vx.len(),
+            s.vy.len(),
+            s.rho.len(),
+            s.drho.len(),
+            s.ax.len(),
+            s.ay.len(),
+            s.mass.len(),
         ];
         let aux_ok = |l: usize| l == n || l == 0;
         if lens.iter().any(|&l| l != n) || !aux_ok(s.u.len()) || s.u.len() != s.du.len() {
@@ -434,7 +474,12 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
         }
         self.configure(params)?;
         if n > N {
-            return Err(CapacityError { what: Resource::Particles, needed: n, capacity: N }.into());
+            return Err(CapacityError {
+                what: Resource::Particles,
+                needed: n,
+                capacity: N,
+            }
+            .into());
         }
         for i in 0..n {
             let init = ParticleInit {
@@ -479,10 +524,22 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             h.write_u64(self.kind[i] as u64);
             // energy and its rate are hashed as 0 when the scene does not use them, so worlds
             // with and without auxiliary storage hash alike
-            let (u, du) = if i < na { (self.u[i], self.du[i]) } else { (R::ZERO, R::ZERO) };
+            let (u, du) = if i < na {
+                (self.u[i], self.du[i])
+            } else {
+                (R::ZERO, R::ZERO)
+            };
             for v in [
-                self.x[i], self.y[i], self.vx[i], self.vy[i], self.rho[i], self.drho[i],
-                self.ax[i], self.ay[i], u, du,
+                self.x[i],
+                self.y[i],
+                self.vx[i],
+                self.vy[i],
+                self.rho[i],
+                self.drho[i],
+                self.ax[i],
+                self.ay[i],
+                u,
+                du,
             ] {
                 h.write_u64(v.digest_bits());
             }
@@ -497,7 +554,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
         if !self.configured {
             return Err(WorldError::NotConfigured);
         }
-        let summary = self.evaluate();
+        let summary = self.evaluate(&Serial);
         Ok(self.limits(summary.vmax, summary.amax))
     }
 
@@ -512,7 +569,11 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             } else {
                 f64::INFINITY
             },
-            force: if amax > 0.0 { 0.25 * libm::sqrt(h / amax) } else { f64::INFINITY },
+            force: if amax > 0.0 {
+                0.25 * libm::sqrt(h / amax)
+            } else {
+                f64::INFINITY
+            },
         }
     }
 
@@ -520,6 +581,12 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
     /// EOS → strain rate → forces (pressure, viscous, body, wall model) → integrate →
     /// diagnostics.
     pub fn step(&mut self) -> Result<StepReport, WorldError> {
+        self.step_with(&Serial)
+    }
+
+    /// [`World::step`] with the per-particle loops run by `exec` (e.g. over threads). The result
+    /// is bit-identical to the serial step whatever the executor does.
+    pub fn step_with<E: Executor>(&mut self, exec: &E) -> Result<StepReport, WorldError> {
         if !self.configured {
             return Err(WorldError::NotConfigured);
         }
@@ -551,7 +618,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             }
         }
 
-        let eval = self.evaluate();
+        let eval = self.evaluate(exec);
 
         // integrate
         let first = self.step == 0;
@@ -583,25 +650,131 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
     }
 
     /// Bins the particles and evaluates every rate at the current (predicted) state.
-    fn evaluate(&mut self) -> EvalSummary<R> {
+    fn evaluate<E: Executor>(&mut self, exec: &E) -> EvalSummary<R> {
         let n = self.n;
-        grid::bin(&self.grid, &self.x[..n], &self.y[..n], &mut self.start, &mut self.sorted[..n]);
+        grid::bin(
+            &self.grid,
+            &self.x[..n],
+            &self.y[..n],
+            &mut self.start,
+            &mut self.sorted[..n],
+        );
         match self.params.kernel {
-            KernelKind::Quintic => self.evaluate_with::<Quintic>(),
-            KernelKind::CubicSpline => self.evaluate_with::<CubicSpline>(),
-            KernelKind::WendlandC2 => self.evaluate_with::<WendlandC2>(),
+            KernelKind::Quintic => self.evaluate_with::<Quintic, E>(exec),
+            KernelKind::CubicSpline => self.evaluate_with::<CubicSpline, E>(exec),
+            KernelKind::WendlandC2 => self.evaluate_with::<WendlandC2, E>(exec),
         }
     }
 
-    fn evaluate_with<K: Kernel>(&mut self) -> EvalSummary<R> {
+    fn evaluate_with<K: Kernel, E: Executor>(&mut self, exec: &E) -> EvalSummary<R> {
         let n = self.n;
         let cells = self.grid.cells();
         let c = &self.consts;
-        let bins = Bins { start: &self.start[..cells + 1], sorted: &self.sorted[..n] };
+        let grid = &self.grid;
+        let bins = || Bins {
+            start: &self.start[..cells + 1],
+            sorted: &self.sorted[..n],
+        };
+        let continuity = matches!(self.params.density, DensityMethod::Continuity);
+        let none: &[R] = &[];
 
-        // density
-        {
-            let f = Fields {
+        // density: continuity (fused with the strain rate below when that runs too) or summation
+        if let DensityMethod::Summation { normalise } = self.params.density {
+            let ctx = Ctx {
+                c,
+                grid,
+                bins: bins(),
+                f: Fields {
+                    kind: &self.kind[..n],
+                    x: &self.x[..n],
+                    y: &self.y[..n],
+                    vx: &self.vpx[..n],
+                    vy: &self.vpy[..n],
+                    rho: &self.rhoe[..n],
+                    p: none,
+                    m: &self.m[..n],
+                    exx: none,
+                    exy: none,
+                    eyy: none,
+                },
+            };
+            // into `drho` first so that every sum sees the previous densities
+            exec::fill(exec, 0, &mut self.drho[..n], n, &|i| {
+                (ctx.summation::<K>(i, normalise), ())
+            });
+            for i in 0..n {
+                if self.kind[i] == Kind::Fluid {
+                    self.rhoe[i] = self.drho[i];
+                }
+            }
+        } else if !c.stress {
+            let ctx = Ctx {
+                c,
+                grid,
+                bins: bins(),
+                f: Fields {
+                    kind: &self.kind[..n],
+                    x: &self.x[..n],
+                    y: &self.y[..n],
+                    vx: &self.vpx[..n],
+                    vy: &self.vpy[..n],
+                    rho: &self.rhoe[..n],
+                    p: none,
+                    m: &self.m[..n],
+                    exx: none,
+                    exy: none,
+                    eyy: none,
+                },
+            };
+            exec::fill(exec, 0, &mut self.drho[..n], n, &|i| {
+                (ctx.continuity::<K>(i), ())
+            });
+        }
+        // EOS (fluid; walls keep EOS(ρ0))
+        for i in 0..n {
+            if self.kind[i] == Kind::Fluid {
+                self.p[i] = c.pressure(self.rhoe[i]);
+            }
+        }
+        // strain rate (and the continuity rate from the same pairs)
+        if c.stress {
+            let ctx = Ctx {
+                c,
+                grid,
+                bins: bins(),
+                f: Fields {
+                    kind: &self.kind[..n],
+                    x: &self.x[..n],
+                    y: &self.y[..n],
+                    vx: &self.vpx[..n],
+                    vy: &self.vpy[..n],
+                    rho: &self.rhoe[..n],
+                    p: none,
+                    m: &self.m[..n],
+                    exx: none,
+                    exy: none,
+                    eyy: none,
+                },
+            };
+            let out = (
+                ((&mut self.exx[..n], &mut self.exy[..n]), &mut self.eyy[..n]),
+                Optional(if continuity {
+                    &mut self.drho[..n]
+                } else {
+                    &mut []
+                }),
+            );
+            exec::fill(exec, 0, out, n, &|i| {
+                let ((xx, xy, yy), d) = ctx.strain_rate::<K>(i, continuity);
+                ((((xx, xy), yy), d), ())
+            });
+        }
+        // forces
+        let ctx = Ctx {
+            c,
+            grid,
+            bins: bins(),
+            f: Fields {
                 kind: &self.kind[..n],
                 x: &self.x[..n],
                 y: &self.y[..n],
@@ -613,75 +786,24 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
                 exx: &self.exx[..n],
                 exy: &self.exy[..n],
                 eyy: &self.eyy[..n],
-            };
-            match self.params.density {
-                DensityMethod::Continuity => {
-                    stages::continuity::<R, K>(c, &self.grid, &bins, &f, 0, &mut self.drho[..n]);
-                }
-                DensityMethod::Summation { normalise } => {
-                    // computed into `drho` first so every sum sees the previous densities
-                    stages::summation::<R, K>(c, &self.grid, &bins, &f, normalise, 0, &mut self.drho[..n]);
-                    for i in 0..n {
-                        if self.kind[i] == Kind::Fluid {
-                            self.rhoe[i] = self.drho[i];
-                        }
-                    }
-                }
-            }
-        }
-        // EOS (fluid; walls keep EOS(ρ0))
-        for i in 0..n {
-            if self.kind[i] == Kind::Fluid {
-                self.p[i] = c.pressure(self.rhoe[i]);
-            }
-        }
-        // strain rate
-        if c.stress {
-            let f = Fields {
-                kind: &self.kind[..n],
-                x: &self.x[..n],
-                y: &self.y[..n],
-                vx: &self.vpx[..n],
-                vy: &self.vpy[..n],
-                rho: &self.rhoe[..n],
-                p: &self.p[..n],
-                m: &self.m[..n],
-                exx: &[],
-                exy: &[],
-                eyy: &[],
-            };
-            stages::strain_rate::<R, K>(
-                c,
-                &self.grid,
-                &bins,
-                &f,
-                0,
-                (&mut self.exx[..n], &mut self.exy[..n], &mut self.eyy[..n]),
-            );
-        }
-        // forces
-        let f = Fields {
-            kind: &self.kind[..n],
-            x: &self.x[..n],
-            y: &self.y[..n],
-            vx: &self.vpx[..n],
-            vy: &self.vpy[..n],
-            rho: &self.rhoe[..n],
-            p: &self.p[..n],
-            m: &self.m[..n],
-            exx: &self.exx[..n],
-            exy: &self.exy[..n],
-            eyy: &self.eyy[..n],
+            },
         };
-        let na = if self.params.energy || self.params.xsph > 0.0 { n } else { 0 };
-        let mut out = Rates {
-            ax: &mut self.ax[..n],
-            ay: &mut self.ay[..n],
-            du: &mut self.du[..na],
-            xsx: &mut self.xsx[..na],
-            xsy: &mut self.xsy[..na],
+        let na = if self.params.energy || self.params.xsph > 0.0 {
+            n
+        } else {
+            0
         };
-        let pairs = stages::forces::<R, K>(c, &self.grid, &bins, &f, 0, &mut out);
+        let out = (
+            (&mut self.ax[..n], &mut self.ay[..n]),
+            (
+                (Optional(&mut self.du[..na]), Optional(&mut self.xsx[..na])),
+                Optional(&mut self.xsy[..na]),
+            ),
+        );
+        let pairs: PairStats = exec::fill(exec, 0, out, n, &|i| {
+            let (o, st) = ctx.forces::<K>(i);
+            (((o.ax, o.ay), ((o.du, o.xsx), o.xsy)), st)
+        });
 
         // reductions for the time-step limits
         let mut vmax2 = R::ZERO;
@@ -724,7 +846,14 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
         r.max_cell_occupancy = occupancy;
         let half = R::from_f64(0.5);
         for i in 0..n {
-            let vals = [self.x[i], self.y[i], self.vx[i], self.vy[i], self.rho[i], self.p[i]];
+            let vals = [
+                self.x[i],
+                self.y[i],
+                self.vx[i],
+                self.vy[i],
+                self.rho[i],
+                self.p[i],
+            ];
             let bad = vals.iter().filter(|v| !v.is_finite()).count() as u32
                 + u32::from(self.params.energy && !self.u[i].is_finite());
             // (energy on implies the auxiliary arrays hold n values)
@@ -743,7 +872,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             vmax2 = vmax2.max(v2);
             ke += half * self.m[i] * v2;
             let rho = self.rho[i].to_f64();
-            if !(rho > 0.0) {
+            if rho.is_nan() || rho <= 0.0 {
                 r.nonpositive_density += 1;
             }
             r.rho_min = r.rho_min.min(rho);
@@ -751,7 +880,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             let (x, y) = (self.x[i].to_f64(), self.y[i].to_f64());
             let mut pen = false;
             if let Some(cb) = b.container {
-                let outside = |v: f64, a: usize| !(periodic[a] || (v >= cb.min[a] && v <= cb.max[a]));
+                let outside =
+                    |v: f64, a: usize| !(periodic[a] || (v >= cb.min[a] && v <= cb.max[a]));
                 pen |= outside(x, 0) || outside(y, 1);
             }
             for s in b.solids.iter().flatten() {

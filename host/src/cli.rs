@@ -68,6 +68,9 @@ struct RunArgs {
     /// Print the summary as JSON on stdout.
     #[arg(long)]
     json: bool,
+    /// Threads for the particle loops (0: all cores). Results are bit-identical for any count.
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
 }
 
 /// Parses the command line and runs it.
@@ -94,6 +97,7 @@ pub fn main_with(cli: Cli) -> Result<()> {
                 allow_unstable: a.allow_unstable,
                 progress: true,
                 precision: if a.f64 { Precision::F64 } else { Precision::F32 },
+                threads: a.threads,
             };
             let s = run::run(&scene, &opts)?;
             if a.json {

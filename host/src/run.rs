@@ -36,6 +36,8 @@ pub struct RunOptions {
     pub progress: bool,
     /// Scalar type.
     pub precision: Precision,
+    /// Threads for the per-particle loops (0: all cores, the default).
+    pub threads: usize,
 }
 
 /// What a run produced.
@@ -93,6 +95,8 @@ pub struct Summary {
     pub kinetic_energy: f64,
     /// Final largest speed.
     pub max_speed: f64,
+    /// Threads used.
+    pub threads: usize,
     /// "completed" or the reason the run stopped.
     pub status: String,
 }
@@ -142,6 +146,7 @@ fn file(dir: &Path, name: &str) -> PathBuf {
 
 fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary> {
     let dt = scene.params.dt;
+    let threads = sim::Threads::new(opts.threads)?;
     let initial = e.initial_limits().map_err(|err| anyhow::anyhow!("{err}"))?;
     if !opts.allow_unstable {
         check_dt(dt, &initial)?;
@@ -202,7 +207,7 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
     let mut stepping = 0.0f64;
     for _ in 0..scene.steps {
         let t0 = Instant::now();
-        let r = e.step().map_err(|err| anyhow::anyhow!("{err}"))?;
+        let r = e.step_on(&threads).map_err(|err| anyhow::anyhow!("{err}"))?;
         stepping += t0.elapsed().as_secs_f64();
         min_lim.cfl = min_lim.cfl.min(r.limits.cfl);
         min_lim.viscous = min_lim.viscous.min(r.limits.viscous);
@@ -285,6 +290,7 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         rho_max: last.rho_max,
         kinetic_energy: last.kinetic_energy,
         max_speed: last.max_speed,
+        threads: threads.count(),
         status: status.clone(),
     };
     if let Some(dir) = out {

@@ -53,10 +53,70 @@ impl Snapshot {
     }
 }
 
+/// Runs the core's per-particle loops over a rayon thread pool.
+///
+/// The core's stages are in gather form, so the result is bit-identical for every thread
+/// count (tested). With one thread no pool is made and the serial path runs.
+pub struct Threads {
+    pool: Option<rayon::ThreadPool>,
+    threads: usize,
+}
+
+impl Threads {
+    /// A pool of `n` threads (`0`: all cores).
+    pub fn new(n: usize) -> Result<Self> {
+        let n = if n == 0 { std::thread::available_parallelism().map_or(1, |v| v.get()) } else { n };
+        let pool = if n > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .thread_name(|i| format!("wcsph-{i}"))
+                    .build()
+                    .context("starting the thread pool")?,
+            )
+        } else {
+            None
+        };
+        Ok(Self { pool, threads: n })
+    }
+
+    /// One thread, no pool.
+    pub fn serial() -> Self {
+        Self { pool: None, threads: 1 }
+    }
+
+    /// Thread count.
+    pub fn count(&self) -> usize {
+        self.threads
+    }
+}
+
+/// `rayon::join` as the core's executor, splitting ranges down to `grain` particles.
+struct Join {
+    grain: usize,
+}
+
+impl wcsph_core::Executor for Join {
+    fn join<A, B, RA, RB>(&self, a: A, b: B) -> (RA, RB)
+    where
+        A: FnOnce() -> RA + Send,
+        B: FnOnce() -> RB + Send,
+        RA: Send,
+        RB: Send,
+    {
+        rayon::join(a, b)
+    }
+    fn grain(&self) -> usize {
+        self.grain
+    }
+}
+
 /// A world of any capacity and scalar type.
-pub trait Engine {
-    /// One step.
+pub trait Engine: Send {
+    /// One step, serial.
     fn step(&mut self) -> Result<StepReport, WorldError>;
+    /// One step on `threads`.
+    fn step_on(&mut self, threads: &Threads) -> Result<StepReport, WorldError>;
     /// State digest.
     fn digest(&self) -> u64;
     /// Time-step limits at the initial state.
@@ -76,6 +136,15 @@ pub trait Engine {
 impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R, N, C, A> {
     fn step(&mut self) -> Result<StepReport, WorldError> {
         World::step(self)
+    }
+    fn step_on(&mut self, threads: &Threads) -> Result<StepReport, WorldError> {
+        match &threads.pool {
+            None => World::step(self),
+            Some(pool) => {
+                let grain = (self.len() / (4 * threads.threads)).max(64);
+                pool.install(|| self.step_with(&Join { grain }))
+            }
+        }
     }
     fn digest(&self) -> u64 {
         World::digest(self)

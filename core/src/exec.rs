@@ -1,0 +1,133 @@
+//! How the per-particle loops of a step are run: serially, or split over threads by the caller.
+//!
+//! Every stage is written in gather form: particle i's outputs depend only on read-only inputs,
+//! so the particles can be split into chunks and evaluated in any order or concurrently with
+//! bit-identical results. An [`Executor`] decides whether the two halves of a range run one
+//! after the other or at the same time (rayon's `join` is one); the core itself never spawns,
+//! so it stays `no_std`. Reductions (largest neighbour count, pair counters) are maxima and
+//! integer sums, which do not depend on the split either.
+
+/// Runs two closures, possibly in parallel.
+pub trait Executor: Sync {
+    /// Runs `a` and `b` and returns both results.
+    fn join<A, B, RA, RB>(&self, a: A, b: B) -> (RA, RB)
+    where
+        A: FnOnce() -> RA + Send,
+        B: FnOnce() -> RB + Send,
+        RA: Send,
+        RB: Send;
+
+    /// Ranges at most this long are not split further.
+    fn grain(&self) -> usize;
+}
+
+/// Runs everything on the calling thread, in index order.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Serial;
+
+impl Executor for Serial {
+    #[inline]
+    fn join<A, B, RA, RB>(&self, a: A, b: B) -> (RA, RB)
+    where
+        A: FnOnce() -> RA + Send,
+        B: FnOnce() -> RB + Send,
+        RA: Send,
+        RB: Send,
+    {
+        let ra = a();
+        (ra, b())
+    }
+    fn grain(&self) -> usize {
+        usize::MAX
+    }
+}
+
+/// Output slices of a stage that can be split at an index and written per particle.
+pub(crate) trait Chunk: Send + Sized {
+    type Item;
+    fn split(self, mid: usize) -> (Self, Self);
+    fn set(&mut self, k: usize, v: Self::Item);
+}
+
+impl<T: Send> Chunk for &mut [T] {
+    type Item = T;
+    fn split(self, mid: usize) -> (Self, Self) {
+        self.split_at_mut(mid)
+    }
+    #[inline(always)]
+    fn set(&mut self, k: usize, v: T) {
+        self[k] = v;
+    }
+}
+
+impl<A: Chunk, B: Chunk> Chunk for (A, B) {
+    type Item = (A::Item, B::Item);
+    fn split(self, mid: usize) -> (Self, Self) {
+        let (a0, a1) = self.0.split(mid);
+        let (b0, b1) = self.1.split(mid);
+        ((a0, b0), (a1, b1))
+    }
+    #[inline(always)]
+    fn set(&mut self, k: usize, v: Self::Item) {
+        self.0.set(k, v.0);
+        self.1.set(k, v.1);
+    }
+}
+
+/// A slice that may be empty (an optional output): written only where it has room.
+pub(crate) struct Optional<'a, T>(pub &'a mut [T]);
+
+impl<T: Send> Chunk for Optional<'_, T> {
+    type Item = T;
+    fn split(self, mid: usize) -> (Self, Self) {
+        if self.0.is_empty() {
+            (Optional(&mut []), Optional(&mut []))
+        } else {
+            let (a, b) = self.0.split_at_mut(mid);
+            (Optional(a), Optional(b))
+        }
+    }
+    #[inline(always)]
+    fn set(&mut self, k: usize, v: T) {
+        if let Some(slot) = self.0.get_mut(k) {
+            *slot = v;
+        }
+    }
+}
+
+/// A per-chunk statistic combined across chunks; `merge` must be associative and commutative.
+pub(crate) trait Stat: Default + Send {
+    fn merge(self, other: Self) -> Self;
+}
+
+impl Stat for () {
+    fn merge(self, _: Self) -> Self {}
+}
+
+/// Fills `out[k] = f(lo + k).0` for every k, splitting the range with `exec`, and merges the
+/// statistics `f(..).1`.
+pub(crate) fn fill<E, O, S, F>(exec: &E, lo: usize, mut out: O, len: usize, f: &F) -> S
+where
+    E: Executor,
+    O: Chunk,
+    S: Stat,
+    F: Fn(usize) -> (O::Item, S) + Sync,
+{
+    if len <= exec.grain() || len < 2 {
+        let mut s = S::default();
+        for k in 0..len {
+            let (v, st) = f(lo + k);
+            out.set(k, v);
+            s = s.merge(st);
+        }
+        s
+    } else {
+        let mid = len / 2;
+        let (a, b) = out.split(mid);
+        let (sa, sb) = exec.join(
+            || fill(exec, lo, a, mid, f),
+            || fill(exec, lo + mid, b, len - mid, f),
+        );
+        sa.merge(sb)
+    }
+}

@@ -1,0 +1,20 @@
+//! The digest does not depend on the thread count: every stage is in gather form.
+
+use wcsph::case;
+use wcsph::run::{run, RunOptions};
+use wcsph_tests::repo;
+
+#[test]
+fn digest_is_the_same_for_1_2_and_4_threads() {
+    for (name, wall) in [("cases/cavity_paper.toml", "collision"), ("cases/cavity_liu.toml", "lennard-jones")] {
+        let mut s = case::load(&repo(name)).expect("case");
+        s.set_wall(wall).expect("wall");
+        s.steps = 200;
+        let digests: Vec<String> = [1, 2, 4]
+            .iter()
+            .map(|&t| run(&s, &RunOptions { threads: t, ..RunOptions::default() }).expect("run").final_digest)
+            .collect();
+        assert_eq!(digests[0], digests[1], "{name}: 1 vs 2 threads");
+        assert_eq!(digests[0], digests[2], "{name}: 1 vs 4 threads");
+    }
+}
