@@ -204,3 +204,201 @@ mod tests {
         assert_eq!(1e30f32.floor_i32(), None);
     }
 }
+
+/// Implements the arithmetic operator traits for a newtype over a scalar, through `$op`.
+#[cfg(any(feature = "micromath", feature = "fixed"))]
+macro_rules! newtype_ops {
+    ($t:ident, $add:expr, $sub:expr, $mul:expr, $div:expr, $neg:expr) => {
+        impl Add for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn add(self, o: $t) -> $t {
+                $t(($add)(self.0, o.0))
+            }
+        }
+        impl Sub for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn sub(self, o: $t) -> $t {
+                $t(($sub)(self.0, o.0))
+            }
+        }
+        impl Mul for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn mul(self, o: $t) -> $t {
+                $t(($mul)(self.0, o.0))
+            }
+        }
+        impl Div for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn div(self, o: $t) -> $t {
+                $t(($div)(self.0, o.0))
+            }
+        }
+        impl Neg for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn neg(self) -> $t {
+                $t(($neg)(self.0))
+            }
+        }
+        impl AddAssign for $t {
+            #[inline(always)]
+            fn add_assign(&mut self, o: $t) {
+                *self = *self + o;
+            }
+        }
+        impl SubAssign for $t {
+            #[inline(always)]
+            fn sub_assign(&mut self, o: $t) {
+                *self = *self - o;
+            }
+        }
+        impl MulAssign for $t {
+            #[inline(always)]
+            fn mul_assign(&mut self, o: $t) {
+                *self = *self * o;
+            }
+        }
+    };
+}
+
+/// `f32` whose square root is micromath's fast approximation instead of libm's correctly
+/// rounded one (feature `micromath`). Everything else is plain f32 arithmetic.
+#[cfg(feature = "micromath")]
+#[derive(Clone, Copy, Debug, Default, PartialEq, PartialOrd)]
+pub struct Approx32(pub f32);
+
+#[cfg(feature = "micromath")]
+newtype_ops!(Approx32, |a: f32, b: f32| a + b, |a: f32, b: f32| a - b, |a: f32, b: f32| a * b, |a: f32, b: f32| a / b, |a: f32| -a);
+
+#[cfg(feature = "micromath")]
+impl Real for Approx32 {
+    const ZERO: Self = Approx32(0.0);
+    const ONE: Self = Approx32(1.0);
+    const BYTES: usize = 4;
+    #[inline(always)]
+    fn from_f64(v: f64) -> Self {
+        Approx32(v as f32)
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self.0 as f64
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Approx32(micromath::F32Ext::sqrt(self.0))
+    }
+    #[inline(always)]
+    fn is_finite(self) -> bool {
+        self.0.is_finite()
+    }
+    #[inline(always)]
+    fn digest_bits(self) -> u64 {
+        self.0.digest_bits()
+    }
+    #[inline(always)]
+    fn floor_i32(self) -> Option<i32> {
+        self.0.floor_i32()
+    }
+}
+
+/// I32F32 fixed point (feature `fixed`): 32 integer and 32 fraction bits, range ±2.1e9,
+/// resolution 2.3e-10. Arithmetic saturates instead of wrapping or panicking, division by zero
+/// gives the saturated value of the dividend's sign, and a saturated value counts as
+/// non-finite, so an overflow shows in the step report like an IEEE infinity. A scene must be
+/// non-dimensionalised so its values fit (the host scales lengths by h, velocities by a
+/// reference speed and masses by ρ0 dx²).
+#[cfg(feature = "fixed")]
+#[derive(Clone, Copy, Debug, Default, PartialEq, PartialOrd)]
+pub struct Fix(pub fixed::types::I32F32);
+
+#[cfg(feature = "fixed")]
+mod fix_ops {
+    use fixed::types::I32F32;
+
+    pub(super) fn div(a: I32F32, b: I32F32) -> I32F32 {
+        match a.checked_div(b) {
+            Some(q) => q,
+            None => {
+                if (a < I32F32::ZERO) != (b < I32F32::ZERO) {
+                    I32F32::MIN
+                } else {
+                    I32F32::MAX
+                }
+            }
+        }
+    }
+}
+
+#[cfg(feature = "fixed")]
+newtype_ops!(
+    Fix,
+    |a: fixed::types::I32F32, b| a.saturating_add(b),
+    |a: fixed::types::I32F32, b| a.saturating_sub(b),
+    |a: fixed::types::I32F32, b| a.saturating_mul(b),
+    fix_ops::div,
+    |a: fixed::types::I32F32| a.saturating_neg()
+);
+
+#[cfg(feature = "fixed")]
+impl Real for Fix {
+    const ZERO: Self = Fix(fixed::types::I32F32::ZERO);
+    const ONE: Self = Fix(fixed::types::I32F32::ONE);
+    const BYTES: usize = 8;
+    fn from_f64(v: f64) -> Self {
+        if v.is_nan() {
+            Fix(fixed::types::I32F32::ZERO)
+        } else {
+            Fix(fixed::types::I32F32::saturating_from_num(v))
+        }
+    }
+    fn to_f64(self) -> f64 {
+        self.0.to_num::<f64>()
+    }
+    fn sqrt(self) -> Self {
+        if self.0 <= fixed::types::I32F32::ZERO {
+            Fix(fixed::types::I32F32::ZERO)
+        } else {
+            Fix(self.0.sqrt())
+        }
+    }
+    fn is_finite(self) -> bool {
+        self.0 != fixed::types::I32F32::MAX && self.0 != fixed::types::I32F32::MIN
+    }
+    fn digest_bits(self) -> u64 {
+        self.0.to_bits() as u64
+    }
+    fn floor_i32(self) -> Option<i32> {
+        let f = self.0.floor().to_num::<i64>();
+        i32::try_from(f).ok()
+    }
+}
+
+#[cfg(all(test, feature = "fixed"))]
+mod fixed_tests {
+    use super::*;
+
+    #[test]
+    fn saturates_instead_of_panicking() {
+        let big = Fix::from_f64(2.0e9);
+        assert!(!(big * big).is_finite());
+        assert!(!(Fix::ONE / Fix::ZERO).is_finite());
+        assert_eq!(Fix::from_f64(f64::NAN), Fix::ZERO);
+        assert!((Fix::from_f64(2.0).sqrt().to_f64() - core::f64::consts::SQRT_2).abs() < 1e-9);
+        assert_eq!(Fix::from_f64(-1.5).floor_i32(), Some(-2));
+    }
+}
+
+#[cfg(all(test, feature = "micromath"))]
+mod micromath_tests {
+    use super::*;
+
+    #[test]
+    fn approximate_sqrt_is_used() {
+        let r = Approx32(2.0).sqrt().0;
+        assert!((r - core::f32::consts::SQRT_2).abs() < 0.1, "{r}");
+    }
+}

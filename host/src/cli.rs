@@ -38,6 +38,8 @@ enum Command {
     Bench(crate::bench::Args),
     /// Run a case over a grid of parameter values.
     Sweep(crate::sweep::Args),
+    /// Compare the scalar backends (f64, f32, micromath, fixed) on a cavity case.
+    Backends(crate::backends::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -148,5 +150,6 @@ pub fn main_with(cli: Cli) -> Result<()> {
         Command::Paper(a) => crate::paper::run(&a),
         Command::Bench(a) => crate::bench::run(&a),
         Command::Sweep(a) => crate::sweep::run(&a),
+        Command::Backends(a) => crate::backends::run(&a),
     }
 }

@@ -1,6 +1,7 @@
 //! The wcsph host: case files, the run loop, output, and reference solvers for the
 //! `wcsph-core` kernel.
 
+pub mod backends;
 pub mod bench;
 pub mod case;
 pub mod cli;

@@ -252,6 +252,24 @@ where
     })
 }
 
+/// Like [`with_engine`] but with the smallest preset only (for the extra scalar backends, so
+/// that they are not compiled for every capacity).
+pub fn with_small_engine<R, T, F>(scene: &Scene, f: F) -> Result<T>
+where
+    R: Real + Send,
+    T: Send,
+    F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
+{
+    let (n, c) = PRESETS[0];
+    let cells = cells_needed(scene);
+    anyhow::ensure!(
+        scene.particles.len() <= n && cells <= c,
+        "this backend is compiled for at most {n} particles and {c} cells; the scene needs {} and {cells}",
+        scene.particles.len()
+    );
+    run_on::<R, 2_048, 4_096, T, F>(scene, f)
+}
+
 /// Builds the scene in the smallest preset world of scalar `R` and runs `f` on it.
 pub fn with_engine<R, T, F>(scene: &Scene, f: F) -> Result<T>
 where

@@ -1,0 +1,173 @@
+//! `wcsph backends`: the same scene in every scalar backend of the core — f64, f32 (libm),
+//! f32 with micromath's approximate square root, and I32F32 fixed point — compared with the f64
+//! run and with the grid reference, with the time each takes.
+//!
+//! Every backend runs the scene in natural units ([`Units::natural`]: lengths in h, velocities
+//! in the reference speed, masses in ρ0 h²), so that fixed point can hold it; results are
+//! scaled back before comparison.
+
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use wcsph_core::real::{Approx32, Fix};
+use wcsph_core::Real;
+
+use crate::compare::sigma;
+use crate::probe::{self, Sample};
+use crate::reference::cavity::{self, CavityConfig, End};
+use crate::scene::{Scene, Units};
+use crate::sim::{self, Engine};
+
+/// Arguments of `wcsph backends`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// A cavity case (its probes `vertical` and `horizontal` are compared).
+    pub case: std::path::PathBuf,
+    /// Steps (default: the case's).
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Only this backend: f64, f32, micromath, fixed (e.g. to count instructions with callgrind).
+    #[arg(long)]
+    pub only: Option<String>,
+    /// Grid reference resolution.
+    #[arg(long, default_value_t = 128)]
+    pub reference_n: usize,
+    /// Skip the grid reference.
+    #[arg(long)]
+    pub no_reference: bool,
+}
+
+/// One backend's result.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// Backend name.
+    pub name: &'static str,
+    /// Steps completed.
+    pub steps: u64,
+    /// Stepping seconds.
+    pub seconds: f64,
+    /// Error text if the run stopped.
+    pub failure: Option<String>,
+    /// Vertical and horizontal centreline samples, in SI units.
+    pub lines: Option<(Vec<Sample>, Vec<Sample>)>,
+    /// Bytes of the world.
+    pub world_bytes: usize,
+}
+
+/// Runs `scene` in backend `R` (in natural units) and samples its centrelines.
+pub fn run_backend<R: Real + Send>(name: &'static str, scene: &Scene, units: Units) -> Result<Outcome> {
+    let s = scene.scaled(units);
+    let steps = s.steps;
+    sim::with_small_engine::<R, _, _>(&s, |e: &mut dyn Engine| {
+        let t0 = Instant::now();
+        let mut failure = None;
+        let mut done = 0;
+        for _ in 0..steps {
+            let r = e.step().map_err(|err| anyhow::anyhow!("{err}"))?;
+            done = r.step;
+            if r.non_finite > 0 || r.nonpositive_density > 0 {
+                failure = Some(format!(
+                    "blew up at step {} ({} non-finite, {} density <= 0)",
+                    r.step, r.non_finite, r.nonpositive_density
+                ));
+                break;
+            }
+        }
+        let seconds = t0.elapsed().as_secs_f64();
+        let snap = e.snapshot();
+        let vel = units.length / units.time;
+        let find = |name: &str| s.probes.iter().find(|p| p.name == name);
+        let sample = |name: &str| {
+            find(name).map(|p| {
+                probe::sample(p, &snap, s.params.kernel, s.params.h)
+                    .into_iter()
+                    .map(|q| Sample {
+                        s: q.s * units.length,
+                        x: q.x * units.length,
+                        y: q.y * units.length,
+                        vx: q.vx * vel,
+                        vy: q.vy * vel,
+                        ..q
+                    })
+                    .collect::<Vec<_>>()
+            })
+        };
+        let lines = match (sample("vertical"), sample("horizontal")) {
+            (Some(v), Some(h)) if failure.is_none() => Some((v, h)),
+            _ => None,
+        };
+        Ok(Outcome { name, steps: done, seconds, failure, lines, world_bytes: e.static_bytes() })
+    })
+}
+
+/// `wcsph backends`.
+pub fn run(a: &Args) -> Result<()> {
+    let mut scene = crate::case::load(&a.case)?;
+    if let Some(s) = a.steps {
+        scene.steps = s;
+    }
+    let units = Units::natural(&scene);
+    let want = |n: &str| a.only.as_deref().is_none_or(|o| o == n);
+    let mut outs = Vec::new();
+    if want("f64") {
+        outs.push(run_backend::<f64>("f64", &scene, units)?);
+    }
+    if want("f32") {
+        outs.push(run_backend::<f32>("f32", &scene, units)?);
+    }
+    if want("micromath") {
+        outs.push(run_backend::<Approx32>("micromath", &scene, units)?);
+    }
+    if want("fixed") {
+        outs.push(run_backend::<Fix>("fixed", &scene, units)?);
+    }
+    let u = scene.u_ref;
+    let cavity_side = scene.params.barriers.container.map(|c| c.max[0] - c.min[0]).unwrap_or(1.0);
+    let reference = if a.no_reference {
+        None
+    } else {
+        let re = u * cavity_side / scene.params.nu;
+        let t = scene.steps as f64 * scene.params.dt * u / cavity_side;
+        let sol = cavity::solve(&CavityConfig { re, n: a.reference_n, end: End::Time(t) })
+            .context("grid reference")?;
+        let dir = std::env::temp_dir().join(format!("wcsph-backends-ref-{}", std::process::id()));
+        std::fs::create_dir_all(&dir)?;
+        cavity::write_centrelines(&sol, &dir, 129, cavity_side, u)?;
+        let v = probe::read(&dir.join("line_vertical.csv"))?;
+        let h = probe::read(&dir.join("line_horizontal.csv"))?;
+        let _ = std::fs::remove_dir_all(&dir);
+        Some((v, h))
+    };
+    let base = outs.iter().find(|o| o.name == "f64").and_then(|o| o.lines.clone());
+    println!(
+        "{:<10} {:>6} {:>9} {:>12} {:>12} {:>12} {:>12} {:>10}  note",
+        "backend", "steps", "seconds", "σu vs f64", "σv vs f64", "σu vs grid", "σv vs grid", "bytes"
+    );
+    for o in &outs {
+        let f = |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{v:.3e}"));
+        let (mut su64, mut sv64, mut sug, mut svg) = (None, None, None, None);
+        if let Some((v, h)) = &o.lines {
+            if let Some((bv, bh)) = &base {
+                su64 = Some(sigma(v, bv, false, u, true));
+                sv64 = Some(sigma(h, bh, true, u, true));
+            }
+            if let Some((rv, rh)) = &reference {
+                sug = Some(sigma(v, rv, false, u, true));
+                svg = Some(sigma(h, rh, true, u, true));
+            }
+        }
+        println!(
+            "{:<10} {:>6} {:>9.2} {:>12} {:>12} {:>12} {:>12} {:>10}  {}",
+            o.name,
+            o.steps,
+            o.seconds,
+            f(su64),
+            f(sv64),
+            f(sug),
+            f(svg),
+            o.world_bytes,
+            o.failure.as_deref().unwrap_or("")
+        );
+    }
+    Ok(())
+}
