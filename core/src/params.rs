@@ -129,6 +129,10 @@ pub struct Params {
     /// Wall particles take part as neighbours in the density, pressure, viscous and XSPH sums.
     /// Default true (Liu & Liu's Monaghan-type virtual particles).
     pub walls_are_sources: bool,
+    /// Wall particles whose reaction is measured: indices `start..end` (e.g. a cylinder). The
+    /// force the fluid exerts on them (pressure, viscous and wall-model terms) is reported in
+    /// [`crate::StepReport::body_force`]; this needs the world's auxiliary arrays.
+    pub measured_walls: Option<(u32, u32)>,
     /// Grid domain and periodic axes.
     pub domain: Domain,
     /// Penetration checks.
@@ -152,6 +156,7 @@ impl Params {
         body_force: [0.0, 0.0],
         wall: WallModel::None,
         walls_are_sources: true,
+        measured_walls: None,
         domain: Domain {
             bounds: Aabb {
                 min: [0.0, 0.0],

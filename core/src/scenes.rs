@@ -116,6 +116,7 @@ pub fn paper_cavity(per_side: u32, wall: WallModel) -> Params {
         body_force: [0.0, 0.0],
         wall,
         walls_are_sources: true,
+        measured_walls: None,
         domain: Domain {
             bounds: Aabb::new([lo, lo], [hi, hi]),
             periodic: [false, false],

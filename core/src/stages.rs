@@ -63,6 +63,8 @@ pub(crate) struct Consts<R> {
     pub sources: bool,
     pub wall: WallConsts<R>,
     pub wall_r2: R,
+    /// Measured wall particles `lo..hi` (empty when none).
+    pub measured: (u32, u32),
 }
 
 impl<R: Real> Consts<R> {
@@ -91,6 +93,7 @@ impl<R: Real> Consts<R> {
         sources: true,
         wall: WallConsts::None,
         wall_r2: R::ZERO,
+        measured: (0, 0),
     };
 
     pub(crate) fn new(p: &Params) -> Self {
@@ -138,6 +141,7 @@ impl<R: Real> Consts<R> {
             sources: p.walls_are_sources,
             wall: WallConsts::new(&p.wall, p.dt),
             wall_r2: R::from_f64(r0 * r0),
+            measured: p.measured_walls.unwrap_or((0, 0)),
         }
     }
 
@@ -183,6 +187,9 @@ pub(crate) struct ForceOut<R> {
     pub du: R,
     pub xsx: R,
     pub xsy: R,
+    /// Acceleration of i due to the measured wall particles.
+    pub bx: R,
+    pub by: R,
 }
 
 /// Pair counters of the force stage.
@@ -325,6 +332,8 @@ impl<R: Real> Ctx<'_, R> {
         let (mut ax, mut ay, mut du) = (R::ZERO, R::ZERO, R::ZERO);
         let (mut wx, mut wy) = (R::ZERO, R::ZERO);
         let (mut xsx, mut xsy) = (R::ZERO, R::ZERO);
+        let (mut bx, mut by) = (R::ZERO, R::ZERO);
+        let (mlo, mhi) = c.measured;
         let mut neighbours = 0u32;
         for_each_near(
             self.grid,
@@ -339,12 +348,17 @@ impl<R: Real> Ctx<'_, R> {
                     return;
                 }
                 let wall = f.kind[j] == Kind::Wall;
+                let measured = wall && (j as u32) >= mlo && (j as u32) < mhi;
                 let (vxij, vyij) = (vxi - f.vx[j], vyi - f.vy[j]);
                 // wall model: every wall particle inside its range, whether or not walls are sources
                 if wall && wall_on && r2 < c.wall_r2 {
                     let kick = c.wall.acceleration(xij, yij, r2, vxij, vyij);
                     wx += kick.ax;
                     wy += kick.ay;
+                    if measured {
+                        bx += kick.ax;
+                        by += kick.ay;
+                    }
                     if kick.coincident {
                         stats.coincident += 1;
                     }
@@ -393,6 +407,10 @@ impl<R: Real> Ctx<'_, R> {
                 }
                 ax += mj * fx;
                 ay += mj * fy;
+                if measured {
+                    bx += mj * fx;
+                    by += mj * fy;
+                }
                 if c.energy {
                     du += half * mj * pp * (vxij * gx + vyij * gy);
                 }
@@ -417,6 +435,8 @@ impl<R: Real> Ctx<'_, R> {
             du,
             xsx: c.xsph * xsx,
             xsy: c.xsph * xsy,
+            bx,
+            by,
         };
         (out, stats)
     }

@@ -198,6 +198,8 @@ pub struct World<R: Real, const N: usize, const C: usize, const A: usize = 0> {
     u: [R; A],
     ue: [R; A],
     du: [R; A],
+    fbx: [R; A],
+    fby: [R; A],
     start: [u32; C],
     sorted: [u32; N],
 }
@@ -234,6 +236,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             u: [R::ZERO; A],
             ue: [R::ZERO; A],
             du: [R::ZERO; A],
+            fbx: [R::ZERO; A],
+            fby: [R::ZERO; A],
             start: [0; C],
             sorted: [0; N],
         }
@@ -246,7 +250,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
 
     /// Does the scene need the auxiliary arrays (energy or XSPH)?
     fn aux(&self) -> bool {
-        self.params.energy || self.params.xsph > 0.0
+        self.params.energy || self.params.xsph > 0.0 || self.params.measured_walls.is_some()
     }
 
     /// Length of the auxiliary slices in use.
@@ -345,6 +349,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             self.u[i] = R::ZERO;
             self.ue[i] = R::ZERO;
             self.du[i] = R::ZERO;
+            self.fbx[i] = R::ZERO;
+            self.fby[i] = R::ZERO;
         }
         self.n += 1;
         Ok(index)
@@ -358,6 +364,17 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
     /// Adds a wall particle (fixed, prescribed velocity, density ρ0); returns its index.
     pub fn push_wall(&mut self, p: &ParticleInit) -> Result<u32, WorldError> {
         self.push(Kind::Wall, p)
+    }
+
+    /// Changes the body force (m/s²) from the next step on, e.g. for a flow-rate controller.
+    /// Non-finite values are refused.
+    pub fn set_body_force(&mut self, f: [f64; 2]) -> Result<(), WorldError> {
+        if !(f[0].is_finite() && f[1].is_finite()) {
+            return Err(ParamError::NotFinite { what: crate::params::Param::BodyForce, index: 0, value: f[0] }.into());
+        }
+        self.params.body_force = f;
+        self.consts.body = [R::from_f64(f[0]), R::from_f64(f[1])];
+        Ok(())
     }
 
     /// Particles stored.
@@ -788,22 +805,31 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
                 eyy: &self.eyy[..n],
             },
         };
-        let na = if self.params.energy || self.params.xsph > 0.0 {
-            n
-        } else {
-            0
-        };
+        let na = if self.aux() { n } else { 0 };
         let out = (
             (&mut self.ax[..n], &mut self.ay[..n]),
             (
-                (Optional(&mut self.du[..na]), Optional(&mut self.xsx[..na])),
-                Optional(&mut self.xsy[..na]),
+                (
+                    (Optional(&mut self.du[..na]), Optional(&mut self.xsx[..na])),
+                    Optional(&mut self.xsy[..na]),
+                ),
+                (Optional(&mut self.fbx[..na]), Optional(&mut self.fby[..na])),
             ),
         );
         let pairs: PairStats = exec::fill(exec, 0, out, n, &|i| {
             let (o, st) = ctx.forces::<K>(i);
-            (((o.ax, o.ay), ((o.du, o.xsx), o.xsy)), st)
+            (((o.ax, o.ay), (((o.du, o.xsx), o.xsy), (o.bx, o.by))), st)
         });
+        // force on the measured walls, summed serially in index order (deterministic)
+        let mut body = [R::ZERO; 2];
+        if self.params.measured_walls.is_some() {
+            for i in 0..na {
+                if self.kind[i] == Kind::Fluid {
+                    body[0] -= self.m[i] * self.fbx[i];
+                    body[1] -= self.m[i] * self.fby[i];
+                }
+            }
+        }
 
         // reductions for the time-step limits
         let mut vmax2 = R::ZERO;
@@ -815,6 +841,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             }
         }
         EvalSummary {
+            body_force: [body[0].to_f64(), body[1].to_f64()],
             vmax: vmax2.sqrt(),
             amax: amax2.sqrt(),
             max_neighbours: pairs.max_neighbours,
@@ -831,6 +858,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             time: self.time(),
             max_neighbours: eval.max_neighbours,
             coincident_pairs: eval.coincident,
+            body_force: eval.body_force,
             limits: self.limits(eval.vmax, eval.amax),
             rho_min: f64::INFINITY,
             rho_max: f64::NEG_INFINITY,
@@ -912,6 +940,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Default for World<
 }
 
 struct EvalSummary<R> {
+    body_force: [f64; 2],
     vmax: R,
     amax: R,
     max_neighbours: u32,

@@ -92,6 +92,7 @@
 //! velocity = [0.0, 0.0]             # optional, default 0
 //! mass = 1.5625e-5                  # optional, default fluid.rho0 spacing²
 //! solid = true                      # optional, default true: a penetration solid
+//! measure = false                   # optional: report the fluid's force on this box (one box)
 //!
 //! [[probe]]                         # line probe, written as line_NAME.csv
 //! name = "vertical"                 # letters, digits, `_`, `-`; unique
@@ -708,6 +709,9 @@ struct RawWallBox {
     mass: Option<f64>,
     #[serde(default = "yes")]
     solid: bool,
+    /// Report the force of the fluid on this box (at most one box).
+    #[serde(default)]
+    measure: bool,
 }
 
 #[derive(Deserialize)]
@@ -994,6 +998,7 @@ impl Builder<'_, '_> {
             body_force: raw.sph.body_force.0,
             wall,
             walls_are_sources: raw.wall.sources,
+            measured_walls: None,
             domain,
             barriers: Barriers { container, solids },
         };
@@ -1060,6 +1065,23 @@ impl Builder<'_, '_> {
 
         // --- particles
         let (particles, sources) = self.particles(rho0, dx)?;
+        let mut params = params;
+        let mut measured = raw.wall_box.iter().enumerate().filter(|(_, b)| b.measure);
+        if let Some((k, _)) = measured.next() {
+            if let Some((k2, _)) = measured.next() {
+                return Err(doc.err(
+                    &format!("wall_box[{k2}].measure"),
+                    &format!("only one wall box can be measured (wall_box[{k}] already is)"),
+                ));
+            }
+            let key = format!("wall_box[{k}]");
+            let first = sources.iter().position(|s| s.key == key).map_or(0, |i| sources[i].first);
+            let end = sources
+                .iter()
+                .find(|s| s.first > first)
+                .map_or(particles.len(), |s| s.first);
+            params.measured_walls = Some((first as u32, end as u32));
+        }
         self.check_positions(&particles, &sources, &params)?;
         self.check_overlaps(&particles, &sources, &domain, OVERLAP_FRACTION * dx)?;
 

@@ -126,3 +126,46 @@ fn restore_continues_bit_for_bit() {
     }
     assert_eq!(a.digest(), b.digest());
 }
+
+/// The force reported on measured walls balances the fluid's momentum change from them: with
+/// only measured walls and no body force, `Σ m_i a_i + F_body = 0` to round-off.
+#[test]
+fn measured_wall_force_balances_the_fluid() {
+    use wcsph_core::WallModel;
+    for wall in [
+        WallModel::None,
+        WallModel::Collision { r0: 0.06, d_p: 0.07, approach_only: false },
+        WallModel::LennardJones { d: 0.5, r0: 0.03, n1: 12, n2: 4 },
+    ] {
+        let (mut p, parts) = periodic_box(KernelKind::Quintic, Viscosity::Stress);
+        p.wall = wall;
+        let dx = 1.0 / 16.0;
+        // a 3 × 3 block of wall particles in the middle, the fluid particles there removed
+        let inside = |q: &ParticleInit| (q.x[0] - 0.5).abs() < 1.6 * dx && (q.x[1] - 0.5).abs() < 1.6 * dx;
+        let fluid: Vec<_> = parts.iter().filter(|q| !inside(q)).copied().collect();
+        p.measured_walls = Some((fluid.len() as u32, fluid.len() as u32 + 9));
+        let mut w = World::<f64, 512, 512, 512>::new();
+        w.configure(&p).expect("configure");
+        for q in &fluid {
+            w.push_fluid(q).expect("push");
+        }
+        for a in -1..=1 {
+            for b in -1..=1 {
+                let x = [0.5 + a as f64 * dx, 0.5 + b as f64 * dx];
+                w.push_wall(&ParticleInit { x, v: [0.0, 0.0], rho: 1.0, mass: dx * dx }).expect("wall");
+            }
+        }
+        let r = w.step().expect("step");
+        let (ax, ay) = w.acceleration();
+        let (mut sx, mut sy, mut scale) = (0.0, 0.0, 0.0);
+        for i in 0..fluid.len() {
+            sx += w.mass()[i] * ax[i];
+            sy += w.mass()[i] * ay[i];
+            scale += w.mass()[i] * (ax[i].abs() + ay[i].abs());
+        }
+        let f = r.body_force;
+        assert!(f[0].abs() + f[1].abs() > 1e-6 * scale, "{wall:?}: no force measured {f:?}");
+        assert!((sx + f[0]).abs() < 1e-10 * scale, "{wall:?}: x {sx} + {} ", f[0]);
+        assert!((sy + f[1]).abs() < 1e-10 * scale, "{wall:?}: y {sy} + {} ", f[1]);
+    }
+}
