@@ -1,12 +1,186 @@
-//! `wcsph bench` (not implemented yet).
+//! `wcsph bench`: speed against error at increasing resolution.
+//!
+//! For each wall model (collision, Lennard-Jones) and each resolution (`--sizes`, fluid
+//! particles per side; default 20, 40, 80, quick 20, 40):
+//! - `cavity-re1`: the paper cavity with three wall layers ([`gen::Cavity::paper_layers`]) to
+//!   t = 0.15 s, error `max(σ(v_y), σ(v_x))` against the grid reference (128²) at Re = 1 and the
+//!   same time;
+//! - `cavity-re100`: the Re = 100 unit cavity ([`gen::Cavity::re100`]) to t = 2 (transient, to
+//!   keep the fine runs affordable), error against the grid reference at Re = 100, t = 2;
+//! - `poiseuille`: the channel ([`gen::channel`]) to t = 0.225 s, relative L2 error against the
+//!   analytic series at that time.
+//!
+//! Writes `bench.csv` (case, wall, particles, steps, simulated time, wall s, particle-steps/s,
+//! pair interactions/s, bytes per particle, error) and `bench.png` (error against particle-steps)
+//! to `--out` (default `out/bench`). Pair interactions are the fluid particles' neighbours
+//! within the support (minimum image), counted on the final state, times steps. Bytes per
+//! particle: the static memory of the world used divided by the particles of the scene.
+//! Timings are single runs on whatever machine runs this: a benchmark, not a test.
 
-use anyhow::{bail, Result};
+use std::fs;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use crate::case;
+use crate::validate::gen::{self, Channel};
+use crate::validate::{self, drive, plot};
 
 /// Arguments of `wcsph bench`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Small sizes only (20, 40).
+    #[arg(long)]
+    pub quick: bool,
+    /// Fluid particles per side, comma separated (overrides the default 20,40,80).
+    #[arg(long, value_delimiter = ',')]
+    pub sizes: Vec<usize>,
+    /// Cases, comma separated: cavity-re1, cavity-re100, poiseuille.
+    #[arg(long, value_delimiter = ',')]
+    pub cases: Vec<String>,
+    /// Output directory.
+    #[arg(long, default_value = "out/bench")]
+    pub out: PathBuf,
+}
+
+/// One row of bench.csv.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchRow {
+    /// Case.
+    pub case: String,
+    /// Wall model.
+    pub wall: String,
+    /// Particles per side.
+    pub n: usize,
+    /// Particles (fluid + wall).
+    pub particles: usize,
+    /// Steps run.
+    pub steps: u64,
+    /// Simulated time.
+    pub simulated_time: f64,
+    /// Stepping wall-clock seconds.
+    pub wall_s: f64,
+    /// Particle-steps per second.
+    pub particle_steps_per_s: f64,
+    /// Pair interactions per second.
+    pub pair_interactions_per_s: f64,
+    /// Static world bytes per particle.
+    pub bytes_per_particle: f64,
+    /// Error metric.
+    pub error: f64,
+    /// Metric name.
+    pub metric: String,
+    /// completed or the failure.
+    pub status: String,
+}
 
 /// Runs `wcsph bench`.
-pub fn run(_a: &Args) -> Result<()> {
-    bail!("`wcsph bench` is not implemented yet")
+pub fn run(a: &Args) -> Result<()> {
+    fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let sizes = if !a.sizes.is_empty() {
+        a.sizes.clone()
+    } else if a.quick {
+        vec![20, 40]
+    } else {
+        vec![20, 40, 80]
+    };
+    let cases: Vec<String> = if a.cases.is_empty() {
+        vec!["cavity-re1".into(), "cavity-re100".into(), "poiseuille".into()]
+    } else {
+        a.cases.clone()
+    };
+    let ref1 = validate::grid_reference(1.0, 0.15, 128)?;
+    let ref100 = validate::grid_reference(100.0, 2.0, 128)?;
+    let pts = validate::paper_points();
+    let mut rows = Vec::new();
+    for c in &cases {
+        for wall in ["collision", "lennard-jones"] {
+            for &n in &sizes {
+                eprintln!("bench: {c} {wall} {n} ...");
+                let (scene, err, metric, o_steps, o_wall, o_bytes, pairs, status) = match c.as_str() {
+                    "cavity-re1" | "cavity-re100" => {
+                        let (cav, reference) = if c == "cavity-re1" {
+                            (gen::Cavity { wall: wall.into(), ..gen::Cavity::paper_layers(n) }, &ref1)
+                        } else {
+                            (gen::Cavity { wall: wall.into(), t_end: 2.0, ..gen::Cavity::re100(n) }, &ref100)
+                        };
+                        let scene = case::parse(&cav.toml(), "generated cavity")?;
+                        let r = validate::cavity_run(scene.clone(), &[scene.steps], pts.clone(), pts.clone())?;
+                        let o = &r.outcome;
+                        let err = match o.samples.first() {
+                            Some((_, (u, v))) if o.ok() => {
+                                let su = drive::sigma(u, &reference.u_on_vertical_centreline(&pts));
+                                let sv = drive::sigma(v, &reference.v_on_horizontal_centreline(&pts));
+                                su.max(sv)
+                            }
+                            _ => f64::NAN,
+                        };
+                        let pairs = drive::fluid_pairs(&o.last, &scene);
+                        (scene, err, "max(sigma_vy, sigma_vx) vs grid", o.steps, o.wall_seconds, o.world_bytes, pairs, o.failure.clone())
+                    }
+                    "poiseuille" => {
+                        let r = validate::channel_run(Channel::Poiseuille, n, wall, 0.225)?;
+                        let o = &r.outcome;
+                        let err = if o.ok() { o.samples.last().map_or(f64::NAN, |s| s.1 .1) } else { f64::NAN };
+                        let pairs = drive::fluid_pairs(&o.last, &r.scene);
+                        (r.scene.clone(), err, "L2 rel. v_x at t = 0.225 s", o.steps, o.wall_seconds, o.world_bytes, pairs, o.failure.clone())
+                    }
+                    other => anyhow::bail!("unknown bench case `{other}` (cavity-re1, cavity-re100, poiseuille)"),
+                };
+                let np = scene.particles.len();
+                let ps = if o_wall > 0.0 { np as f64 * o_steps as f64 / o_wall } else { f64::NAN };
+                rows.push(BenchRow {
+                    case: c.clone(),
+                    wall: wall.into(),
+                    n,
+                    particles: np,
+                    steps: o_steps,
+                    simulated_time: o_steps as f64 * scene.params.dt,
+                    wall_s: o_wall,
+                    particle_steps_per_s: ps,
+                    pair_interactions_per_s: if o_wall > 0.0 { pairs as f64 * o_steps as f64 / o_wall } else { f64::NAN },
+                    bytes_per_particle: o_bytes as f64 / np as f64,
+                    error: err,
+                    metric: metric.into(),
+                    status: status.unwrap_or_else(|| "completed".into()),
+                });
+                write_csv(&a.out, &rows)?;
+            }
+        }
+    }
+    println!(
+        "{:<13} {:<14} {:>4} {:>9} {:>7} {:>8} {:>9} {:>12} {:>12} {:>9} {:>10}  status",
+        "case", "wall", "n", "particles", "steps", "t", "wall s", "p-steps/s", "pairs/s", "B/part", "error"
+    );
+    for r in &rows {
+        println!(
+            "{:<13} {:<14} {:>4} {:>9} {:>7} {:>8.4} {:>9.2} {:>12.3e} {:>12.3e} {:>9.1} {:>10.5}  {}",
+            r.case, r.wall, r.n, r.particles, r.steps, r.simulated_time, r.wall_s, r.particle_steps_per_s, r.pair_interactions_per_s, r.bytes_per_particle, r.error, r.status
+        );
+    }
+    let mut series = Vec::new();
+    let mut k = 0;
+    for c in &cases {
+        for wall in ["collision", "lennard-jones"] {
+            k += 1;
+            series.push(plot::Series {
+                label: format!("{c} {wall}"),
+                points: rows.iter().filter(|r| &r.case == c && r.wall == wall).map(|r| (r.particles as f64 * r.steps as f64, r.error)).collect(),
+                mark: plot::Mark::LineDots,
+                color: plot::PALETTE[k % plot::PALETTE.len()],
+            });
+        }
+    }
+    plot::line_chart(&a.out.join("bench.png"), "Error against cost", "particle-steps", "error", &series, (true, true))?;
+    println!("\nbench.csv and bench.png in {}", a.out.display());
+    Ok(())
+}
+
+fn write_csv(dir: &std::path::Path, rows: &[BenchRow]) -> Result<()> {
+    let mut w = csv::Writer::from_path(dir.join("bench.csv"))?;
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    Ok(())
 }

@@ -40,6 +40,10 @@ enum Command {
     Sweep(crate::sweep::Args),
     /// Compare the scalar backends (f64, f32, micromath, fixed) on a cavity case.
     Backends(crate::backends::Args),
+    /// Dam break: surge front and column height against Martin & Moyce and Koshizuka & Oka.
+    Dambreak(crate::dambreak::Args),
+    /// Stability suite: hard cases for each wall model.
+    Stability(crate::stability::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -73,6 +77,10 @@ struct RunArgs {
     /// Threads for the particle loops (0: all cores). Results are bit-identical for any count.
     #[arg(long, default_value_t = 0)]
     threads: usize,
+    /// Re-sort fluid particles into cell order every N steps (0: never). Part of the numerics:
+    /// the digest depends on it.
+    #[arg(long, default_value_t = 0)]
+    sort_every: u64,
 }
 
 /// Parses the command line and runs it.
@@ -100,6 +108,7 @@ pub fn main_with(cli: Cli) -> Result<()> {
                 progress: true,
                 precision: if a.f64 { Precision::F64 } else { Precision::F32 },
                 threads: a.threads,
+                sort_every: a.sort_every,
             };
             let s = run::run(&scene, &opts)?;
             if a.json {
@@ -151,5 +160,7 @@ pub fn main_with(cli: Cli) -> Result<()> {
         Command::Bench(a) => crate::bench::run(&a),
         Command::Sweep(a) => crate::sweep::run(&a),
         Command::Backends(a) => crate::backends::run(&a),
+        Command::Dambreak(a) => crate::dambreak::run(&a),
+        Command::Stability(a) => crate::stability::run(&a),
     }
 }

@@ -38,6 +38,8 @@ pub struct RunOptions {
     pub precision: Precision,
     /// Threads for the per-particle loops (0: all cores, the default).
     pub threads: usize,
+    /// Re-sort fluid particles into cell order every this many steps (0: never).
+    pub sort_every: u64,
 }
 
 /// What a run produced.
@@ -170,9 +172,10 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         log = Some(Log::create(&file(dir, "log.csv"))?);
     }
     let every = scene.output.every;
-    let dump = |e: &dyn Engine, tag: &str| -> Result<()> {
+    let mut ids: Vec<u32> = (0..scene.particles.len() as u32).collect();
+    let dump = |e: &dyn Engine, ids: &[u32], tag: &str| -> Result<()> {
         if let Some(dir) = out {
-            let snap = e.snapshot();
+            let snap = e.snapshot().unpermuted(ids);
             output::write_particles(&file(dir, &format!("particles_{tag}.csv")), &snap)?;
             if scene.output.vtk {
                 output::write_vtk(&file(dir, &format!("particles_{tag}.vtk")), &snap, &scene.name)?;
@@ -181,7 +184,7 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         Ok(())
     };
     if every > 0 {
-        dump(e, "000000")?;
+        dump(e, &ids, "000000")?;
     }
 
     let bar = if opts.progress && std::io::stderr().is_terminal() {
@@ -205,8 +208,11 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
     let mut last = StepReport::default();
     let mut status = String::from("completed");
     let mut stepping = 0.0f64;
-    for _ in 0..scene.steps {
+    for k in 0..scene.steps {
         let t0 = Instant::now();
+        if opts.sort_every > 0 && k % opts.sort_every == 0 {
+            e.sort_by_cell(&mut ids).map_err(|err| anyhow::anyhow!("{err}"))?;
+        }
         let r = e.step_on(&threads).map_err(|err| anyhow::anyhow!("{err}"))?;
         stepping += t0.elapsed().as_secs_f64();
         min_lim.cfl = min_lim.cfl.min(r.limits.cfl);
@@ -240,12 +246,12 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
             if let Some(l) = log.as_mut() {
                 l.row(&r, e.digest())?;
             }
-            dump(e, &format!("{:06}", r.step))?;
+            dump(e, &ids, &format!("{:06}", r.step))?;
         }
     }
     bar.finish_and_clear();
 
-    let snap = e.snapshot();
+    let snap = e.snapshot().unpermuted(&ids);
     if let Some(dir) = out {
         if every == 0 || last.step % every != 0 || status != "completed" {
             if let Some(l) = log.as_mut() {

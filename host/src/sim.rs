@@ -43,6 +43,32 @@ pub struct Snapshot {
 }
 
 impl Snapshot {
+    /// The particles back in their original order, given `ids[i]` = original index of the
+    /// particle stored at i (see [`Engine::sort_by_cell`]).
+    pub fn unpermuted(self, ids: &[u32]) -> Snapshot {
+        if ids.iter().enumerate().all(|(i, &o)| i as u32 == o) || ids.len() != self.len() {
+            return self;
+        }
+        let mut inv = vec![0usize; ids.len()];
+        for (i, &o) in ids.iter().enumerate() {
+            inv[o as usize] = i;
+        }
+        let g = |v: &[f64]| inv.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        Snapshot {
+            step: self.step,
+            time: self.time,
+            kind: inv.iter().map(|&i| self.kind[i]).collect(),
+            x: g(&self.x),
+            y: g(&self.y),
+            vx: g(&self.vx),
+            vy: g(&self.vy),
+            rho: g(&self.rho),
+            p: g(&self.p),
+            mass: g(&self.mass),
+            tau_xy: g(&self.tau_xy),
+        }
+    }
+
     /// Particle count.
     pub fn len(&self) -> usize {
         self.x.len()
@@ -119,6 +145,10 @@ pub trait Engine: Send {
     fn step_on(&mut self, threads: &Threads) -> Result<StepReport, WorldError>;
     /// State digest.
     fn digest(&self) -> u64;
+    /// Reorders fluid particles into cell order; `ids` is permuted alongside.
+    fn sort_by_cell(&mut self, ids: &mut [u32]) -> Result<(), WorldError>;
+    /// Sets the body force from the next step on.
+    fn set_body_force(&mut self, f: [f64; 2]) -> Result<(), WorldError>;
     /// Time-step limits at the initial state.
     fn initial_limits(&mut self) -> Result<DtLimits, WorldError>;
     /// Copy of the particle data.
@@ -151,6 +181,12 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R
     }
     fn initial_limits(&mut self) -> Result<DtLimits, WorldError> {
         World::initial_limits(self)
+    }
+    fn sort_by_cell(&mut self, ids: &mut [u32]) -> Result<(), WorldError> {
+        World::sort_by_cell(self, ids)
+    }
+    fn set_body_force(&mut self, f: [f64; 2]) -> Result<(), WorldError> {
+        World::set_body_force(self, f)
     }
     fn snapshot(&self) -> Snapshot {
         let f = |s: &[R]| s.iter().map(|v| v.to_f64()).collect::<Vec<f64>>();

@@ -1,12 +1,869 @@
-//! `wcsph validate` (not implemented yet).
+//! `wcsph validate`: the validation cases against analytic solutions, published tables and
+//! our grid reference, with targets.
+//!
+//! Every case runs its scene(s) with [`drive::drive`] (f32, the product), computes its metrics,
+//! and returns table rows `case, wall model, resolution, metric, value, reference, target,
+//! result`. A run that blows up or is refused is a failed row with its reason, never an abort
+//! of the command. The command prints the table, writes `validation.csv` and PNG figures to
+//! `--out` (default `out/validate`), and exits non-zero when a target is missed.
+//!
+//! | case | scene | metric | target |
+//! |---|---|---|---|
+//! | `poiseuille`, `couette` | [`gen::channel`], 40 across (quick: 20) | relative L2 error of v_x over all fluid particles against the analytic series at t = 0.0225, 0.045, 0.1125, 0.225, 1 s | ≤ 1 % at t = 1 s (steady) |
+//! | `taylor-green` | [`gen::taylor_green`], 50² (quick: 25²), t = 1 | decay rate of max\|u\| (least squares of ln max\|u\| over t ∈ [0.1, 1]) against b = -8π²/Re | ≤ 2 % |
+//! | `hydrostatic` | [`gen::hydrostatic`], 18 layers (quick: 9), t = 20 (quick: 10), each wall model | relative L2 of the fluid pressure at x = 1, y/H = 0.25, 0.5, 0.75 (averaged over the last quarter) against ρ g (H - y); most penetrated particles at any step | ≤ 2 %; 0 |
+//! | `cavity-re100` | `cases/cavity_re100.toml` (50²), t = 10 | σ of u on x = 0.5 and v on y = 0.5 against Ghia's 15 interior points, profiles averaged over the last 5 outputs (t = 8 ... 10) | below PySPH EDAC: σ_u < 0.0071, σ_v < 0.0101 |
+//! | `cavity-re100-100` | 100², t = 10 (not in `--quick`) | as above | reference PySPH TVF at 100²: 0.0039 / 0.0019 (no target) |
+//! | `paper-literal` | `cases/cavity_paper.toml` (collision, Lennard-Jones) | completes with 0 penetrations; σ(v_y) horizontal, σ(v_x) vertical against the grid reference at Re = 1, t = 0.15 | completes, 0; the paper's Table 1 σ |
+//! | `paper-3layer` | [`gen::Cavity::paper_layers`] (collision, Lennard-Jones) | as above | as above |
+//! | `paper-liu` | `cases/cavity_liu.toml` | σ against the grid reference | the Liu & Liu Fortran code's 0.0285 / 0.0175 |
+//!
+//! Quick (`--quick`) runs `poiseuille`, `couette`, `taylor-green`, `hydrostatic` at the coarse
+//! resolutions above and `paper-liu` (grid reference at 64² instead of 128²), with the same
+//! targets.
 
-use anyhow::{bail, Result};
+pub mod drive;
+pub mod gen;
+pub mod plot;
+
+use std::fmt;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use serde::Serialize;
+
+use crate::case;
+use crate::probe;
+use crate::reference::cavity::{self as grid, CavityConfig, End};
+use crate::scene::{Kind, Scene};
+use crate::sim::Snapshot;
+use drive::{drive, Outcome};
+use gen::Channel;
+use plot::{Mark, Series, PALETTE};
 
 /// Arguments of `wcsph validate`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// The CI-sized subset: coarse resolutions, a minute or two in a release build.
+    #[arg(long)]
+    pub quick: bool,
+    /// Run only these cases (repeatable); see `--list`.
+    #[arg(long = "case")]
+    pub cases: Vec<String>,
+    /// Output directory for validation.csv and the figures.
+    #[arg(long, default_value = "out/validate")]
+    pub out: PathBuf,
+    /// List the cases and exit.
+    #[arg(long)]
+    pub list: bool,
+    /// Write the generated case files (cases/*.toml at their README resolution) into this
+    /// directory and exit.
+    #[arg(long, value_name = "DIR")]
+    pub write_cases: Option<PathBuf>,
+}
+
+fn every_20th(mut c: gen::Cavity) -> gen::Cavity {
+    c.every = c.dt_steps().1 / 20;
+    c
+}
+
+/// The generated case files at their README resolution: `(file name, text)`.
+pub fn generated_cases() -> Vec<(&'static str, String)> {
+    vec![
+        ("poiseuille.toml", gen::channel(Channel::Poiseuille, 40, "collision", 1.0)),
+        ("couette.toml", gen::channel(Channel::Couette, 40, "collision", 1.0)),
+        ("taylor_green.toml", gen::taylor_green(50, 1.0)),
+        ("hydrostatic.toml", gen::hydrostatic(18, "collision", 20.0)),
+        ("cavity_re100.toml", every_20th(gen::Cavity::re100(50)).toml()),
+        ("cavity_re100_100.toml", every_20th(gen::Cavity::re100(100)).toml()),
+        ("cavity_paper_3layer.toml", every_20th(gen::Cavity::paper_layers(40)).toml()),
+    ]
+}
+
+/// A target on a metric.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub enum Target {
+    /// Pass when `value <= bound`.
+    AtMost(f64),
+    /// Pass when `value < bound`.
+    Below(f64),
+    /// Pass when `value == v`.
+    Equal(f64),
+    /// Information only.
+    None,
+}
+
+impl fmt::Display for Target {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Target::AtMost(b) => write!(f, "<= {}", num(*b)),
+            Target::Below(b) => write!(f, "< {}", num(*b)),
+            Target::Equal(v) => write!(f, "= {}", num(*v)),
+            Target::None => write!(f, "-"),
+        }
+    }
+}
+
+fn num(v: f64) -> String {
+    if v.is_nan() {
+        "-".into()
+    } else if v == 0.0 || (v.abs() >= 1.0 && v.fract() == 0.0 && v.abs() < 1e9) {
+        format!("{v}")
+    } else {
+        format!("{v:.5}")
+    }
+}
+
+/// One row of the validation table.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    /// Case name.
+    pub case: String,
+    /// Wall model.
+    pub wall: String,
+    /// Resolution, e.g. `50x50`.
+    pub resolution: String,
+    /// What is measured.
+    pub metric: String,
+    /// Measured value (NaN when the run failed).
+    pub value: f64,
+    /// The reference value or source.
+    pub reference: String,
+    /// Target.
+    pub target: Target,
+    /// Note (why a run failed, penetrations, ...).
+    pub note: String,
+}
+
+impl Row {
+    /// `Some(pass)` for a row with a target, `None` for information.
+    pub fn pass(&self) -> Option<bool> {
+        match self.target {
+            Target::None => None,
+            Target::AtMost(b) => Some(self.value <= b),
+            Target::Below(b) => Some(self.value < b),
+            Target::Equal(v) => Some(self.value == v),
+        }
+    }
+    /// `pass`, `FAIL` or `info`.
+    pub fn result(&self) -> &'static str {
+        match self.pass() {
+            Some(true) => "pass",
+            Some(false) => "FAIL",
+            None => "info",
+        }
+    }
+}
+
+/// What a case needs to know.
+#[derive(Clone, Debug)]
+pub struct Ctx {
+    /// CI-sized.
+    pub quick: bool,
+    /// Output directory (exists).
+    pub out: PathBuf,
+}
+
+type CaseFn = fn(&Ctx) -> Result<Vec<Row>>;
+
+/// The validation cases: name, in `--quick`, function.
+pub const CASES: [(&str, bool, CaseFn); 8] = [
+    ("poiseuille", true, poiseuille),
+    ("couette", true, couette),
+    ("taylor-green", true, taylor_green),
+    ("hydrostatic", true, hydrostatic),
+    ("paper-liu", true, paper_liu),
+    ("paper-literal", false, paper_literal),
+    ("paper-3layer", false, paper_3layer),
+    ("cavity-re100", false, cavity_re100),
+];
+
+/// Also selectable by name, not run by default (tens of minutes).
+pub const SLOW_CASES: [(&str, CaseFn); 1] = [("cavity-re100-100", cavity_re100_100)];
+
+fn parse_case(text: &str, origin: &str) -> Result<Scene> {
+    Ok(case::parse(text, origin)?)
+}
 
 /// Runs `wcsph validate`.
-pub fn run(_a: &Args) -> Result<()> {
-    bail!("`wcsph validate` is not implemented yet")
+pub fn run(a: &Args) -> Result<()> {
+    if let Some(dir) = &a.write_cases {
+        fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for (name, text) in generated_cases() {
+            let path = dir.join(name);
+            fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+            println!("{}", path.display());
+        }
+        return Ok(());
+    }
+    if a.list {
+        for (name, quick, _) in CASES {
+            println!("{name}{}", if quick { " (quick)" } else { "" });
+        }
+        for (name, _) in SLOW_CASES {
+            println!("{name} (only when named)");
+        }
+        return Ok(());
+    }
+    let mut chosen: Vec<(&str, CaseFn)> = Vec::new();
+    if a.cases.is_empty() {
+        for (name, quick, f) in CASES {
+            if quick || !a.quick {
+                chosen.push((name, f));
+            }
+        }
+        if !a.quick {
+            chosen.extend(SLOW_CASES);
+        }
+    } else {
+        for want in &a.cases {
+            let found = CASES
+                .iter()
+                .map(|(n, _, f)| (*n, *f))
+                .chain(SLOW_CASES.iter().copied())
+                .find(|(n, _)| n == want);
+            match found {
+                Some(c) => chosen.push(c),
+                None => bail!("unknown validation case `{want}` (see `wcsph validate --list`)"),
+            }
+        }
+    }
+    fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let ctx = Ctx { quick: a.quick, out: a.out.clone() };
+    let mut rows = Vec::new();
+    for (name, f) in chosen {
+        eprintln!("validate: {name} ...");
+        let t0 = std::time::Instant::now();
+        match f(&ctx) {
+            Ok(r) => rows.extend(r),
+            Err(e) => rows.push(Row {
+                case: name.into(),
+                wall: "-".into(),
+                resolution: "-".into(),
+                metric: "case ran".into(),
+                value: f64::NAN,
+                reference: "-".into(),
+                target: Target::Equal(1.0),
+                note: format!("error: {e:#}"),
+            }),
+        }
+        eprintln!("validate: {name} done in {:.1} s", t0.elapsed().as_secs_f64());
+        write_csv(&a.out.join("validation.csv"), &rows)?;
+    }
+    print_table(&rows);
+    let missed = rows.iter().filter(|r| r.pass() == Some(false)).count();
+    let targets = rows.iter().filter(|r| r.pass().is_some()).count();
+    println!("\n{} of {targets} targets met; table in {}", targets - missed, a.out.join("validation.csv").display());
+    if missed > 0 {
+        bail!("{missed} of {targets} validation targets missed");
+    }
+    Ok(())
+}
+
+/// Prints rows as an aligned table.
+pub fn print_table(rows: &[Row]) {
+    let cells: Vec<[String; 9]> = rows
+        .iter()
+        .map(|r| {
+            [
+                r.case.clone(),
+                r.wall.clone(),
+                r.resolution.clone(),
+                r.metric.clone(),
+                num(r.value),
+                r.reference.clone(),
+                r.target.to_string(),
+                r.result().to_string(),
+                r.note.clone(),
+            ]
+        })
+        .collect();
+    let head = ["case", "wall", "resolution", "metric", "value", "reference", "target", "result", "note"];
+    let mut w = head.map(str::len);
+    for c in &cells {
+        for k in 0..9 {
+            w[k] = w[k].max(c[k].chars().count());
+        }
+    }
+    let line = |c: &[String]| {
+        let mut s = String::new();
+        for k in 0..9 {
+            if k == 8 {
+                s.push_str(&c[k]);
+            } else {
+                s.push_str(&format!("{:<width$}  ", c[k], width = w[k]));
+            }
+        }
+        s.trim_end().to_string()
+    };
+    println!("{}", line(&head.map(String::from)));
+    for c in &cells {
+        println!("{}", line(c));
+    }
+}
+
+/// Writes `validation.csv`.
+pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
+    crate::output::write_atomic(path, |w| {
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record(["case", "wall", "resolution", "metric", "value", "reference", "target", "result", "note"])?;
+        for r in rows {
+            c.write_record([
+                r.case.as_str(),
+                &r.wall,
+                &r.resolution,
+                &r.metric,
+                &format!("{}", r.value),
+                &r.reference,
+                &r.target.to_string(),
+                r.result(),
+                &r.note,
+            ])?;
+        }
+        c.flush()?;
+        Ok(())
+    })
+}
+
+fn fail_note<T>(o: &Outcome<T>) -> String {
+    let mut s = o.failure.clone().unwrap_or_default();
+    if o.max_penetrations > 0 {
+        if !s.is_empty() {
+            s.push_str("; ");
+        }
+        s.push_str(&format!("max penetrations {}", o.max_penetrations));
+    }
+    s
+}
+
+// ---------------------------------------------------------------- channel flows
+
+/// Sample times of the channel flows (Morris et al. 1997 plot 0.0225, 0.045, 0.1125, 0.225 s
+/// and the steady state).
+pub const CHANNEL_TIMES: [f64; 5] = [0.0225, 0.045, 0.1125, 0.225, 1.0];
+
+/// A channel run: the scene, its outcome, with per-sample `(t, relative L2 error, binned
+/// profile (y, vx))`.
+pub struct ChannelRun {
+    /// The scene.
+    pub scene: Scene,
+    /// The run.
+    pub outcome: Outcome<(f64, f64, Vec<(f64, f64)>)>,
+}
+
+/// Runs a channel flow at `n` particles across under `wall` to `t_end`, sampling
+/// [`CHANNEL_TIMES`] up to `t_end`.
+pub fn channel_run(kind: Channel, n: usize, wall: &str, t_end: f64) -> Result<ChannelRun> {
+    let scene = parse_case(&gen::channel(kind, n, wall, t_end), "generated channel case")?;
+    let dt = scene.params.dt;
+    let at: Vec<u64> = CHANNEL_TIMES.iter().filter(|t| **t <= t_end * (1.0 + 1e-9)).map(|t| (t / dt).round() as u64).collect();
+    let dx = gen::morris::L / n as f64;
+    let outcome = drive(&scene, &at, |s: &Snapshot| {
+        let t = s.step as f64 * dt;
+        let e = drive::l2_relative(s, |y| drive::channel_analytic(kind, y, t));
+        // binned profile: mean vx of each row of fluid particles
+        let mut bins = vec![(0.0f64, 0.0f64, 0usize); n + 1];
+        for i in 0..s.len() {
+            if s.kind[i] != Kind::Fluid {
+                continue;
+            }
+            let k = ((s.y[i] / dx).round().max(0.0) as usize).min(n);
+            bins[k].0 += s.y[i];
+            bins[k].1 += s.vx[i];
+            bins[k].2 += 1;
+        }
+        let prof = bins.iter().filter(|b| b.2 > 0).map(|b| (b.0 / b.2 as f64, b.1 / b.2 as f64)).collect();
+        (t, e, prof)
+    })?;
+    Ok(ChannelRun { scene, outcome })
+}
+
+fn channel_case(ctx: &Ctx, kind: Channel) -> Result<Vec<Row>> {
+    let (name, n) = match kind {
+        Channel::Poiseuille => ("poiseuille", if ctx.quick { 20 } else { 40 }),
+        Channel::Couette => ("couette", if ctx.quick { 20 } else { 40 }),
+    };
+    let mut rows = Vec::new();
+    for wall in ["collision", "lennard-jones"] {
+        let r = channel_run(kind, n, wall, 1.0)?;
+        let o = &r.outcome;
+        let res = format!("{n} across ({} fluid)", r.scene.n_fluid());
+        for (k, &t) in CHANNEL_TIMES.iter().enumerate() {
+            let val = o.samples.get(k).map_or(f64::NAN, |s| s.1 .1);
+            let last = k + 1 == CHANNEL_TIMES.len();
+            rows.push(Row {
+                case: name.into(),
+                wall: wall.into(),
+                resolution: res.clone(),
+                metric: format!("L2 rel. v_x, t = {t} s"),
+                value: val,
+                reference: "analytic series".into(),
+                target: if last { Target::AtMost(0.01) } else { Target::None },
+                note: if last { fail_note(o) } else { String::new() },
+            });
+        }
+        // figure
+        let mut series = Vec::new();
+        for (k, (_, (t, _, prof))) in o.samples.iter().enumerate() {
+            let c = PALETTE[(k + 1) % PALETTE.len()];
+            let ys: Vec<f64> = (0..=100).map(|i| i as f64 / 100.0 * gen::morris::L).collect();
+            series.push(Series {
+                label: format!("exact t={t}"),
+                points: ys.iter().map(|&y| (y / gen::morris::L, drive::channel_analytic(kind, y, *t) / gen::morris::V0)).collect(),
+                mark: Mark::Line,
+                color: c,
+            });
+            series.push(Series {
+                label: format!("SPH t={t}"),
+                points: prof.iter().map(|&(y, v)| (y / gen::morris::L, v / gen::morris::V0)).collect(),
+                mark: Mark::Dots,
+                color: c,
+            });
+        }
+        plot::line_chart(
+            &ctx.out.join(format!("{name}_{wall}.png")),
+            &format!("{name} start-up, {wall} wall, {n} across"),
+            "y / L",
+            "v_x / v0",
+            &series,
+            (false, false),
+        )?;
+    }
+    Ok(rows)
+}
+
+fn poiseuille(ctx: &Ctx) -> Result<Vec<Row>> {
+    channel_case(ctx, Channel::Poiseuille)
+}
+
+fn couette(ctx: &Ctx) -> Result<Vec<Row>> {
+    channel_case(ctx, Channel::Couette)
+}
+
+// ---------------------------------------------------------------- Taylor–Green
+
+/// Sets the Taylor–Green initial state on a periodic unit-square scene: `u = -cos 2πx sin 2πy`,
+/// `v = sin 2πx cos 2πy`, and the density of the pressure `p = -(ρ0/4)(cos 4πx + cos 4πy)`
+/// through `p = c² ρ` (mass `ρ dx²`).
+pub fn taylor_green_init(scene: &mut Scene) {
+    use std::f64::consts::PI;
+    let (rho0, c) = (scene.params.rho0, scene.params.c);
+    for p in scene.particles.iter_mut().filter(|p| p.kind == Kind::Fluid) {
+        let (x, y) = (p.x[0], p.x[1]);
+        p.v = [-(2.0 * PI * x).cos() * (2.0 * PI * y).sin(), (2.0 * PI * x).sin() * (2.0 * PI * y).cos()];
+        let dp = -0.25 * rho0 * ((4.0 * PI * x).cos() + (4.0 * PI * y).cos());
+        let vol = p.mass / p.rho;
+        p.rho = rho0 + dp / (c * c);
+        p.mass = p.rho * vol;
+    }
+}
+
+fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
+    let n = if ctx.quick { 25 } else { 50 };
+    let t_end = 1.0;
+    let mut scene = parse_case(&gen::taylor_green(n, t_end), "generated taylor_green case")?;
+    taylor_green_init(&mut scene);
+    let dt = scene.params.dt;
+    let every = ((0.02 / dt).round() as u64).max(1);
+    let at: Vec<u64> = (0..=scene.steps / every).map(|k| k * every).collect();
+    let o = drive(&scene, &at, |s: &Snapshot| {
+        let m = (0..s.len())
+            .filter(|&i| s.kind[i] == Kind::Fluid)
+            .map(|i| (s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i]).sqrt())
+            .fold(0.0, f64::max);
+        (s.step as f64 * dt, m)
+    })?;
+    let b = -8.0 * std::f64::consts::PI.powi(2) / 100.0;
+    let fit: Vec<(f64, f64)> = o.samples.iter().map(|s| s.1).filter(|(t, m)| *t >= 0.1 - 1e-9 && *m > 0.0).collect();
+    let slope = if fit.len() >= 2 && o.ok() {
+        let nf = fit.len() as f64;
+        let (sx, sy) = fit.iter().fold((0.0, 0.0), |a, (t, m)| (a.0 + t, a.1 + m.ln()));
+        let (mx, my) = (sx / nf, sy / nf);
+        let (num, den) = fit.iter().fold((0.0, 0.0), |a, (t, m)| (a.0 + (t - mx) * (m.ln() - my), a.1 + (t - mx) * (t - mx)));
+        num / den
+    } else {
+        f64::NAN
+    };
+    let series = vec![
+        Series {
+            label: "exp(b t)".into(),
+            points: (0..=50).map(|k| k as f64 / 50.0 * t_end).map(|t| (t, (b * t).exp())).collect(),
+            mark: Mark::Line,
+            color: PALETTE[0],
+        },
+        Series { label: "SPH max|u|".into(), points: o.samples.iter().map(|s| s.1).collect(), mark: Mark::Dots, color: PALETTE[1] },
+    ];
+    plot::line_chart(&ctx.out.join("taylor_green.png"), &format!("Taylor-Green Re = 100, {n}x{n}"), "t", "max|u| / U", &series, (false, true))?;
+    let res = format!("{n}x{n}");
+    Ok(vec![
+        Row {
+            case: "taylor-green".into(),
+            wall: "none (periodic)".into(),
+            resolution: res.clone(),
+            metric: "decay rate of max|u|, rel. error".into(),
+            value: ((slope - b) / b).abs(),
+            reference: format!("b = {b:.5}"),
+            target: Target::AtMost(0.02),
+            note: if o.ok() { format!("fitted b = {slope:.5} over t in [0.1, {t_end}]") } else { fail_note(&o) },
+        },
+        Row {
+            case: "taylor-green".into(),
+            wall: "none (periodic)".into(),
+            resolution: res,
+            metric: format!("max|u| at t = {t_end} / exp(b t)"),
+            value: o.samples.last().map_or(f64::NAN, |s| s.1 .1 / (b * s.1 .0).exp()),
+            reference: "1".into(),
+            target: Target::None,
+            note: String::new(),
+        },
+    ])
+}
+
+// ---------------------------------------------------------------- hydrostatic tank
+
+/// Sets a hydrostatic initial density on the tank: Tait `ρ = ρ0 (1 + 7 g (H - y) / c²)^(1/7)`,
+/// masses `ρ dx²` of the initial volumes.
+pub fn hydrostatic_init(scene: &mut Scene, depth: f64, g: f64) {
+    let (rho0, c) = (scene.params.rho0, scene.params.c);
+    for p in scene.particles.iter_mut().filter(|p| p.kind == Kind::Fluid) {
+        let vol = p.mass / p.rho;
+        p.rho = rho0 * (1.0 + 7.0 * g * (depth - p.x[1]) / (c * c)).powf(1.0 / 7.0);
+        p.mass = p.rho * vol;
+    }
+}
+
+fn hydrostatic(ctx: &Ctx) -> Result<Vec<Row>> {
+    let (n, t_end) = if ctx.quick { (9, 10.0) } else { (18, 20.0) };
+    let (depth, g, rho0) = (0.9, 1.0, 1000.0);
+    let ys = [0.25 * depth, 0.5 * depth, 0.75 * depth];
+    let mut rows = Vec::new();
+    let mut series = Vec::new();
+    for (k, wall) in ["none", "lennard-jones", "collision"].into_iter().enumerate() {
+        let mut scene = parse_case(&gen::hydrostatic(n, wall, t_end), "generated hydrostatic case")?;
+        hydrostatic_init(&mut scene, depth, g);
+        let dt = scene.params.dt;
+        let every = ((0.1 / dt).round() as u64).max(1);
+        let from = (0.75 * scene.steps as f64) as u64;
+        let at: Vec<u64> = (0..=scene.steps / every).map(|k| k * every).filter(|s| *s >= from).collect();
+        let sc = scene.clone();
+        let o = drive(&scene, &at, move |s: &Snapshot| ys.map(|y| drive::fluid_interp(s, &sc, 1.0, y)[2]))?;
+        let mean: Vec<f64> = (0..ys.len())
+            .map(|i| o.samples.iter().map(|s| s.1[i]).sum::<f64>() / o.samples.len().max(1) as f64)
+            .collect();
+        let exact: Vec<f64> = ys.iter().map(|y| rho0 * g * (depth - y)).collect();
+        let num: f64 = mean.iter().zip(&exact).map(|(a, b)| (a - b) * (a - b)).sum();
+        let den: f64 = exact.iter().map(|b| b * b).sum();
+        let err = if o.ok() && !o.samples.is_empty() { (num / den).sqrt() } else { f64::NAN };
+        let res = format!("{n} layers ({} fluid)", scene.n_fluid());
+        rows.push(Row {
+            case: "hydrostatic".into(),
+            wall: wall.into(),
+            resolution: res.clone(),
+            metric: format!("p rel. L2 at y/H = 0.25, 0.5, 0.75, t in [{}, {t_end}]", 0.75 * t_end),
+            value: err,
+            reference: "rho g (H - y)".into(),
+            target: Target::AtMost(0.02),
+            note: o.failure.clone().unwrap_or_default(),
+        });
+        rows.push(Row {
+            case: "hydrostatic".into(),
+            wall: wall.into(),
+            resolution: res,
+            metric: "max penetrations over the run".into(),
+            value: if o.ok() { f64::from(o.max_penetrations) } else { f64::NAN },
+            reference: "0".into(),
+            target: Target::Equal(0.0),
+            note: format!("out of domain (max) {}", o.max_out_of_domain),
+        });
+        // pressure profile of the final state, fluid particles
+        let s = &o.last;
+        series.push(Series {
+            label: format!("SPH, {wall}"),
+            points: (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid && (s.x[i] - 1.0).abs() < 0.3).map(|i| (s.y[i], s.p[i])).collect(),
+            mark: Mark::Dots,
+            color: PALETTE[k + 1],
+        });
+    }
+    series.insert(
+        0,
+        Series { label: "rho g (H - y)".into(), points: vec![(0.0, rho0 * g * depth), (depth, 0.0)], mark: Mark::Line, color: PALETTE[0] },
+    );
+    plot::line_chart(&ctx.out.join("hydrostatic.png"), &format!("Hydrostatic tank, {n} layers, t = {t_end}"), "y", "p", &series, (false, false))?;
+    Ok(rows)
+}
+
+// ---------------------------------------------------------------- cavities
+
+/// Centreline profiles of a cavity run, in units of L and U, at given positions.
+pub struct CavityRun {
+    /// The scene.
+    pub scene: Scene,
+    /// Per sample: `(u on x = L/2 at ys, v on y = L/2 at xs)`.
+    pub outcome: Outcome<(Vec<f64>, Vec<f64>)>,
+    /// Sample positions of u (units of L).
+    pub ys: Vec<f64>,
+    /// Sample positions of v.
+    pub xs: Vec<f64>,
+}
+
+impl CavityRun {
+    /// Profiles averaged over the samples.
+    pub fn mean(&self) -> (Vec<f64>, Vec<f64>) {
+        let us: Vec<Vec<f64>> = self.outcome.samples.iter().map(|s| s.1 .0.clone()).collect();
+        let vs: Vec<Vec<f64>> = self.outcome.samples.iter().map(|s| s.1 .1.clone()).collect();
+        (drive::mean_profile(&us), drive::mean_profile(&vs))
+    }
+}
+
+/// Side and lid speed of a cavity scene: the container's width and `u_ref`.
+pub fn cavity_scale(scene: &Scene) -> (f64, f64) {
+    let l = scene.params.barriers.container.map_or(1.0, |c| c.max[0] - c.min[0]);
+    (l, scene.u_ref)
+}
+
+/// Runs a cavity scene, sampling both centrelines at `ys`, `xs` (units of L) at the steps `at`.
+pub fn cavity_run(scene: Scene, at: &[u64], ys: Vec<f64>, xs: Vec<f64>) -> Result<CavityRun> {
+    let (l, u) = cavity_scale(&scene);
+    let sc = scene.clone();
+    let (ys2, xs2) = (ys.clone(), xs.clone());
+    let outcome = drive(&scene, at, move |s: &Snapshot| {
+        (drive::centreline(s, &sc, l, u, true, &ys2), drive::centreline(s, &sc, l, u, false, &xs2))
+    })?;
+    Ok(CavityRun { scene, outcome, ys, xs })
+}
+
+fn cavity_ghia(ctx: &Ctx, n: usize) -> Result<Vec<Row>> {
+    let scene = if n == 50 {
+        parse_case(include_str!("../../cases/cavity_re100.toml"), "cases/cavity_re100.toml")?
+    } else {
+        parse_case(&gen::Cavity::re100(n).toml(), "generated cavity case")?
+    };
+    let (gu, gv) = drive::ghia()?;
+    let ys: Vec<f64> = gu.iter().map(|p| p.0).collect();
+    let xs: Vec<f64> = gv.iter().map(|p| p.0).collect();
+    // the last 5 outputs, every 0.5 L/U: t = 8, 8.5, 9, 9.5, 10
+    let dt = scene.params.dt;
+    let t_end = dt * scene.steps as f64;
+    let at: Vec<u64> = (0..5).map(|k| ((t_end - 0.5 * (4 - k) as f64) / dt).round() as u64).collect();
+    let wall = scene.params.wall.name().to_string();
+    let run = cavity_run(scene, &at, ys.clone(), xs.clone())?;
+    let (mu, mv) = run.mean();
+    let ok = run.outcome.ok() && run.outcome.samples.len() == 5;
+    let su = if ok { drive::sigma(&mu, &gu.iter().map(|p| p.1).collect::<Vec<_>>()) } else { f64::NAN };
+    let sv = if ok { drive::sigma(&mv, &gv.iter().map(|p| p.1).collect::<Vec<_>>()) } else { f64::NAN };
+    let (case, tu, tv, ru, rv) = if n == 50 {
+        ("cavity-re100", Target::Below(0.0071), Target::Below(0.0101), "PySPH EDAC 0.0071", "PySPH EDAC 0.0101")
+    } else {
+        ("cavity-re100-100", Target::None, Target::None, "PySPH TVF 0.0039", "PySPH TVF 0.0019")
+    };
+    let res = format!("{n}x{n}");
+    let note = fail_note(&run.outcome);
+    // figure: the centrelines (fine, from the last state) against Ghia
+    let fine: Vec<f64> = (0..=100).map(|k| k as f64 / 100.0).collect();
+    let (l, u) = cavity_scale(&run.scene);
+    let lu = drive::centreline(&run.outcome.last, &run.scene, l, u, true, &fine);
+    let lv = drive::centreline(&run.outcome.last, &run.scene, l, u, false, &fine);
+    plot::line_chart(
+        &ctx.out.join(format!("{}.png", case.replace('-', "_"))),
+        &format!("Cavity Re = 100, {res}, {wall}"),
+        "y (u) or x (v)",
+        "u / U, v / U",
+        &[
+            Series { label: "SPH u(y)".into(), points: fine.iter().copied().zip(lu).collect(), mark: Mark::Line, color: PALETTE[1] },
+            Series { label: "Ghia u".into(), points: gu.clone(), mark: Mark::Dots, color: PALETTE[1] },
+            Series { label: "SPH v(x)".into(), points: fine.iter().copied().zip(lv).collect(), mark: Mark::Line, color: PALETTE[2] },
+            Series { label: "Ghia v".into(), points: gv.clone(), mark: Mark::Dots, color: PALETTE[2] },
+        ],
+        (false, false),
+    )?;
+    Ok(vec![
+        Row { case: case.into(), wall: wall.clone(), resolution: res.clone(), metric: "sigma u, x = 0.5 vs Ghia".into(), value: su, reference: ru.into(), target: tu, note: note.clone() },
+        Row { case: case.into(), wall, resolution: res, metric: "sigma v, y = 0.5 vs Ghia".into(), value: sv, reference: rv.into(), target: tv, note },
+    ])
+}
+
+fn cavity_re100(ctx: &Ctx) -> Result<Vec<Row>> {
+    cavity_ghia(ctx, 50)
+}
+
+fn cavity_re100_100(ctx: &Ctx) -> Result<Vec<Row>> {
+    cavity_ghia(ctx, 100)
+}
+
+/// The grid reference centrelines of a cavity at `re` and non-dimensional time `t`.
+pub fn grid_reference(re: f64, t: f64, n: usize) -> Result<grid::CavitySolution> {
+    grid::solve(&CavityConfig { re, n, end: End::Time(t) })
+}
+
+/// One variant of the paper's cavity: what we ran and what it gave.
+pub struct PaperResult {
+    /// Label, e.g. `paper set-up, collision`.
+    pub label: String,
+    /// Wall model.
+    pub wall: String,
+    /// The run (sampled at the end only), positions the 41 probe points.
+    pub run: CavityRun,
+    /// σ(v_y) on the horizontal centreline, σ(v_x) on the vertical, interior probe points.
+    pub sigma: (f64, f64),
+}
+
+/// Probe-point positions of the paper cavity: 41 points, the 39 interior ones used for σ.
+pub fn paper_points() -> Vec<f64> {
+    (1..40).map(|k| k as f64 / 40.0).collect()
+}
+
+/// Runs one paper-cavity scene to its end and compares with the grid solution `reference`
+/// (at the scene's Re and end time).
+pub fn paper_variant(label: &str, scene: Scene, reference: &grid::CavitySolution) -> Result<PaperResult> {
+    let pts = paper_points();
+    let steps = scene.steps;
+    let wall = scene.params.wall.name().to_string();
+    let run = cavity_run(scene, &[steps], pts.clone(), pts.clone())?;
+    let sigma = if run.outcome.ok() && run.outcome.samples.len() == 1 {
+        let (u, v) = &run.outcome.samples[0].1;
+        let ru = reference.u_on_vertical_centreline(&pts);
+        let rv = reference.v_on_horizontal_centreline(&pts);
+        (drive::sigma(v, &rv), drive::sigma(u, &ru))
+    } else {
+        (f64::NAN, f64::NAN)
+    };
+    Ok(PaperResult { label: label.into(), wall, run, sigma })
+}
+
+/// The paper's Table 1: (wall, σ(v_y), σ(v_x)).
+pub const PAPER_TABLE1: [(&str, f64, f64); 2] = [("collision", 0.013927, 0.018719), ("lennard-jones", 0.014272, 0.033759)];
+
+/// The paper-cavity variants by name: `literal` (cases/cavity_paper.toml, both wall models),
+/// `3layer` (three wall layers), `liu` (cases/cavity_liu.toml).
+pub fn paper_scenes(which: &str) -> Result<Vec<(String, Scene)>> {
+    let mut out = Vec::new();
+    match which {
+        "literal" => {
+            for w in ["collision", "lennard-jones"] {
+                let mut s = parse_case(include_str!("../../cases/cavity_paper.toml"), "cases/cavity_paper.toml")?;
+                s.set_wall(w).map_err(anyhow::Error::msg)?;
+                out.push((format!("paper set-up (1 wall layer), {w}"), s));
+            }
+        }
+        "3layer" => {
+            for w in ["collision", "lennard-jones"] {
+                let mut s = parse_case(include_str!("../../cases/cavity_paper_3layer.toml"), "cases/cavity_paper_3layer.toml")?;
+                s.set_wall(w).map_err(anyhow::Error::msg)?;
+                out.push((format!("3 wall layers, {w}"), s));
+            }
+        }
+        "liu" => {
+            out.push(("Liu & Liu variant, lennard-jones".into(), parse_case(include_str!("../../cases/cavity_liu.toml"), "cases/cavity_liu.toml")?));
+        }
+        other => bail!("unknown paper variant `{other}`"),
+    }
+    Ok(out)
+}
+
+/// Figure of the paper cavity centrelines against the grid reference (paper Figs. 7-8).
+pub fn paper_centreline_figures(out: &Path, results: &[PaperResult], reference: &grid::CavitySolution, tag: &str) -> Result<()> {
+    let fine: Vec<f64> = (0..=200).map(|k| k as f64 / 200.0).collect();
+    for vertical in [true, false] {
+        let mut series = vec![Series {
+            label: "grid reference".into(),
+            points: if vertical {
+                fine.iter().map(|&y| (reference.velocity(0.5, y).0, y)).collect()
+            } else {
+                fine.iter().map(|&x| (x, reference.velocity(x, 0.5).1)).collect()
+            },
+            mark: Mark::Line,
+            color: PALETTE[0],
+        }];
+        for (k, r) in results.iter().enumerate() {
+            if r.run.outcome.last.is_empty() {
+                continue;
+            }
+            let (l, u) = cavity_scale(&r.run.scene);
+            let prof = drive::centreline(&r.run.outcome.last, &r.run.scene, l, u, vertical, &fine);
+            let status = if r.run.outcome.ok() { String::new() } else { format!(" (stopped at step {})", r.run.outcome.steps) };
+            series.push(Series {
+                label: format!("{}{status}", r.label.replace("paper set-up (1 wall layer)", "paper")),
+                points: if vertical { prof.iter().copied().zip(fine.iter().copied()).collect() } else { fine.iter().copied().zip(prof).collect() },
+                mark: Mark::LineDots,
+                color: PALETTE[(k + 1) % PALETTE.len()],
+            });
+        }
+        let (name, title, xl, yl) = if vertical {
+            (format!("{tag}_fig7_u_vertical.png"), "u on x = L/2 (Fig. 7)", "u / U", "y / L")
+        } else {
+            (format!("{tag}_fig8_v_horizontal.png"), "v on y = L/2 (Fig. 8)", "x / L", "v / U")
+        };
+        plot::line_chart(&out.join(name), title, xl, yl, &series, (false, false))?;
+    }
+    Ok(())
+}
+
+fn paper_rows(ctx: &Ctx, which: &str, grid_n: usize) -> Result<Vec<Row>> {
+    let reference = grid_reference(1.0, 0.15, grid_n)?;
+    let mut rows = Vec::new();
+    let mut results = Vec::new();
+    for (label, scene) in paper_scenes(which)? {
+        let res = paper_variant(&label, scene, &reference)?;
+        let o = &res.run.outcome;
+        let n = res.run.scene.n_fluid();
+        let resolution = format!("{}x{} + {} wall", (n as f64).sqrt().round(), (n as f64).sqrt().round(), res.run.scene.n_wall());
+        let case = format!("paper-{which}");
+        let (ref_v, ref_u, tv, tu) = if which == "liu" {
+            ("Liu & Liu Fortran 0.0175".to_string(), "Liu & Liu Fortran 0.0285".to_string(), Target::AtMost(0.0175), Target::AtMost(0.0285))
+        } else {
+            let p = PAPER_TABLE1.iter().find(|p| p.0 == res.wall).copied().unwrap_or(("", f64::NAN, f64::NAN));
+            (format!("paper {}", p.1), format!("paper {}", p.2), Target::AtMost(p.1), Target::AtMost(p.2))
+        };
+        rows.push(Row {
+            case: case.clone(),
+            wall: res.wall.clone(),
+            resolution: resolution.clone(),
+            metric: "run completes, max penetrations".into(),
+            value: if o.ok() { f64::from(o.max_penetrations) } else { f64::NAN },
+            reference: "paper Fig. 5: 0".into(),
+            target: Target::Equal(0.0),
+            note: fail_note(o),
+        });
+        rows.push(Row {
+            case: case.clone(),
+            wall: res.wall.clone(),
+            resolution: resolution.clone(),
+            metric: "sigma(v_y), y = L/2 vs grid, t = 0.15".into(),
+            value: res.sigma.0,
+            reference: ref_v,
+            target: tv,
+            note: String::new(),
+        });
+        rows.push(Row {
+            case,
+            wall: res.wall.clone(),
+            resolution,
+            metric: "sigma(v_x), x = L/2 vs grid, t = 0.15".into(),
+            value: res.sigma.1,
+            reference: ref_u,
+            target: tu,
+            note: format!("grid reference {grid_n}^2"),
+        });
+        results.push(res);
+    }
+    paper_centreline_figures(&ctx.out, &results, &reference, &format!("paper_{which}"))?;
+    Ok(rows)
+}
+
+fn paper_liu(ctx: &Ctx) -> Result<Vec<Row>> {
+    paper_rows(ctx, "liu", if ctx.quick { 64 } else { 128 })
+}
+
+fn paper_literal(ctx: &Ctx) -> Result<Vec<Row>> {
+    paper_rows(ctx, "literal", if ctx.quick { 64 } else { 128 })
+}
+
+fn paper_3layer(ctx: &Ctx) -> Result<Vec<Row>> {
+    paper_rows(ctx, "3layer", if ctx.quick { 64 } else { 128 })
+}
+
+/// Samples a line probe of a scene on a snapshot (for figures).
+pub fn probe_on(scene: &Scene, name: &str, snap: &Snapshot) -> Option<Vec<probe::Sample>> {
+    scene.probes.iter().find(|p| p.name == name).map(|p| probe::sample(p, snap, scene.params.kernel, scene.params.h))
 }
