@@ -85,7 +85,11 @@ pub fn run(a: &Args) -> Result<()> {
         vec![20, 40, 80]
     };
     let cases: Vec<String> = if a.cases.is_empty() {
-        vec!["cavity-re1".into(), "cavity-re100".into(), "poiseuille".into()]
+        vec![
+            "cavity-re1".into(),
+            "cavity-re100".into(),
+            "poiseuille".into(),
+        ]
     } else {
         a.cases.clone()
     };
@@ -97,38 +101,86 @@ pub fn run(a: &Args) -> Result<()> {
         for wall in ["collision", "lennard-jones"] {
             for &n in &sizes {
                 eprintln!("bench: {c} {wall} {n} ...");
-                let (scene, err, metric, o_steps, o_wall, o_bytes, pairs, status) = match c.as_str() {
+                let (scene, err, metric, o_steps, o_wall, o_bytes, pairs, status) = match c.as_str()
+                {
                     "cavity-re1" | "cavity-re100" => {
                         let (cav, reference) = if c == "cavity-re1" {
-                            (gen::Cavity { wall: wall.into(), ..gen::Cavity::paper_layers(n) }, &ref1)
+                            (
+                                gen::Cavity {
+                                    wall: wall.into(),
+                                    ..gen::Cavity::paper_layers(n)
+                                },
+                                &ref1,
+                            )
                         } else {
-                            (gen::Cavity { wall: wall.into(), t_end: 2.0, ..gen::Cavity::re100(n) }, &ref100)
+                            (
+                                gen::Cavity {
+                                    wall: wall.into(),
+                                    t_end: 2.0,
+                                    ..gen::Cavity::re100(n)
+                                },
+                                &ref100,
+                            )
                         };
                         let scene = case::parse(&cav.toml(), "generated cavity")?;
-                        let r = validate::cavity_run(scene.clone(), &[scene.steps], pts.clone(), pts.clone())?;
+                        let r = validate::cavity_run(
+                            scene.clone(),
+                            &[scene.steps],
+                            pts.clone(),
+                            pts.clone(),
+                        )?;
                         let o = &r.outcome;
                         let err = match o.samples.first() {
                             Some((_, (u, v))) if o.ok() => {
                                 let su = drive::sigma(u, &reference.u_on_vertical_centreline(&pts));
-                                let sv = drive::sigma(v, &reference.v_on_horizontal_centreline(&pts));
+                                let sv =
+                                    drive::sigma(v, &reference.v_on_horizontal_centreline(&pts));
                                 su.max(sv)
                             }
                             _ => f64::NAN,
                         };
                         let pairs = drive::fluid_pairs(&o.last, &scene);
-                        (scene, err, "max(sigma_vy, sigma_vx) vs grid", o.steps, o.wall_seconds, o.world_bytes, pairs, o.failure.clone())
+                        (
+                            scene,
+                            err,
+                            "max(sigma_vy, sigma_vx) vs grid",
+                            o.steps,
+                            o.wall_seconds,
+                            o.world_bytes,
+                            pairs,
+                            o.failure.clone(),
+                        )
                     }
                     "poiseuille" => {
                         let r = validate::channel_run(Channel::Poiseuille, n, wall, 0.225)?;
                         let o = &r.outcome;
-                        let err = if o.ok() { o.samples.last().map_or(f64::NAN, |s| s.1 .1) } else { f64::NAN };
+                        let err = if o.ok() {
+                            o.samples.last().map_or(f64::NAN, |s| s.1 .1)
+                        } else {
+                            f64::NAN
+                        };
                         let pairs = drive::fluid_pairs(&o.last, &r.scene);
-                        (r.scene.clone(), err, "L2 rel. v_x at t = 0.225 s", o.steps, o.wall_seconds, o.world_bytes, pairs, o.failure.clone())
+                        (
+                            r.scene.clone(),
+                            err,
+                            "L2 rel. v_x at t = 0.225 s",
+                            o.steps,
+                            o.wall_seconds,
+                            o.world_bytes,
+                            pairs,
+                            o.failure.clone(),
+                        )
                     }
-                    other => anyhow::bail!("unknown bench case `{other}` (cavity-re1, cavity-re100, poiseuille)"),
+                    other => anyhow::bail!(
+                        "unknown bench case `{other}` (cavity-re1, cavity-re100, poiseuille)"
+                    ),
                 };
                 let np = scene.particles.len();
-                let ps = if o_wall > 0.0 { np as f64 * o_steps as f64 / o_wall } else { f64::NAN };
+                let ps = if o_wall > 0.0 {
+                    np as f64 * o_steps as f64 / o_wall
+                } else {
+                    f64::NAN
+                };
                 rows.push(BenchRow {
                     case: c.clone(),
                     wall: wall.into(),
@@ -138,7 +190,11 @@ pub fn run(a: &Args) -> Result<()> {
                     simulated_time: o_steps as f64 * scene.params.dt,
                     wall_s: o_wall,
                     particle_steps_per_s: ps,
-                    pair_interactions_per_s: if o_wall > 0.0 { pairs as f64 * o_steps as f64 / o_wall } else { f64::NAN },
+                    pair_interactions_per_s: if o_wall > 0.0 {
+                        pairs as f64 * o_steps as f64 / o_wall
+                    } else {
+                        f64::NAN
+                    },
                     bytes_per_particle: o_bytes as f64 / np as f64,
                     error: err,
                     metric: metric.into(),
@@ -150,7 +206,17 @@ pub fn run(a: &Args) -> Result<()> {
     }
     println!(
         "{:<13} {:<14} {:>4} {:>9} {:>7} {:>8} {:>9} {:>12} {:>12} {:>9} {:>10}  status",
-        "case", "wall", "n", "particles", "steps", "t", "wall s", "p-steps/s", "pairs/s", "B/part", "error"
+        "case",
+        "wall",
+        "n",
+        "particles",
+        "steps",
+        "t",
+        "wall s",
+        "p-steps/s",
+        "pairs/s",
+        "B/part",
+        "error"
     );
     for r in &rows {
         println!(
@@ -165,13 +231,24 @@ pub fn run(a: &Args) -> Result<()> {
             k += 1;
             series.push(plot::Series {
                 label: format!("{c} {wall}"),
-                points: rows.iter().filter(|r| &r.case == c && r.wall == wall).map(|r| (r.particles as f64 * r.steps as f64, r.error)).collect(),
+                points: rows
+                    .iter()
+                    .filter(|r| &r.case == c && r.wall == wall)
+                    .map(|r| (r.particles as f64 * r.steps as f64, r.error))
+                    .collect(),
                 mark: plot::Mark::LineDots,
                 color: plot::PALETTE[k % plot::PALETTE.len()],
             });
         }
     }
-    plot::line_chart(&a.out.join("bench.png"), "Error against cost", "particle-steps", "error", &series, (true, true))?;
+    plot::line_chart(
+        &a.out.join("bench.png"),
+        "Error against cost",
+        "particle-steps",
+        "error",
+        &series,
+        (true, true),
+    )?;
     println!("\nbench.csv and bench.png in {}", a.out.display());
     Ok(())
 }

@@ -48,9 +48,22 @@ pub fn run(a: &Args) -> Result<()> {
     let fig4 = validate::paper_variant("paper set-up, no wall model", none, &reference)?;
 
     println!("Table 1 (40 x 40 cavity, Re = 1, t = 0.15 s; sigma against a grid solution, velocities / U)\n");
-    println!("{:<44} {:>12} {:>12} {:>12} {:>12}  status", "run", "sigma(v_y)", "paper", "sigma(v_x)", "paper");
+    println!(
+        "{:<44} {:>12} {:>12} {:>12} {:>12}  status",
+        "run", "sigma(v_y)", "paper", "sigma(v_x)", "paper"
+    );
     let mut csv = csv::Writer::from_path(a.out.join("table1.csv"))?;
-    csv.write_record(["run", "wall", "sigma_vy", "paper_sigma_vy", "sigma_vx", "paper_sigma_vx", "steps", "max_penetrations", "status"])?;
+    csv.write_record([
+        "run",
+        "wall",
+        "sigma_vy",
+        "paper_sigma_vy",
+        "sigma_vx",
+        "paper_sigma_vx",
+        "steps",
+        "max_penetrations",
+        "status",
+    ])?;
     for r in results.iter().chain(std::iter::once(&fig4)) {
         let p = PAPER_TABLE1.iter().find(|p| p.0 == r.wall);
         let o = &r.run.outcome;
@@ -58,7 +71,13 @@ pub fn run(a: &Args) -> Result<()> {
             None => format!("completed, max penetrations {}", o.max_penetrations),
             Some(f) => f.clone(),
         };
-        let fmt = |v: f64| if v.is_finite() { format!("{v:.6}") } else { "-".into() };
+        let fmt = |v: f64| {
+            if v.is_finite() {
+                format!("{v:.6}")
+            } else {
+                "-".into()
+            }
+        };
         println!(
             "{:<44} {:>12} {:>12} {:>12} {:>12}  {status}",
             r.label,
@@ -82,7 +101,11 @@ pub fn run(a: &Args) -> Result<()> {
     csv.flush()?;
 
     // particle maps (Figs. 4-5) and velocity vectors (Fig. 6)
-    let slug = |s: &str| s.replace(['(', ')', ',', '&'], "").replace(' ', "_").to_lowercase();
+    let slug = |s: &str| {
+        s.replace(['(', ')', ',', '&'], "")
+            .replace(' ', "_")
+            .to_lowercase()
+    };
     for (fig, r) in std::iter::once(("fig4", &fig4)).chain(results.iter().map(|r| ("fig5", r))) {
         let s = &r.run.outcome.last;
         if s.is_empty() {
@@ -96,15 +119,35 @@ pub fn run(a: &Args) -> Result<()> {
                 } else {
                     plot::diverging(0.5 + 0.5 * s.vx[i] / u)
                 };
-                plot::Dot { x: s.x[i] / l, y: s.y[i] / l, color }
+                plot::Dot {
+                    x: s.x[i] / l,
+                    y: s.y[i] / l,
+                    color,
+                }
             })
             .collect();
         let title = format!("{} at step {}", r.label, r.run.outcome.steps);
-        plot::particle_map(&a.out.join(format!("{fig}_{}.png", slug(&r.label))), &title, &dots, [-0.1, -0.1], [1.1, 1.1], Some(([0.0, 0.0], [1.0, 1.0])))?;
-        let vecs: Vec<(f64, f64, f64, f64)> =
-            (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid).map(|i| (s.x[i] / l, s.y[i] / l, s.vx[i] / u, s.vy[i] / u)).collect();
+        plot::particle_map(
+            &a.out.join(format!("{fig}_{}.png", slug(&r.label))),
+            &title,
+            &dots,
+            [-0.1, -0.1],
+            [1.1, 1.1],
+            Some(([0.0, 0.0], [1.0, 1.0])),
+        )?;
+        let vecs: Vec<(f64, f64, f64, f64)> = (0..s.len())
+            .filter(|&i| s.kind[i] == Kind::Fluid)
+            .map(|i| (s.x[i] / l, s.y[i] / l, s.vx[i] / u, s.vy[i] / u))
+            .collect();
         if fig == "fig5" {
-            plot::quiver(&a.out.join(format!("fig6_{}.png", slug(&r.label))), &title, &vecs, [-0.05, -0.05], [1.05, 1.05], 0.06)?;
+            plot::quiver(
+                &a.out.join(format!("fig6_{}.png", slug(&r.label))),
+                &title,
+                &vecs,
+                [-0.05, -0.05],
+                [1.05, 1.05],
+                0.06,
+            )?;
         }
     }
     validate::paper_centreline_figures(&a.out, &results, &reference, "paper_all")?;

@@ -38,7 +38,11 @@ pub struct Args {
 
 /// Sets one parameter on a scene.
 pub fn set(scene: &mut Scene, key: &str, value: &str) -> Result<()> {
-    let num = || -> Result<f64> { value.parse::<f64>().with_context(|| format!("{key}: `{value}` is not a number")) };
+    let num = || -> Result<f64> {
+        value
+            .parse::<f64>()
+            .with_context(|| format!("{key}: `{value}` is not a number"))
+    };
     match key {
         "wall.model" => scene.set_wall(value).map_err(anyhow::Error::msg)?,
         "wall.d" | "wall.r0" | "wall.d_p" | "wall.n1" | "wall.n2" => {
@@ -46,7 +50,8 @@ pub fn set(scene: &mut Scene, key: &str, value: &str) -> Result<()> {
             let apply = |w: &mut WallModel| -> Result<()> {
                 match (w, key) {
                     (WallModel::LennardJones { d, .. }, "wall.d") => *d = v,
-                    (WallModel::LennardJones { r0, .. }, "wall.r0") | (WallModel::Collision { r0, .. }, "wall.r0") => *r0 = v,
+                    (WallModel::LennardJones { r0, .. }, "wall.r0")
+                    | (WallModel::Collision { r0, .. }, "wall.r0") => *r0 = v,
                     (WallModel::LennardJones { n1, .. }, "wall.n1") => *n1 = v as u32,
                     (WallModel::LennardJones { n2, .. }, "wall.n2") => *n2 = v as u32,
                     (WallModel::Collision { d_p, .. }, "wall.d_p") => *d_p = v,
@@ -57,7 +62,9 @@ pub fn set(scene: &mut Scene, key: &str, value: &str) -> Result<()> {
             let is_lj = matches!(scene.params.wall, WallModel::LennardJones { .. });
             let is_col = matches!(scene.params.wall, WallModel::Collision { .. });
             match key {
-                "wall.d" | "wall.n1" | "wall.n2" if !is_lj => bail!("{key} needs wall.model = lennard-jones"),
+                "wall.d" | "wall.n1" | "wall.n2" if !is_lj => {
+                    bail!("{key} needs wall.model = lennard-jones")
+                }
                 "wall.d_p" if !is_col => bail!("{key} needs wall.model = collision"),
                 "wall.r0" if !is_lj && !is_col => bail!("{key} needs a wall model"),
                 _ => {}
@@ -65,7 +72,10 @@ pub fn set(scene: &mut Scene, key: &str, value: &str) -> Result<()> {
             apply(&mut scene.params.wall)?;
             apply(&mut scene.wall_choices.lennard_jones)?;
             apply(&mut scene.wall_choices.collision)?;
-            scene.params.validate().map_err(|e| anyhow::anyhow!("{key} = {value}: {e}"))?;
+            scene
+                .params
+                .validate()
+                .map_err(|e| anyhow::anyhow!("{key} = {value}: {e}"))?;
         }
         "fluid.c" => scene.params.c = num()?,
         "time.dt" => scene.params.dt = num()?,
@@ -80,8 +90,14 @@ pub fn run(a: &Args) -> Result<()> {
     let base = case::load(&a.case)?;
     let mut axes: Vec<(String, Vec<String>)> = Vec::new();
     for p in &a.params {
-        let Some((k, vs)) = p.split_once('=') else { bail!("--param `{p}`: expected KEY=V1,V2,...") };
-        let vals: Vec<String> = vs.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+        let Some((k, vs)) = p.split_once('=') else {
+            bail!("--param `{p}`: expected KEY=V1,V2,...")
+        };
+        let vals: Vec<String> = vs
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .filter(|s| !s.is_empty())
+            .collect();
         if vals.is_empty() {
             bail!("--param `{p}`: no values");
         }
@@ -90,7 +106,10 @@ pub fn run(a: &Args) -> Result<()> {
     // the wall model first, so that model-specific keys apply to it
     axes.sort_by_key(|(k, _)| k != "wall.model");
     fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let is_cavity = ["vertical", "horizontal"].iter().all(|n| base.probes.iter().any(|p| p.name == *n)) && base.params.barriers.container.is_some();
+    let is_cavity = ["vertical", "horizontal"]
+        .iter()
+        .all(|n| base.probes.iter().any(|p| p.name == *n))
+        && base.params.barriers.container.is_some();
     let total: usize = axes.iter().map(|a| a.1.len()).product();
     let mut rows: Vec<(Vec<String>, f64, u32, String)> = Vec::new();
     let pts = validate::paper_points();
@@ -111,49 +130,84 @@ pub fn run(a: &Args) -> Result<()> {
                 break;
             }
         }
-        eprintln!("sweep: {} ...", axes.iter().zip(&combo).map(|((k, _), v)| format!("{k}={v}")).collect::<Vec<_>>().join(" "));
+        eprintln!(
+            "sweep: {} ...",
+            axes.iter()
+                .zip(&combo)
+                .map(|((k, _), v)| format!("{k}={v}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
         let (err, pen, status) = match setup {
             Err(e) => (f64::NAN, 0, format!("invalid: {e:#}")),
             Ok(()) => {
-                let r = validate::cavity_run(scene.clone(), &[scene.steps], pts.clone(), pts.clone())?;
+                let r =
+                    validate::cavity_run(scene.clone(), &[scene.steps], pts.clone(), pts.clone())?;
                 let o = &r.outcome;
                 let err = match (is_cavity, o.samples.first()) {
                     (true, Some((_, (u, v)))) if o.ok() => {
                         let (l, uu) = validate::cavity_scale(&scene);
                         let re = uu * l / scene.params.nu;
                         let t = scene.steps as f64 * scene.params.dt * uu / l;
-                        if reference.as_ref().map(|(a, b, _): &(f64, f64, _)| (*a, *b)) != Some((re, t)) {
+                        if reference.as_ref().map(|(a, b, _): &(f64, f64, _)| (*a, *b))
+                            != Some((re, t))
+                        {
                             reference = Some((re, t, validate::grid_reference(re, t, a.grid)?));
                         }
                         let g = &reference.as_ref().map(|r| &r.2);
                         match g {
-                            Some(g) => drive::sigma(u, &g.u_on_vertical_centreline(&pts)).max(drive::sigma(v, &g.v_on_horizontal_centreline(&pts))),
+                            Some(g) => drive::sigma(u, &g.u_on_vertical_centreline(&pts))
+                                .max(drive::sigma(v, &g.v_on_horizontal_centreline(&pts))),
                             None => f64::NAN,
                         }
                     }
                     _ => f64::NAN,
                 };
-                (err, o.max_penetrations, o.failure.clone().unwrap_or_else(|| "stable".into()))
+                (
+                    err,
+                    o.max_penetrations,
+                    o.failure.clone().unwrap_or_else(|| "stable".into()),
+                )
             }
         };
         rows.push((combo, err, pen, status));
         write_csv(a, &axes, &rows)?;
     }
     for (combo, err, pen, status) in &rows {
-        println!("{}  error {:.5}  max penetrations {pen}  {status}", combo.join(" "), err);
+        println!(
+            "{}  error {:.5}  max penetrations {pen}  {status}",
+            combo.join(" "),
+            err
+        );
     }
     if axes.len() == 2 {
         let (cols, rws) = (&axes[1].1, &axes[0].1);
         let values: Vec<Vec<f64>> = (0..rws.len())
-            .map(|i| (0..cols.len()).map(|j| rows[i * cols.len() + j].1).collect())
+            .map(|i| {
+                (0..cols.len())
+                    .map(|j| rows[i * cols.len() + j].1)
+                    .collect()
+            })
             .collect();
-        plot::heatmap(&a.out.join("sweep.png"), &format!("{}: error", base.name), &axes[1].0, &axes[0].0, cols, rws, &values)?;
+        plot::heatmap(
+            &a.out.join("sweep.png"),
+            &format!("{}: error", base.name),
+            &axes[1].0,
+            &axes[0].0,
+            cols,
+            rws,
+            &values,
+        )?;
     }
     println!("\nsweep.csv in {}", a.out.display());
     Ok(())
 }
 
-fn write_csv(a: &Args, axes: &[(String, Vec<String>)], rows: &[(Vec<String>, f64, u32, String)]) -> Result<()> {
+fn write_csv(
+    a: &Args,
+    axes: &[(String, Vec<String>)],
+    rows: &[(Vec<String>, f64, u32, String)],
+) -> Result<()> {
     let mut w = csv::Writer::from_path(a.out.join("sweep.csv"))?;
     let mut head: Vec<String> = axes.iter().map(|a| a.0.clone()).collect();
     head.extend(["error".into(), "max_penetrations".into(), "status".into()]);

@@ -71,13 +71,28 @@ fn every_20th(mut c: gen::Cavity) -> gen::Cavity {
 /// The generated case files at their README resolution: `(file name, text)`.
 pub fn generated_cases() -> Vec<(&'static str, String)> {
     vec![
-        ("poiseuille.toml", gen::channel(Channel::Poiseuille, 40, "collision", 1.0)),
-        ("couette.toml", gen::channel(Channel::Couette, 40, "collision", 1.0)),
+        (
+            "poiseuille.toml",
+            gen::channel(Channel::Poiseuille, 40, "collision", 1.0),
+        ),
+        (
+            "couette.toml",
+            gen::channel(Channel::Couette, 40, "collision", 1.0),
+        ),
         ("taylor_green.toml", gen::taylor_green(50, 1.0)),
         ("hydrostatic.toml", gen::hydrostatic(18, "collision", 20.0)),
-        ("cavity_re100.toml", every_20th(gen::Cavity::re100(50)).toml()),
-        ("cavity_re100_100.toml", every_20th(gen::Cavity::re100(100)).toml()),
-        ("cavity_paper_3layer.toml", every_20th(gen::Cavity::paper_layers(40)).toml()),
+        (
+            "cavity_re100.toml",
+            every_20th(gen::Cavity::re100(50)).toml(),
+        ),
+        (
+            "cavity_re100_100.toml",
+            every_20th(gen::Cavity::re100(100)).toml(),
+        ),
+        (
+            "cavity_paper_3layer.toml",
+            every_20th(gen::Cavity::paper_layers(40)).toml(),
+        ),
     ]
 }
 
@@ -230,7 +245,10 @@ pub fn run(a: &Args) -> Result<()> {
         }
     }
     fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let ctx = Ctx { quick: a.quick, out: a.out.clone() };
+    let ctx = Ctx {
+        quick: a.quick,
+        out: a.out.clone(),
+    };
     let mut rows = Vec::new();
     for (name, f) in chosen {
         eprintln!("validate: {name} ...");
@@ -248,13 +266,20 @@ pub fn run(a: &Args) -> Result<()> {
                 note: format!("error: {e:#}"),
             }),
         }
-        eprintln!("validate: {name} done in {:.1} s", t0.elapsed().as_secs_f64());
+        eprintln!(
+            "validate: {name} done in {:.1} s",
+            t0.elapsed().as_secs_f64()
+        );
         write_csv(&a.out.join("validation.csv"), &rows)?;
     }
     print_table(&rows);
     let missed = rows.iter().filter(|r| r.pass() == Some(false)).count();
     let targets = rows.iter().filter(|r| r.pass().is_some()).count();
-    println!("\n{} of {targets} targets met; table in {}", targets - missed, a.out.join("validation.csv").display());
+    println!(
+        "\n{} of {targets} targets met; table in {}",
+        targets - missed,
+        a.out.join("validation.csv").display()
+    );
     if missed > 0 {
         bail!("{missed} of {targets} validation targets missed");
     }
@@ -279,7 +304,17 @@ pub fn print_table(rows: &[Row]) {
             ]
         })
         .collect();
-    let head = ["case", "wall", "resolution", "metric", "value", "reference", "target", "result", "note"];
+    let head = [
+        "case",
+        "wall",
+        "resolution",
+        "metric",
+        "value",
+        "reference",
+        "target",
+        "result",
+        "note",
+    ];
     let mut w = head.map(str::len);
     for c in &cells {
         for k in 0..9 {
@@ -307,7 +342,17 @@ pub fn print_table(rows: &[Row]) {
 pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
     crate::output::write_atomic(path, |w| {
         let mut c = csv::Writer::from_writer(w);
-        c.write_record(["case", "wall", "resolution", "metric", "value", "reference", "target", "result", "note"])?;
+        c.write_record([
+            "case",
+            "wall",
+            "resolution",
+            "metric",
+            "value",
+            "reference",
+            "target",
+            "result",
+            "note",
+        ])?;
         for r in rows {
             c.write_record([
                 r.case.as_str(),
@@ -355,9 +400,16 @@ pub struct ChannelRun {
 /// Runs a channel flow at `n` particles across under `wall` to `t_end`, sampling
 /// [`CHANNEL_TIMES`] up to `t_end`.
 pub fn channel_run(kind: Channel, n: usize, wall: &str, t_end: f64) -> Result<ChannelRun> {
-    let scene = parse_case(&gen::channel(kind, n, wall, t_end), "generated channel case")?;
+    let scene = parse_case(
+        &gen::channel(kind, n, wall, t_end),
+        "generated channel case",
+    )?;
     let dt = scene.params.dt;
-    let at: Vec<u64> = CHANNEL_TIMES.iter().filter(|t| **t <= t_end * (1.0 + 1e-9)).map(|t| (t / dt).round() as u64).collect();
+    let at: Vec<u64> = CHANNEL_TIMES
+        .iter()
+        .filter(|t| **t <= t_end * (1.0 + 1e-9))
+        .map(|t| (t / dt).round() as u64)
+        .collect();
     let dx = gen::morris::L / n as f64;
     let outcome = drive(&scene, &at, |s: &Snapshot| {
         let t = s.step as f64 * dt;
@@ -373,7 +425,11 @@ pub fn channel_run(kind: Channel, n: usize, wall: &str, t_end: f64) -> Result<Ch
             bins[k].1 += s.vx[i];
             bins[k].2 += 1;
         }
-        let prof = bins.iter().filter(|b| b.2 > 0).map(|b| (b.0 / b.2 as f64, b.1 / b.2 as f64)).collect();
+        let prof = bins
+            .iter()
+            .filter(|b| b.2 > 0)
+            .map(|b| (b.0 / b.2 as f64, b.1 / b.2 as f64))
+            .collect();
         (t, e, prof)
     })?;
     Ok(ChannelRun { scene, outcome })
@@ -399,7 +455,11 @@ fn channel_case(ctx: &Ctx, kind: Channel) -> Result<Vec<Row>> {
                 metric: format!("L2 rel. v_x, t = {t} s"),
                 value: val,
                 reference: "analytic series".into(),
-                target: if last { Target::AtMost(0.01) } else { Target::None },
+                target: if last {
+                    Target::AtMost(0.01)
+                } else {
+                    Target::None
+                },
                 note: if last { fail_note(o) } else { String::new() },
             });
         }
@@ -407,16 +467,29 @@ fn channel_case(ctx: &Ctx, kind: Channel) -> Result<Vec<Row>> {
         let mut series = Vec::new();
         for (k, (_, (t, _, prof))) in o.samples.iter().enumerate() {
             let c = PALETTE[(k + 1) % PALETTE.len()];
-            let ys: Vec<f64> = (0..=100).map(|i| i as f64 / 100.0 * gen::morris::L).collect();
+            let ys: Vec<f64> = (0..=100)
+                .map(|i| i as f64 / 100.0 * gen::morris::L)
+                .collect();
             series.push(Series {
                 label: format!("exact t={t}"),
-                points: ys.iter().map(|&y| (y / gen::morris::L, drive::channel_analytic(kind, y, *t) / gen::morris::V0)).collect(),
+                points: ys
+                    .iter()
+                    .map(|&y| {
+                        (
+                            y / gen::morris::L,
+                            drive::channel_analytic(kind, y, *t) / gen::morris::V0,
+                        )
+                    })
+                    .collect(),
                 mark: Mark::Line,
                 color: c,
             });
             series.push(Series {
                 label: format!("SPH t={t}"),
-                points: prof.iter().map(|&(y, v)| (y / gen::morris::L, v / gen::morris::V0)).collect(),
+                points: prof
+                    .iter()
+                    .map(|&(y, v)| (y / gen::morris::L, v / gen::morris::V0))
+                    .collect(),
                 mark: Mark::Dots,
                 color: c,
             });
@@ -451,7 +524,10 @@ pub fn taylor_green_init(scene: &mut Scene) {
     let (rho0, c) = (scene.params.rho0, scene.params.c);
     for p in scene.particles.iter_mut().filter(|p| p.kind == Kind::Fluid) {
         let (x, y) = (p.x[0], p.x[1]);
-        p.v = [-(2.0 * PI * x).cos() * (2.0 * PI * y).sin(), (2.0 * PI * x).sin() * (2.0 * PI * y).cos()];
+        p.v = [
+            -(2.0 * PI * x).cos() * (2.0 * PI * y).sin(),
+            (2.0 * PI * x).sin() * (2.0 * PI * y).cos(),
+        ];
         let dp = -0.25 * rho0 * ((4.0 * PI * x).cos() + (4.0 * PI * y).cos());
         let vol = p.mass / p.rho;
         p.rho = rho0 + dp / (c * c);
@@ -475,12 +551,21 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
         (s.step as f64 * dt, m)
     })?;
     let b = -8.0 * std::f64::consts::PI.powi(2) / 100.0;
-    let fit: Vec<(f64, f64)> = o.samples.iter().map(|s| s.1).filter(|(t, m)| *t >= 0.1 - 1e-9 && *m > 0.0).collect();
+    let fit: Vec<(f64, f64)> = o
+        .samples
+        .iter()
+        .map(|s| s.1)
+        .filter(|(t, m)| *t >= 0.1 - 1e-9 && *m > 0.0)
+        .collect();
     let slope = if fit.len() >= 2 && o.ok() {
         let nf = fit.len() as f64;
-        let (sx, sy) = fit.iter().fold((0.0, 0.0), |a, (t, m)| (a.0 + t, a.1 + m.ln()));
+        let (sx, sy) = fit
+            .iter()
+            .fold((0.0, 0.0), |a, (t, m)| (a.0 + t, a.1 + m.ln()));
         let (mx, my) = (sx / nf, sy / nf);
-        let (num, den) = fit.iter().fold((0.0, 0.0), |a, (t, m)| (a.0 + (t - mx) * (m.ln() - my), a.1 + (t - mx) * (t - mx)));
+        let (num, den) = fit.iter().fold((0.0, 0.0), |a, (t, m)| {
+            (a.0 + (t - mx) * (m.ln() - my), a.1 + (t - mx) * (t - mx))
+        });
         num / den
     } else {
         f64::NAN
@@ -488,13 +573,28 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
     let series = vec![
         Series {
             label: "exp(b t)".into(),
-            points: (0..=50).map(|k| k as f64 / 50.0 * t_end).map(|t| (t, (b * t).exp())).collect(),
+            points: (0..=50)
+                .map(|k| k as f64 / 50.0 * t_end)
+                .map(|t| (t, (b * t).exp()))
+                .collect(),
             mark: Mark::Line,
             color: PALETTE[0],
         },
-        Series { label: "SPH max|u|".into(), points: o.samples.iter().map(|s| s.1).collect(), mark: Mark::Dots, color: PALETTE[1] },
+        Series {
+            label: "SPH max|u|".into(),
+            points: o.samples.iter().map(|s| s.1).collect(),
+            mark: Mark::Dots,
+            color: PALETTE[1],
+        },
     ];
-    plot::line_chart(&ctx.out.join("taylor_green.png"), &format!("Taylor-Green Re = 100, {n}x{n}"), "t", "max|u| / U", &series, (false, true))?;
+    plot::line_chart(
+        &ctx.out.join("taylor_green.png"),
+        &format!("Taylor-Green Re = 100, {n}x{n}"),
+        "t",
+        "max|u| / U",
+        &series,
+        (false, true),
+    )?;
     let res = format!("{n}x{n}");
     Ok(vec![
         Row {
@@ -505,14 +605,21 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
             value: ((slope - b) / b).abs(),
             reference: format!("b = {b:.5}"),
             target: Target::AtMost(0.02),
-            note: if o.ok() { format!("fitted b = {slope:.5} over t in [0.1, {t_end}]") } else { fail_note(&o) },
+            note: if o.ok() {
+                format!("fitted b = {slope:.5} over t in [0.1, {t_end}]")
+            } else {
+                fail_note(&o)
+            },
         },
         Row {
             case: "taylor-green".into(),
             wall: "none (periodic)".into(),
             resolution: res,
             metric: format!("max|u| at t = {t_end} / exp(b t)"),
-            value: o.samples.last().map_or(f64::NAN, |s| s.1 .1 / (b * s.1 .0).exp()),
+            value: o
+                .samples
+                .last()
+                .map_or(f64::NAN, |s| s.1 .1 / (b * s.1 .0).exp()),
             reference: "1".into(),
             target: Target::None,
             note: String::new(),
@@ -539,28 +646,50 @@ fn hydrostatic(ctx: &Ctx) -> Result<Vec<Row>> {
     let ys = [0.25 * depth, 0.5 * depth, 0.75 * depth];
     let mut rows = Vec::new();
     let mut series = Vec::new();
-    for (k, wall) in ["none", "lennard-jones", "collision"].into_iter().enumerate() {
-        let mut scene = parse_case(&gen::hydrostatic(n, wall, t_end), "generated hydrostatic case")?;
+    for (k, wall) in ["none", "lennard-jones", "collision"]
+        .into_iter()
+        .enumerate()
+    {
+        let mut scene = parse_case(
+            &gen::hydrostatic(n, wall, t_end),
+            "generated hydrostatic case",
+        )?;
         hydrostatic_init(&mut scene, depth, g);
         let dt = scene.params.dt;
         let every = ((0.1 / dt).round() as u64).max(1);
         let from = (0.75 * scene.steps as f64) as u64;
-        let at: Vec<u64> = (0..=scene.steps / every).map(|k| k * every).filter(|s| *s >= from).collect();
+        let at: Vec<u64> = (0..=scene.steps / every)
+            .map(|k| k * every)
+            .filter(|s| *s >= from)
+            .collect();
         let sc = scene.clone();
-        let o = drive(&scene, &at, move |s: &Snapshot| ys.map(|y| drive::fluid_interp(s, &sc, 1.0, y)[2]))?;
+        let o = drive(&scene, &at, move |s: &Snapshot| {
+            ys.map(|y| drive::fluid_interp(s, &sc, 1.0, y)[2])
+        })?;
         let mean: Vec<f64> = (0..ys.len())
             .map(|i| o.samples.iter().map(|s| s.1[i]).sum::<f64>() / o.samples.len().max(1) as f64)
             .collect();
         let exact: Vec<f64> = ys.iter().map(|y| rho0 * g * (depth - y)).collect();
-        let num: f64 = mean.iter().zip(&exact).map(|(a, b)| (a - b) * (a - b)).sum();
+        let num: f64 = mean
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum();
         let den: f64 = exact.iter().map(|b| b * b).sum();
-        let err = if o.ok() && !o.samples.is_empty() { (num / den).sqrt() } else { f64::NAN };
+        let err = if o.ok() && !o.samples.is_empty() {
+            (num / den).sqrt()
+        } else {
+            f64::NAN
+        };
         let res = format!("{n} layers ({} fluid)", scene.n_fluid());
         rows.push(Row {
             case: "hydrostatic".into(),
             wall: wall.into(),
             resolution: res.clone(),
-            metric: format!("p rel. L2 at y/H = 0.25, 0.5, 0.75, t in [{}, {t_end}]", 0.75 * t_end),
+            metric: format!(
+                "p rel. L2 at y/H = 0.25, 0.5, 0.75, t in [{}, {t_end}]",
+                0.75 * t_end
+            ),
             value: err,
             reference: "rho g (H - y)".into(),
             target: Target::AtMost(0.02),
@@ -571,7 +700,11 @@ fn hydrostatic(ctx: &Ctx) -> Result<Vec<Row>> {
             wall: wall.into(),
             resolution: res,
             metric: "max penetrations over the run".into(),
-            value: if o.ok() { f64::from(o.max_penetrations) } else { f64::NAN },
+            value: if o.ok() {
+                f64::from(o.max_penetrations)
+            } else {
+                f64::NAN
+            },
             reference: "0".into(),
             target: Target::Equal(0.0),
             note: format!("out of domain (max) {}", o.max_out_of_domain),
@@ -580,16 +713,31 @@ fn hydrostatic(ctx: &Ctx) -> Result<Vec<Row>> {
         let s = &o.last;
         series.push(Series {
             label: format!("SPH, {wall}"),
-            points: (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid && (s.x[i] - 1.0).abs() < 0.3).map(|i| (s.y[i], s.p[i])).collect(),
+            points: (0..s.len())
+                .filter(|&i| s.kind[i] == Kind::Fluid && (s.x[i] - 1.0).abs() < 0.3)
+                .map(|i| (s.y[i], s.p[i]))
+                .collect(),
             mark: Mark::Dots,
             color: PALETTE[k + 1],
         });
     }
     series.insert(
         0,
-        Series { label: "rho g (H - y)".into(), points: vec![(0.0, rho0 * g * depth), (depth, 0.0)], mark: Mark::Line, color: PALETTE[0] },
+        Series {
+            label: "rho g (H - y)".into(),
+            points: vec![(0.0, rho0 * g * depth), (depth, 0.0)],
+            mark: Mark::Line,
+            color: PALETTE[0],
+        },
     );
-    plot::line_chart(&ctx.out.join("hydrostatic.png"), &format!("Hydrostatic tank, {n} layers, t = {t_end}"), "y", "p", &series, (false, false))?;
+    plot::line_chart(
+        &ctx.out.join("hydrostatic.png"),
+        &format!("Hydrostatic tank, {n} layers, t = {t_end}"),
+        "y",
+        "p",
+        &series,
+        (false, false),
+    )?;
     Ok(rows)
 }
 
@@ -610,15 +758,29 @@ pub struct CavityRun {
 impl CavityRun {
     /// Profiles averaged over the samples.
     pub fn mean(&self) -> (Vec<f64>, Vec<f64>) {
-        let us: Vec<Vec<f64>> = self.outcome.samples.iter().map(|s| s.1 .0.clone()).collect();
-        let vs: Vec<Vec<f64>> = self.outcome.samples.iter().map(|s| s.1 .1.clone()).collect();
+        let us: Vec<Vec<f64>> = self
+            .outcome
+            .samples
+            .iter()
+            .map(|s| s.1 .0.clone())
+            .collect();
+        let vs: Vec<Vec<f64>> = self
+            .outcome
+            .samples
+            .iter()
+            .map(|s| s.1 .1.clone())
+            .collect();
         (drive::mean_profile(&us), drive::mean_profile(&vs))
     }
 }
 
 /// Side and lid speed of a cavity scene: the container's width and `u_ref`.
 pub fn cavity_scale(scene: &Scene) -> (f64, f64) {
-    let l = scene.params.barriers.container.map_or(1.0, |c| c.max[0] - c.min[0]);
+    let l = scene
+        .params
+        .barriers
+        .container
+        .map_or(1.0, |c| c.max[0] - c.min[0]);
     (l, scene.u_ref)
 }
 
@@ -628,14 +790,25 @@ pub fn cavity_run(scene: Scene, at: &[u64], ys: Vec<f64>, xs: Vec<f64>) -> Resul
     let sc = scene.clone();
     let (ys2, xs2) = (ys.clone(), xs.clone());
     let outcome = drive(&scene, at, move |s: &Snapshot| {
-        (drive::centreline(s, &sc, l, u, true, &ys2), drive::centreline(s, &sc, l, u, false, &xs2))
+        (
+            drive::centreline(s, &sc, l, u, true, &ys2),
+            drive::centreline(s, &sc, l, u, false, &xs2),
+        )
     })?;
-    Ok(CavityRun { scene, outcome, ys, xs })
+    Ok(CavityRun {
+        scene,
+        outcome,
+        ys,
+        xs,
+    })
 }
 
 fn cavity_ghia(ctx: &Ctx, n: usize) -> Result<Vec<Row>> {
     let scene = if n == 50 {
-        parse_case(include_str!("../../cases/cavity_re100.toml"), "cases/cavity_re100.toml")?
+        parse_case(
+            include_str!("../../cases/cavity_re100.toml"),
+            "cases/cavity_re100.toml",
+        )?
     } else {
         parse_case(&gen::Cavity::re100(n).toml(), "generated cavity case")?
     };
@@ -645,17 +818,39 @@ fn cavity_ghia(ctx: &Ctx, n: usize) -> Result<Vec<Row>> {
     // the last 5 outputs, every 0.5 L/U: t = 8, 8.5, 9, 9.5, 10
     let dt = scene.params.dt;
     let t_end = dt * scene.steps as f64;
-    let at: Vec<u64> = (0..5).map(|k| ((t_end - 0.5 * (4 - k) as f64) / dt).round() as u64).collect();
+    let at: Vec<u64> = (0..5)
+        .map(|k| ((t_end - 0.5 * (4 - k) as f64) / dt).round() as u64)
+        .collect();
     let wall = scene.params.wall.name().to_string();
     let run = cavity_run(scene, &at, ys.clone(), xs.clone())?;
     let (mu, mv) = run.mean();
     let ok = run.outcome.ok() && run.outcome.samples.len() == 5;
-    let su = if ok { drive::sigma(&mu, &gu.iter().map(|p| p.1).collect::<Vec<_>>()) } else { f64::NAN };
-    let sv = if ok { drive::sigma(&mv, &gv.iter().map(|p| p.1).collect::<Vec<_>>()) } else { f64::NAN };
-    let (case, tu, tv, ru, rv) = if n == 50 {
-        ("cavity-re100", Target::Below(0.0071), Target::Below(0.0101), "PySPH EDAC 0.0071", "PySPH EDAC 0.0101")
+    let su = if ok {
+        drive::sigma(&mu, &gu.iter().map(|p| p.1).collect::<Vec<_>>())
     } else {
-        ("cavity-re100-100", Target::None, Target::None, "PySPH TVF 0.0039", "PySPH TVF 0.0019")
+        f64::NAN
+    };
+    let sv = if ok {
+        drive::sigma(&mv, &gv.iter().map(|p| p.1).collect::<Vec<_>>())
+    } else {
+        f64::NAN
+    };
+    let (case, tu, tv, ru, rv) = if n == 50 {
+        (
+            "cavity-re100",
+            Target::Below(0.0071),
+            Target::Below(0.0101),
+            "PySPH EDAC 0.0071",
+            "PySPH EDAC 0.0101",
+        )
+    } else {
+        (
+            "cavity-re100-100",
+            Target::None,
+            Target::None,
+            "PySPH TVF 0.0039",
+            "PySPH TVF 0.0019",
+        )
     };
     let res = format!("{n}x{n}");
     let note = fail_note(&run.outcome);
@@ -670,16 +865,54 @@ fn cavity_ghia(ctx: &Ctx, n: usize) -> Result<Vec<Row>> {
         "y (u) or x (v)",
         "u / U, v / U",
         &[
-            Series { label: "SPH u(y)".into(), points: fine.iter().copied().zip(lu).collect(), mark: Mark::Line, color: PALETTE[1] },
-            Series { label: "Ghia u".into(), points: gu.clone(), mark: Mark::Dots, color: PALETTE[1] },
-            Series { label: "SPH v(x)".into(), points: fine.iter().copied().zip(lv).collect(), mark: Mark::Line, color: PALETTE[2] },
-            Series { label: "Ghia v".into(), points: gv.clone(), mark: Mark::Dots, color: PALETTE[2] },
+            Series {
+                label: "SPH u(y)".into(),
+                points: fine.iter().copied().zip(lu).collect(),
+                mark: Mark::Line,
+                color: PALETTE[1],
+            },
+            Series {
+                label: "Ghia u".into(),
+                points: gu.clone(),
+                mark: Mark::Dots,
+                color: PALETTE[1],
+            },
+            Series {
+                label: "SPH v(x)".into(),
+                points: fine.iter().copied().zip(lv).collect(),
+                mark: Mark::Line,
+                color: PALETTE[2],
+            },
+            Series {
+                label: "Ghia v".into(),
+                points: gv.clone(),
+                mark: Mark::Dots,
+                color: PALETTE[2],
+            },
         ],
         (false, false),
     )?;
     Ok(vec![
-        Row { case: case.into(), wall: wall.clone(), resolution: res.clone(), metric: "sigma u, x = 0.5 vs Ghia".into(), value: su, reference: ru.into(), target: tu, note: note.clone() },
-        Row { case: case.into(), wall, resolution: res, metric: "sigma v, y = 0.5 vs Ghia".into(), value: sv, reference: rv.into(), target: tv, note },
+        Row {
+            case: case.into(),
+            wall: wall.clone(),
+            resolution: res.clone(),
+            metric: "sigma u, x = 0.5 vs Ghia".into(),
+            value: su,
+            reference: ru.into(),
+            target: tu,
+            note: note.clone(),
+        },
+        Row {
+            case: case.into(),
+            wall,
+            resolution: res,
+            metric: "sigma v, y = 0.5 vs Ghia".into(),
+            value: sv,
+            reference: rv.into(),
+            target: tv,
+            note,
+        },
     ])
 }
 
@@ -693,7 +926,11 @@ fn cavity_re100_100(ctx: &Ctx) -> Result<Vec<Row>> {
 
 /// The grid reference centrelines of a cavity at `re` and non-dimensional time `t`.
 pub fn grid_reference(re: f64, t: f64, n: usize) -> Result<grid::CavitySolution> {
-    grid::solve(&CavityConfig { re, n, end: End::Time(t) })
+    grid::solve(&CavityConfig {
+        re,
+        n,
+        end: End::Time(t),
+    })
 }
 
 /// One variant of the paper's cavity: what we ran and what it gave.
@@ -715,7 +952,11 @@ pub fn paper_points() -> Vec<f64> {
 
 /// Runs one paper-cavity scene to its end and compares with the grid solution `reference`
 /// (at the scene's Re and end time).
-pub fn paper_variant(label: &str, scene: Scene, reference: &grid::CavitySolution) -> Result<PaperResult> {
+pub fn paper_variant(
+    label: &str,
+    scene: Scene,
+    reference: &grid::CavitySolution,
+) -> Result<PaperResult> {
     let pts = paper_points();
     let steps = scene.steps;
     let wall = scene.params.wall.name().to_string();
@@ -728,11 +969,19 @@ pub fn paper_variant(label: &str, scene: Scene, reference: &grid::CavitySolution
     } else {
         (f64::NAN, f64::NAN)
     };
-    Ok(PaperResult { label: label.into(), wall, run, sigma })
+    Ok(PaperResult {
+        label: label.into(),
+        wall,
+        run,
+        sigma,
+    })
 }
 
 /// The paper's Table 1: (wall, σ(v_y), σ(v_x)).
-pub const PAPER_TABLE1: [(&str, f64, f64); 2] = [("collision", 0.013927, 0.018719), ("lennard-jones", 0.014272, 0.033759)];
+pub const PAPER_TABLE1: [(&str, f64, f64); 2] = [
+    ("collision", 0.013927, 0.018719),
+    ("lennard-jones", 0.014272, 0.033759),
+];
 
 /// The paper-cavity variants by name: `literal` (cases/cavity_paper.toml, both wall models),
 /// `3layer` (three wall layers), `liu` (cases/cavity_liu.toml).
@@ -741,20 +990,32 @@ pub fn paper_scenes(which: &str) -> Result<Vec<(String, Scene)>> {
     match which {
         "literal" => {
             for w in ["collision", "lennard-jones"] {
-                let mut s = parse_case(include_str!("../../cases/cavity_paper.toml"), "cases/cavity_paper.toml")?;
+                let mut s = parse_case(
+                    include_str!("../../cases/cavity_paper.toml"),
+                    "cases/cavity_paper.toml",
+                )?;
                 s.set_wall(w).map_err(anyhow::Error::msg)?;
                 out.push((format!("paper set-up (1 wall layer), {w}"), s));
             }
         }
         "3layer" => {
             for w in ["collision", "lennard-jones"] {
-                let mut s = parse_case(include_str!("../../cases/cavity_paper_3layer.toml"), "cases/cavity_paper_3layer.toml")?;
+                let mut s = parse_case(
+                    include_str!("../../cases/cavity_paper_3layer.toml"),
+                    "cases/cavity_paper_3layer.toml",
+                )?;
                 s.set_wall(w).map_err(anyhow::Error::msg)?;
                 out.push((format!("3 wall layers, {w}"), s));
             }
         }
         "liu" => {
-            out.push(("Liu & Liu variant, lennard-jones".into(), parse_case(include_str!("../../cases/cavity_liu.toml"), "cases/cavity_liu.toml")?));
+            out.push((
+                "Liu & Liu variant, lennard-jones".into(),
+                parse_case(
+                    include_str!("../../cases/cavity_liu.toml"),
+                    "cases/cavity_liu.toml",
+                )?,
+            ));
         }
         other => bail!("unknown paper variant `{other}`"),
     }
@@ -762,15 +1023,24 @@ pub fn paper_scenes(which: &str) -> Result<Vec<(String, Scene)>> {
 }
 
 /// Figure of the paper cavity centrelines against the grid reference (paper Figs. 7-8).
-pub fn paper_centreline_figures(out: &Path, results: &[PaperResult], reference: &grid::CavitySolution, tag: &str) -> Result<()> {
+pub fn paper_centreline_figures(
+    out: &Path,
+    results: &[PaperResult],
+    reference: &grid::CavitySolution,
+    tag: &str,
+) -> Result<()> {
     let fine: Vec<f64> = (0..=200).map(|k| k as f64 / 200.0).collect();
     for vertical in [true, false] {
         let mut series = vec![Series {
             label: "grid reference".into(),
             points: if vertical {
-                fine.iter().map(|&y| (reference.velocity(0.5, y).0, y)).collect()
+                fine.iter()
+                    .map(|&y| (reference.velocity(0.5, y).0, y))
+                    .collect()
             } else {
-                fine.iter().map(|&x| (x, reference.velocity(x, 0.5).1)).collect()
+                fine.iter()
+                    .map(|&x| (x, reference.velocity(x, 0.5).1))
+                    .collect()
             },
             mark: Mark::Line,
             color: PALETTE[0],
@@ -781,18 +1051,39 @@ pub fn paper_centreline_figures(out: &Path, results: &[PaperResult], reference: 
             }
             let (l, u) = cavity_scale(&r.run.scene);
             let prof = drive::centreline(&r.run.outcome.last, &r.run.scene, l, u, vertical, &fine);
-            let status = if r.run.outcome.ok() { String::new() } else { format!(" (stopped at step {})", r.run.outcome.steps) };
+            let status = if r.run.outcome.ok() {
+                String::new()
+            } else {
+                format!(" (stopped at step {})", r.run.outcome.steps)
+            };
             series.push(Series {
-                label: format!("{}{status}", r.label.replace("paper set-up (1 wall layer)", "paper")),
-                points: if vertical { prof.iter().copied().zip(fine.iter().copied()).collect() } else { fine.iter().copied().zip(prof).collect() },
+                label: format!(
+                    "{}{status}",
+                    r.label.replace("paper set-up (1 wall layer)", "paper")
+                ),
+                points: if vertical {
+                    prof.iter().copied().zip(fine.iter().copied()).collect()
+                } else {
+                    fine.iter().copied().zip(prof).collect()
+                },
                 mark: Mark::LineDots,
                 color: PALETTE[(k + 1) % PALETTE.len()],
             });
         }
         let (name, title, xl, yl) = if vertical {
-            (format!("{tag}_fig7_u_vertical.png"), "u on x = L/2 (Fig. 7)", "u / U", "y / L")
+            (
+                format!("{tag}_fig7_u_vertical.png"),
+                "u on x = L/2 (Fig. 7)",
+                "u / U",
+                "y / L",
+            )
         } else {
-            (format!("{tag}_fig8_v_horizontal.png"), "v on y = L/2 (Fig. 8)", "x / L", "v / U")
+            (
+                format!("{tag}_fig8_v_horizontal.png"),
+                "v on y = L/2 (Fig. 8)",
+                "x / L",
+                "v / U",
+            )
         };
         plot::line_chart(&out.join(name), title, xl, yl, &series, (false, false))?;
     }
@@ -807,20 +1098,43 @@ fn paper_rows(ctx: &Ctx, which: &str, grid_n: usize) -> Result<Vec<Row>> {
         let res = paper_variant(&label, scene, &reference)?;
         let o = &res.run.outcome;
         let n = res.run.scene.n_fluid();
-        let resolution = format!("{}x{} + {} wall", (n as f64).sqrt().round(), (n as f64).sqrt().round(), res.run.scene.n_wall());
+        let resolution = format!(
+            "{}x{} + {} wall",
+            (n as f64).sqrt().round(),
+            (n as f64).sqrt().round(),
+            res.run.scene.n_wall()
+        );
         let case = format!("paper-{which}");
         let (ref_v, ref_u, tv, tu) = if which == "liu" {
-            ("Liu & Liu Fortran 0.0175".to_string(), "Liu & Liu Fortran 0.0285".to_string(), Target::AtMost(0.0175), Target::AtMost(0.0285))
+            (
+                "Liu & Liu Fortran 0.0175".to_string(),
+                "Liu & Liu Fortran 0.0285".to_string(),
+                Target::AtMost(0.0175),
+                Target::AtMost(0.0285),
+            )
         } else {
-            let p = PAPER_TABLE1.iter().find(|p| p.0 == res.wall).copied().unwrap_or(("", f64::NAN, f64::NAN));
-            (format!("paper {}", p.1), format!("paper {}", p.2), Target::AtMost(p.1), Target::AtMost(p.2))
+            let p = PAPER_TABLE1
+                .iter()
+                .find(|p| p.0 == res.wall)
+                .copied()
+                .unwrap_or(("", f64::NAN, f64::NAN));
+            (
+                format!("paper {}", p.1),
+                format!("paper {}", p.2),
+                Target::AtMost(p.1),
+                Target::AtMost(p.2),
+            )
         };
         rows.push(Row {
             case: case.clone(),
             wall: res.wall.clone(),
             resolution: resolution.clone(),
             metric: "run completes, max penetrations".into(),
-            value: if o.ok() { f64::from(o.max_penetrations) } else { f64::NAN },
+            value: if o.ok() {
+                f64::from(o.max_penetrations)
+            } else {
+                f64::NAN
+            },
             reference: "paper Fig. 5: 0".into(),
             target: Target::Equal(0.0),
             note: fail_note(o),
@@ -865,5 +1179,9 @@ fn paper_3layer(ctx: &Ctx) -> Result<Vec<Row>> {
 
 /// Samples a line probe of a scene on a snapshot (for figures).
 pub fn probe_on(scene: &Scene, name: &str, snap: &Snapshot) -> Option<Vec<probe::Sample>> {
-    scene.probes.iter().find(|p| p.name == name).map(|p| probe::sample(p, snap, scene.params.kernel, scene.params.h))
+    scene
+        .probes
+        .iter()
+        .find(|p| p.name == name)
+        .map(|p| probe::sample(p, snap, scene.params.kernel, scene.params.h))
 }

@@ -95,12 +95,17 @@ where
             o.max_penetrations = o.max_penetrations.max(r.penetrations);
             o.max_out_of_domain = o.max_out_of_domain.max(r.out_of_domain);
             if r.non_finite > 0 {
-                o.failure = Some(format!("blew up at step {}: {} non-finite values", r.step, r.non_finite));
+                o.failure = Some(format!(
+                    "blew up at step {}: {} non-finite values",
+                    r.step, r.non_finite
+                ));
                 break;
             }
             if r.nonpositive_density > 0 {
-                o.failure =
-                    Some(format!("blew up at step {}: {} particles at density <= 0", r.step, r.nonpositive_density));
+                o.failure = Some(format!(
+                    "blew up at step {}: {} particles at density <= 0",
+                    r.step, r.nonpositive_density
+                ));
                 break;
             }
             while next < at.len() && at[next] == r.step {
@@ -158,12 +163,23 @@ pub fn fluid_interp(snap: &Snapshot, scene: &Scene, x: f64, y: f64) -> [f64; 3] 
 /// Velocity of a cavity centreline at given positions, by Shepard interpolation over fluid and
 /// wall particles (as the line probes do): `u(y)` on `x = L/2` when `vertical`, else `v(x)` on
 /// `y = L/2`; positions and the result in units of `L` and `U`.
-pub fn centreline(snap: &Snapshot, scene: &Scene, l: f64, u: f64, vertical: bool, at: &[f64]) -> Vec<f64> {
+pub fn centreline(
+    snap: &Snapshot,
+    scene: &Scene,
+    l: f64,
+    u: f64,
+    vertical: bool,
+    at: &[f64],
+) -> Vec<f64> {
     let (kind, h) = (scene.params.kernel, scene.params.h);
     let reach = kind.support() * h;
     at.iter()
         .map(|&s| {
-            let (x, y) = if vertical { (0.5 * l, s * l) } else { (s * l, 0.5 * l) };
+            let (x, y) = if vertical {
+                (0.5 * l, s * l)
+            } else {
+                (s * l, 0.5 * l)
+            };
             let mut a = [0.0f64; 2];
             for j in 0..snap.len() {
                 if !(snap.rho[j] > 0.0) {
@@ -198,8 +214,12 @@ pub fn sigma(a: &[f64], b: &[f64]) -> f64 {
 
 /// Element-wise mean of equally long profiles.
 pub fn mean_profile(ps: &[Vec<f64>]) -> Vec<f64> {
-    let Some(first) = ps.first() else { return Vec::new() };
-    (0..first.len()).map(|k| ps.iter().map(|p| p[k]).sum::<f64>() / ps.len() as f64).collect()
+    let Some(first) = ps.first() else {
+        return Vec::new();
+    };
+    (0..first.len())
+        .map(|k| ps.iter().map(|p| p[k]).sum::<f64>() / ps.len() as f64)
+        .collect()
 }
 
 /// Ghia, Ghia & Shin (1982) Re = 100 tables: `(coordinate, value)` for u on x = 0.5 and v on
@@ -211,7 +231,11 @@ pub fn ghia() -> Result<(Vec<(f64, f64)>, Vec<(f64, f64)>)> {
         for rec in r.records() {
             let rec = rec?;
             let g = |k: usize| -> Result<f64> {
-                Ok(rec.get(k).ok_or_else(|| anyhow!("short Ghia row"))?.trim().parse()?)
+                Ok(rec
+                    .get(k)
+                    .ok_or_else(|| anyhow!("short Ghia row"))?
+                    .trim()
+                    .parse()?)
             };
             let (pos, val) = (g(2)?, g(3)?);
             if pos > 0.0 && pos < 1.0 {
@@ -224,9 +248,17 @@ pub fn ghia() -> Result<(Vec<(f64, f64)>, Vec<(f64, f64)>)> {
     let dir = reference_dir();
     let read = |name: &str| -> Result<String> {
         let p = dir.join(name);
-        std::fs::read_to_string(&p).map_err(|e| anyhow!("reading {}: {e} (set WCSPH_REFERENCE to the reference folder)", p.display()))
+        std::fs::read_to_string(&p).map_err(|e| {
+            anyhow!(
+                "reading {}: {e} (set WCSPH_REFERENCE to the reference folder)",
+                p.display()
+            )
+        })
     };
-    Ok((table(&read("ghia1982_re100_u.csv")?)?, table(&read("ghia1982_re100_v.csv")?)?))
+    Ok((
+        table(&read("ghia1982_re100_u.csv")?)?,
+        table(&read("ghia1982_re100_v.csv")?)?,
+    ))
 }
 
 /// The folder of the published reference data: `$WCSPH_REFERENCE`, or `../shared/reference`
@@ -249,7 +281,10 @@ pub fn channel_analytic(kind: super::gen::Channel, y: f64, t: f64) -> f64 {
             for n in 1..=200 {
                 let nf = n as f64;
                 let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
-                v += 2.0 * V0 / (nf * PI) * sign * (nf * PI * y / L).sin() * (-NU * nf * nf * PI * PI * t / (L * L)).exp();
+                v += 2.0 * V0 / (nf * PI)
+                    * sign
+                    * (nf * PI * y / L).sin()
+                    * (-NU * nf * nf * PI * PI * t / (L * L)).exp();
             }
             v
         }
@@ -291,8 +326,17 @@ pub fn fluid_pairs(snap: &Snapshot, scene: &Scene) -> u64 {
     let p = &scene.params;
     let s2 = p.support() * p.support();
     let per = p.domain.periodic;
-    let len = [p.domain.bounds.max[0] - p.domain.bounds.min[0], p.domain.bounds.max[1] - p.domain.bounds.min[1]];
-    let wrap = |d: f64, a: usize| if per[a] { d - len[a] * (d / len[a]).round() } else { d };
+    let len = [
+        p.domain.bounds.max[0] - p.domain.bounds.min[0],
+        p.domain.bounds.max[1] - p.domain.bounds.min[1],
+    ];
+    let wrap = |d: f64, a: usize| {
+        if per[a] {
+            d - len[a] * (d / len[a]).round()
+        } else {
+            d
+        }
+    };
     let mut pairs = 0u64;
     for i in 0..snap.len() {
         if snap.kind[i] != Kind::Fluid {

@@ -42,7 +42,13 @@ pub fn wall_block(model: &str, collision: (f64, f64), lj: (f64, f64)) -> String 
 /// A rectangle of wall particles on the lattice `spacing`, as a non-solid `[[wall_box]]`.
 fn wall_box(out: &mut String, comment: &str, min: [f64; 2], max: [f64; 2], dx: f64, v: [f64; 2]) {
     let _ = writeln!(out, "[[wall_box]]            # {comment}");
-    let _ = writeln!(out, "min = {}\nmax = {}\nspacing = {}", pair(min[0], min[1]), pair(max[0], max[1]), f(dx));
+    let _ = writeln!(
+        out,
+        "min = {}\nmax = {}\nspacing = {}",
+        pair(min[0], min[1]),
+        pair(max[0], max[1]),
+        f(dx)
+    );
     if v != [0.0, 0.0] {
         let _ = writeln!(out, "velocity = {}", pair(v[0], v[1]));
     }
@@ -137,13 +143,37 @@ pub fn channel(kind: Channel, n: usize, wall: &str, t_end: f64) -> String {
     );
     let _ = writeln!(s, "[time]\ndt = {}\nsteps = {steps}\n", f(dt));
     s.push_str(&wall_block(wall, (dx, dx), (1.0e-2, dx / 2.0)));
-    let _ = writeln!(s, "[container]\nmin = {}\nmax = {}\n", pair(0.0, 0.0), pair(w, L));
+    let _ = writeln!(
+        s,
+        "[container]\nmin = {}\nmax = {}\n",
+        pair(0.0, 0.0),
+        pair(w, L)
+    );
     // fluid rows at y = dx ... L - dx, wall rows at y = 0, -dx, ... and L, L + dx, ...: fixed
     // dummy particles put the effective no-slip line on the first wall row
-    let _ = writeln!(s, "[[fluid_block]]\nmin = {}\nmax = {}\n", pair(0.0, dx / 2.0), pair(w, L - dx / 2.0));
+    let _ = writeln!(
+        s,
+        "[[fluid_block]]\nmin = {}\nmax = {}\n",
+        pair(0.0, dx / 2.0),
+        pair(w, L - dx / 2.0)
+    );
     let (x0, x1) = (dx / 2.0, w - dx / 2.0);
-    wall_box(&mut s, "lower plate", [x0, -(k - 1.0) * dx], [x1, 0.0], dx, [0.0, 0.0]);
-    wall_box(&mut s, "upper plate", [x0, L], [x1, L + (k - 1.0) * dx], dx, [lid, 0.0]);
+    wall_box(
+        &mut s,
+        "lower plate",
+        [x0, -(k - 1.0) * dx],
+        [x1, 0.0],
+        dx,
+        [0.0, 0.0],
+    );
+    wall_box(
+        &mut s,
+        "upper plate",
+        [x0, L],
+        [x1, L + (k - 1.0) * dx],
+        dx,
+        [lid, 0.0],
+    );
     let _ = writeln!(
         s,
         "[[probe]]\nname = \"profile\"\nfrom = {}\nto = {}\npoints = {}\n",
@@ -200,7 +230,11 @@ impl Cavity {
     /// Re = 100 on the unit square (Ghia et al. 1982): U = 1, ν = 0.01, c = 10, run to t = 10.
     pub fn re100(n: usize) -> Cavity {
         Cavity {
-            name: if n == 50 { "cavity_re100".into() } else { format!("cavity_re100_{n}") },
+            name: if n == 50 {
+                "cavity_re100".into()
+            } else {
+                format!("cavity_re100_{n}")
+            },
             l: 1.0,
             u: 1.0,
             nu: 0.01,
@@ -222,7 +256,11 @@ impl Cavity {
     /// t = 0.15 s, dt = 5e-5 at n = 40) with three wall layers instead of the paper's one.
     pub fn paper_layers(n: usize) -> Cavity {
         Cavity {
-            name: if n == 40 { "cavity_paper_3layer".into() } else { format!("cavity_paper_3layer_{n}") },
+            name: if n == 40 {
+                "cavity_paper_3layer".into()
+            } else {
+                format!("cavity_paper_3layer_{n}")
+            },
             l: 1.0e-3,
             u: 1.0e-3,
             nu: 1.0e-6,
@@ -280,7 +318,12 @@ impl Cavity {
             name = self.name
         );
         let margin = (0.2 * l).max((k + 1.0) * dx);
-        let _ = writeln!(s, "[domain]\nmin = {}\nmax = {}\n", pair(-margin, -margin), pair(l + margin, l + margin));
+        let _ = writeln!(
+            s,
+            "[domain]\nmin = {}\nmax = {}\n",
+            pair(-margin, -margin),
+            pair(l + margin, l + margin)
+        );
         let _ = writeln!(
             s,
             "[fluid]\nrho0 = {}\nc = {}\nnu = {}\neos = \"linear\"\ndx = {}\n",
@@ -297,16 +340,40 @@ impl Cavity {
         );
         let _ = writeln!(s, "[time]\ndt = {}\nsteps = {steps}\n", f(dt));
         s.push_str(&wall_block(&self.wall, (dx, dx), (self.lj_d, dx / 2.0)));
-        let _ = writeln!(s, "[container]\nmin = {}\nmax = {}\n", pair(0.0, 0.0), pair(l, l));
+        let _ = writeln!(
+            s,
+            "[container]\nmin = {}\nmax = {}\n",
+            pair(0.0, 0.0),
+            pair(l, l)
+        );
         let e = if self.nodes { dx / 2.0 } else { 0.0 };
-        let _ = writeln!(s, "[[fluid_block]]\nmin = {}\nmax = {}\n", pair(e, e), pair(l - e, l - e));
+        let _ = writeln!(
+            s,
+            "[[fluid_block]]\nmin = {}\nmax = {}\n",
+            pair(e, e),
+            pair(l - e, l - e)
+        );
         // first wall rows on the walls; the side walls between the lid and bottom rows
         let a = (k - 1.0) * dx;
         let b = 0.0;
-        wall_box(&mut s, "lid, corners included, moving at U", [-a, l + b], [l + a, l + a], dx, [self.u, 0.0]);
+        wall_box(
+            &mut s,
+            "lid, corners included, moving at U",
+            [-a, l + b],
+            [l + a, l + a],
+            dx,
+            [self.u, 0.0],
+        );
         wall_box(&mut s, "bottom", [-a, -a], [l + a, -b], dx, [0.0, 0.0]);
         wall_box(&mut s, "left", [-a, dx], [-b, l - dx], dx, [0.0, 0.0]);
-        wall_box(&mut s, "right", [l + b, dx], [l + a, l - dx], dx, [0.0, 0.0]);
+        wall_box(
+            &mut s,
+            "right",
+            [l + b, dx],
+            [l + a, l - dx],
+            dx,
+            [0.0, 0.0],
+        );
         let pts = 2 * n + 1;
         let _ = writeln!(
             s,
@@ -331,7 +398,10 @@ impl Cavity {
 pub fn taylor_green(n: usize, t_end: f64) -> String {
     let dx = 1.0 / n as f64;
     let c = 10.0;
-    let (dt, steps) = steps_for(t_end, (0.8 * 0.25 * dx / (c + 1.0)).min(0.8 * 0.125 * dx * dx / 0.01));
+    let (dt, steps) = steps_for(
+        t_end,
+        (0.8 * 0.25 * dx / (c + 1.0)).min(0.8 * 0.125 * dx * dx / 0.01),
+    );
     format!(
         "# Taylor-Green vortex (Adami, Hu & Adams 2013 set-up): periodic [0, 1]², U = 1, Re = 100,\n\
          # {n} x {n} particles; u = -cos 2pi x sin 2pi y, v = sin 2pi x cos 2pi y and the matching\n\
@@ -365,7 +435,12 @@ pub fn hydrostatic(n: usize, wall: &str, t_end: f64) -> String {
          # Generated by wcsph::validate::gen::hydrostatic.\nversion = 1\nname = \"hydrostatic\"\n"
     );
     let m = (k + 2.0) * dx;
-    let _ = writeln!(s, "[domain]\nmin = {}\nmax = {}\n", pair(-m, -m), pair(lx + m, ly + 0.5));
+    let _ = writeln!(
+        s,
+        "[domain]\nmin = {}\nmax = {}\n",
+        pair(-m, -m),
+        pair(lx + m, ly + 0.5)
+    );
     let _ = writeln!(
         s,
         "[fluid]\nrho0 = 1000.0\nc = {}\neos = \"tait\"\ngamma = 7\ndx = {}\n",
@@ -381,13 +456,30 @@ pub fn hydrostatic(n: usize, wall: &str, t_end: f64) -> String {
     );
     let _ = writeln!(s, "[time]\ndt = {}\nsteps = {steps}\n", f(dt));
     s.push_str(&wall_block(wall, (dx, dx), (5.0 * g * depth, dx / 2.0)));
-    let _ = writeln!(s, "[container]\nmin = {}\nmax = {}\n", pair(0.0, 0.0), pair(lx, ly));
-    let _ = writeln!(s, "[[fluid_block]]\nmin = {}\nmax = {}\n", pair(0.0, 0.0), pair(lx, depth));
+    let _ = writeln!(
+        s,
+        "[container]\nmin = {}\nmax = {}\n",
+        pair(0.0, 0.0),
+        pair(lx, ly)
+    );
+    let _ = writeln!(
+        s,
+        "[[fluid_block]]\nmin = {}\nmax = {}\n",
+        pair(0.0, 0.0),
+        pair(lx, depth)
+    );
     let a = (k - 0.5) * dx;
     let b = dx / 2.0;
     wall_box(&mut s, "floor", [-a, -a], [lx + a, -b], dx, [0.0, 0.0]);
     wall_box(&mut s, "left wall", [-a, b], [-b, ly - b], dx, [0.0, 0.0]);
-    wall_box(&mut s, "right wall", [lx + b, b], [lx + a, ly - b], dx, [0.0, 0.0]);
+    wall_box(
+        &mut s,
+        "right wall",
+        [lx + b, b],
+        [lx + a, ly - b],
+        dx,
+        [0.0, 0.0],
+    );
     let _ = writeln!(
         s,
         "[[probe]]\nname = \"pressure\"\nfrom = {}\nto = {}\npoints = 10\n",

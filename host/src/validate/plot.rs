@@ -29,9 +29,21 @@ pub const PALETTE: [RGBColor; 8] = [
 
 /// Draws `text` with its top-left corner at `(x, y)`, each font pixel `scale` pixels wide;
 /// `vertical` draws it rotated by 90° (reading bottom to top, `(x, y)` its bottom-left).
-pub fn text(area: &Area, s: &str, x: i32, y: i32, scale: i32, color: &RGBColor, vertical: bool) -> Result<()> {
+pub fn text(
+    area: &Area,
+    s: &str,
+    x: i32,
+    y: i32,
+    scale: i32,
+    color: &RGBColor,
+    vertical: bool,
+) -> Result<()> {
     for (k, ch) in s.chars().enumerate() {
-        let code = if ch.is_ascii() { ch as usize } else { '?' as usize };
+        let code = if ch.is_ascii() {
+            ch as usize
+        } else {
+            '?' as usize
+        };
         let glyph = font8x8::legacy::BASIC_LEGACY[code];
         for (row, bits) in glyph.iter().enumerate() {
             for col in 0..8 {
@@ -67,7 +79,11 @@ pub fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
     }
     let raw = (hi - lo) / target.max(1) as f64;
     let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10.0 * mag);
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
     let mut t = (lo / step).ceil() * step;
     let mut out = Vec::new();
     while t <= hi + 1e-9 * step {
@@ -114,7 +130,10 @@ impl Frame {
         let (l, t, r, b) = self.px;
         let fx = (x - self.x.0) / (self.x.1 - self.x.0);
         let fy = (y - self.y.0) / (self.y.1 - self.y.0);
-        ((l as f64 + fx * (r - l) as f64).round() as i32, (b as f64 - fy * (b - t) as f64).round() as i32)
+        (
+            (l as f64 + fx * (r - l) as f64).round() as i32,
+            (b as f64 - fy * (b - t) as f64).round() as i32,
+        )
     }
 
     /// Draws the box, ticks, tick labels, axis labels and title.
@@ -123,12 +142,16 @@ impl Frame {
         let black = RGBColor(0, 0, 0);
         let grey = RGBColor(220, 220, 220);
         let xt: Vec<f64> = if self.log_x {
-            (self.x.0.ceil() as i32..=self.x.1.floor() as i32).map(f64::from).collect()
+            (self.x.0.ceil() as i32..=self.x.1.floor() as i32)
+                .map(f64::from)
+                .collect()
         } else {
             ticks(self.x.0, self.x.1, 6)
         };
         let yt: Vec<f64> = if self.log_y {
-            (self.y.0.ceil() as i32..=self.y.1.floor() as i32).map(f64::from).collect()
+            (self.y.0.ceil() as i32..=self.y.1.floor() as i32)
+                .map(f64::from)
+                .collect()
         } else {
             ticks(self.y.0, self.y.1, 6)
         };
@@ -142,20 +165,55 @@ impl Frame {
         };
         for &v in &xt {
             let x = tx(v);
-            area.draw(&PathElement::new(vec![(x, t), (x, b)], grey)).map_err(err)?;
-            let s = if self.log_x { format!("1e{}", v as i32) } else { label(v) };
+            area.draw(&PathElement::new(vec![(x, t), (x, b)], grey))
+                .map_err(err)?;
+            let s = if self.log_x {
+                format!("1e{}", v as i32)
+            } else {
+                label(v)
+            };
             text(area, &s, x - text_width(&s, 1) / 2, b + 6, 1, &black, false)?;
         }
         for &v in &yt {
             let y = ty(v);
-            area.draw(&PathElement::new(vec![(l, y), (r, y)], grey)).map_err(err)?;
-            let s = if self.log_y { format!("1e{}", v as i32) } else { label(v) };
+            area.draw(&PathElement::new(vec![(l, y), (r, y)], grey))
+                .map_err(err)?;
+            let s = if self.log_y {
+                format!("1e{}", v as i32)
+            } else {
+                label(v)
+            };
             text(area, &s, l - 6 - text_width(&s, 1), y - 4, 1, &black, false)?;
         }
-        area.draw(&Rectangle::new([(l, t), (r, b)], black)).map_err(err)?;
-        text(area, title, (l + r) / 2 - text_width(title, 2) / 2, 8, 2, &black, false)?;
-        text(area, xlabel, (l + r) / 2 - text_width(xlabel, 1) / 2, b + 22, 1, &black, false)?;
-        text(area, ylabel, 8, (t + b) / 2 + text_width(ylabel, 1) / 2, 1, &black, true)?;
+        area.draw(&Rectangle::new([(l, t), (r, b)], black))
+            .map_err(err)?;
+        text(
+            area,
+            title,
+            (l + r) / 2 - text_width(title, 2) / 2,
+            8,
+            2,
+            &black,
+            false,
+        )?;
+        text(
+            area,
+            xlabel,
+            (l + r) / 2 - text_width(xlabel, 1) / 2,
+            b + 22,
+            1,
+            &black,
+            false,
+        )?;
+        text(
+            area,
+            ylabel,
+            8,
+            (t + b) / 2 + text_width(ylabel, 1) / 2,
+            1,
+            &black,
+            true,
+        )?;
         Ok(())
     }
 }
@@ -197,7 +255,10 @@ fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
         return (0.0, 1.0);
     }
     if log {
-        return (lo.floor().min(hi.ceil() - 1.0), hi.ceil().max(lo.floor() + 1.0));
+        return (
+            lo.floor().min(hi.ceil() - 1.0),
+            hi.ceil().max(lo.floor() + 1.0),
+        );
     }
     if hi - lo < 1e-300 {
         return (lo - 1.0, hi + 1.0);
@@ -215,13 +276,18 @@ pub fn line_chart(
     series: &[Series],
     log: (bool, bool),
 ) -> Result<()> {
-    let (w, h) = (900u32, 600u32);
+    let (w, h) = (1000u32, 600u32);
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let ok = |v: f64, lg: bool| v.is_finite() && (!lg || v > 0.0);
-    let pts = || series.iter().flat_map(|s| s.points.iter()).filter(|p| ok(p.0, log.0) && ok(p.1, log.1));
+    let pts = || {
+        series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|p| ok(p.0, log.0) && ok(p.1, log.1))
+    };
     let frame = Frame {
-        px: (90, 40, w as i32 - 220, h as i32 - 50),
+        px: (90, 40, w as i32 - 320, h as i32 - 50),
         x: range(pts().map(|p| p.0), log.0),
         y: range(pts().map(|p| p.1), log.1),
         log_x: log.0,
@@ -230,19 +296,29 @@ pub fn line_chart(
     frame.draw(&root, title, xlabel, ylabel)?;
     let plot = root.clone();
     for (k, s) in series.iter().enumerate() {
-        let px: Vec<(i32, i32)> =
-            s.points.iter().filter(|p| ok(p.0, log.0) && ok(p.1, log.1)).map(|p| frame.at(p.0, p.1)).collect();
+        let px: Vec<(i32, i32)> = s
+            .points
+            .iter()
+            .filter(|p| ok(p.0, log.0) && ok(p.1, log.1))
+            .map(|p| frame.at(p.0, p.1))
+            .collect();
         if matches!(s.mark, Mark::Line | Mark::LineDots) && px.len() > 1 {
-            plot.draw(&PathElement::new(px.clone(), s.color.stroke_width(2))).map_err(err)?;
+            plot.draw(&PathElement::new(px.clone(), s.color.stroke_width(2)))
+                .map_err(err)?;
         }
         if matches!(s.mark, Mark::Dots | Mark::LineDots) {
             for p in &px {
-                plot.draw(&Circle::new(*p, 3, s.color.filled())).map_err(err)?;
+                plot.draw(&Circle::new(*p, 3, s.color.filled()))
+                    .map_err(err)?;
             }
         }
         let ly = 50 + 18 * k as i32;
-        let lx = w as i32 - 210;
-        plot.draw(&PathElement::new(vec![(lx, ly + 4), (lx + 20, ly + 4)], s.color.stroke_width(2))).map_err(err)?;
+        let lx = w as i32 - 310;
+        plot.draw(&PathElement::new(
+            vec![(lx, ly + 4), (lx + 20, ly + 4)],
+            s.color.stroke_width(2),
+        ))
+        .map_err(err)?;
         text(&root, &s.label, lx + 26, ly, 1, &RGBColor(0, 0, 0), false)?;
     }
     root.present().map_err(err)?;
@@ -251,8 +327,16 @@ pub fn line_chart(
 
 /// Colour of a value in `[0, 1]` on a blue–white–red scale.
 pub fn diverging(t: f64) -> RGBColor {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.5 };
-    let (a, b) = if t < 0.5 { ((59.0, 76.0, 192.0), (240.0, 240.0, 240.0)) } else { ((240.0, 240.0, 240.0), (180.0, 4.0, 38.0)) };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
+    let (a, b) = if t < 0.5 {
+        ((59.0, 76.0, 192.0), (240.0, 240.0, 240.0))
+    } else {
+        ((240.0, 240.0, 240.0), (180.0, 4.0, 38.0))
+    };
     let s = if t < 0.5 { t * 2.0 } else { (t - 0.5) * 2.0 };
     let m = |x: f64, y: f64| (x + s * (y - x)) as u8;
     RGBColor(m(a.0, b.0), m(a.1, b.1), m(a.2, b.2))
@@ -260,8 +344,18 @@ pub fn diverging(t: f64) -> RGBColor {
 
 /// Colour of a value in `[0, 1]` on a sequential (dark blue to yellow) scale.
 pub fn sequential(t: f64) -> RGBColor {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
-    let stops = [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let stops = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
     let g = t * (stops.len() - 1) as f64;
     let i = (g.floor() as usize).min(stops.len() - 2);
     let s = g - i as f64;
@@ -283,19 +377,40 @@ pub struct Dot {
 
 /// A square map of dots (particles) over `[lo, hi]²`, with an optional outline box
 /// (the container), written as PNG.
-pub fn particle_map(path: &Path, title: &str, dots: &[Dot], lo: [f64; 2], hi: [f64; 2], outline: Option<([f64; 2], [f64; 2])>) -> Result<()> {
+pub fn particle_map(
+    path: &Path,
+    title: &str,
+    dots: &[Dot],
+    lo: [f64; 2],
+    hi: [f64; 2],
+    outline: Option<([f64; 2], [f64; 2])>,
+) -> Result<()> {
     let (w, h) = (700u32, 720u32);
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let frame = Frame { px: (70, 40, w as i32 - 30, h as i32 - 60), x: (lo[0], hi[0]), y: (lo[1], hi[1]), log_x: false, log_y: false };
+    let frame = Frame {
+        px: (70, 40, w as i32 - 30, h as i32 - 60),
+        x: (lo[0], hi[0]),
+        y: (lo[1], hi[1]),
+        log_x: false,
+        log_y: false,
+    };
     frame.draw(&root, title, "x", "y")?;
     if let Some((a, b)) = outline {
-        let p = [frame.at(a[0], a[1]), frame.at(b[0], a[1]), frame.at(b[0], b[1]), frame.at(a[0], b[1]), frame.at(a[0], a[1])];
-        root.draw(&PathElement::new(p.to_vec(), RGBColor(120, 120, 120))).map_err(err)?;
+        let p = [
+            frame.at(a[0], a[1]),
+            frame.at(b[0], a[1]),
+            frame.at(b[0], b[1]),
+            frame.at(a[0], b[1]),
+            frame.at(a[0], a[1]),
+        ];
+        root.draw(&PathElement::new(p.to_vec(), RGBColor(120, 120, 120)))
+            .map_err(err)?;
     }
     for d in dots {
         if d.x.is_finite() && d.y.is_finite() {
-            root.draw(&Circle::new(frame.at(d.x, d.y), 3, d.color.filled())).map_err(err)?;
+            root.draw(&Circle::new(frame.at(d.x, d.y), 3, d.color.filled()))
+                .map_err(err)?;
         }
     }
     root.present().map_err(err)?;
@@ -304,13 +419,30 @@ pub fn particle_map(path: &Path, title: &str, dots: &[Dot], lo: [f64; 2], hi: [f
 
 /// Velocity vectors `(x, y, u, v)` over `[lo, hi]²`, arrows scaled so that the largest has
 /// length `arrow` in data units, written as PNG.
-pub fn quiver(path: &Path, title: &str, vecs: &[(f64, f64, f64, f64)], lo: [f64; 2], hi: [f64; 2], arrow: f64) -> Result<()> {
+pub fn quiver(
+    path: &Path,
+    title: &str,
+    vecs: &[(f64, f64, f64, f64)],
+    lo: [f64; 2],
+    hi: [f64; 2],
+    arrow: f64,
+) -> Result<()> {
     let (w, h) = (700u32, 720u32);
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let frame = Frame { px: (70, 40, w as i32 - 30, h as i32 - 60), x: (lo[0], hi[0]), y: (lo[1], hi[1]), log_x: false, log_y: false };
+    let frame = Frame {
+        px: (70, 40, w as i32 - 30, h as i32 - 60),
+        x: (lo[0], hi[0]),
+        y: (lo[1], hi[1]),
+        log_x: false,
+        log_y: false,
+    };
     frame.draw(&root, title, "x", "y")?;
-    let vmax = vecs.iter().map(|v| (v.2 * v.2 + v.3 * v.3).sqrt()).filter(|s| s.is_finite()).fold(0.0, f64::max);
+    let vmax = vecs
+        .iter()
+        .map(|v| (v.2 * v.2 + v.3 * v.3).sqrt())
+        .filter(|s| s.is_finite())
+        .fold(0.0, f64::max);
     if vmax > 0.0 {
         let k = arrow / vmax;
         for &(x, y, u, v) in vecs {
@@ -331,7 +463,11 @@ pub fn quiver(path: &Path, title: &str, vecs: &[(f64, f64, f64, f64)], lo: [f64;
                 for s in [-1.0, 1.0] {
                     let hx = b.0 as f64 - hl * (ux * 0.866 - s * uy * 0.5);
                     let hy = b.1 as f64 - hl * (uy * 0.866 + s * ux * 0.5);
-                    root.draw(&PathElement::new(vec![b, (hx.round() as i32, hy.round() as i32)], c)).map_err(err)?;
+                    root.draw(&PathElement::new(
+                        vec![b, (hx.round() as i32, hy.round() as i32)],
+                        c,
+                    ))
+                    .map_err(err)?;
                 }
             }
         }
@@ -351,12 +487,21 @@ pub fn heatmap(
     rows: &[String],
     values: &[Vec<f64>],
 ) -> Result<()> {
-    let (w, h) = (160 + 120 * cols.len().max(1) as u32, 140 + 70 * rows.len().max(1) as u32);
+    let (w, h) = (
+        160 + 120 * cols.len().max(1) as u32,
+        140 + 70 * rows.len().max(1) as u32,
+    );
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let black = RGBColor(0, 0, 0);
-    let fin = values.iter().flatten().copied().filter(|v| v.is_finite() && *v > 0.0);
-    let (lo, hi) = fin.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v.log10()), b.max(v.log10())));
+    let fin = values
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite() && *v > 0.0);
+    let (lo, hi) = fin.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v.log10()), b.max(v.log10()))
+    });
     let (l, t) = (120i32, 40i32);
     let (cw, ch) = (120i32, 70i32);
     let b = t + ch * rows.len() as i32;
@@ -365,25 +510,81 @@ pub fn heatmap(
             let x0 = l + c as i32 * cw;
             let y0 = b - (r as i32 + 1) * ch;
             let color = if v.is_finite() && *v > 0.0 {
-                sequential(if hi > lo { (v.log10() - lo) / (hi - lo) } else { 0.5 })
+                sequential(if hi > lo {
+                    (v.log10() - lo) / (hi - lo)
+                } else {
+                    0.5
+                })
             } else {
                 RGBColor(170, 170, 170)
             };
-            root.draw(&Rectangle::new([(x0, y0), (x0 + cw, y0 + ch)], color.filled())).map_err(err)?;
-            let s = if v.is_finite() { format!("{v:.4}") } else { "fail".into() };
-            let tc = if v.is_finite() && hi > lo && (v.log10() - lo) / (hi - lo) > 0.6 { black } else { WHITE };
-            text(&root, &s, x0 + cw / 2 - text_width(&s, 1), y0 + ch / 2 - 8, 2, &tc, false)?;
+            root.draw(&Rectangle::new(
+                [(x0, y0), (x0 + cw, y0 + ch)],
+                color.filled(),
+            ))
+            .map_err(err)?;
+            let s = if v.is_finite() {
+                format!("{v:.4}")
+            } else {
+                "fail".into()
+            };
+            let tc = if v.is_finite() && hi > lo && (v.log10() - lo) / (hi - lo) > 0.6 {
+                black
+            } else {
+                WHITE
+            };
+            text(
+                &root,
+                &s,
+                x0 + cw / 2 - text_width(&s, 1),
+                y0 + ch / 2 - 8,
+                2,
+                &tc,
+                false,
+            )?;
         }
     }
     for (c, s) in cols.iter().enumerate() {
-        text(&root, s, l + c as i32 * cw + cw / 2 - text_width(s, 1) / 2, b + 8, 1, &black, false)?;
+        text(
+            &root,
+            s,
+            l + c as i32 * cw + cw / 2 - text_width(s, 1) / 2,
+            b + 8,
+            1,
+            &black,
+            false,
+        )?;
     }
     for (r, s) in rows.iter().enumerate() {
-        text(&root, s, l - 8 - text_width(s, 1), b - r as i32 * ch - ch / 2 - 4, 1, &black, false)?;
+        text(
+            &root,
+            s,
+            l - 8 - text_width(s, 1),
+            b - r as i32 * ch - ch / 2 - 4,
+            1,
+            &black,
+            false,
+        )?;
     }
     text(&root, title, 10, 10, 2, &black, false)?;
-    text(&root, xlabel, l + cw * cols.len() as i32 / 2 - text_width(xlabel, 1) / 2, b + 26, 1, &black, false)?;
-    text(&root, ylabel, 8, (t + b) / 2 + text_width(ylabel, 1) / 2, 1, &black, true)?;
+    text(
+        &root,
+        xlabel,
+        l + cw * cols.len() as i32 / 2 - text_width(xlabel, 1) / 2,
+        b + 26,
+        1,
+        &black,
+        false,
+    )?;
+    text(
+        &root,
+        ylabel,
+        8,
+        (t + b) / 2 + text_width(ylabel, 1) / 2,
+        1,
+        &black,
+        true,
+    )?;
     root.present().map_err(err)?;
     Ok(())
 }
