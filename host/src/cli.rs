@@ -38,6 +38,8 @@ enum Command {
     Bench(crate::bench::Args),
     /// Run a case over a grid of parameter values.
     Sweep(crate::sweep::Args),
+    /// The square cylinder in a periodic channel (SPEC §5.2): forces, St, recovery, τ_xy, maps.
+    Cylinder(crate::cylinder::Args),
     /// Compare the scalar backends (f64, f32, micromath, fixed) on a cavity case.
     Backends(crate::backends::Args),
     /// Dam break: surge front and column height against Martin & Moyce and Koshizuka & Oka.
@@ -81,13 +83,16 @@ struct RunArgs {
     /// the digest depends on it.
     #[arg(long, default_value_t = 0)]
     sort_every: u64,
+    /// Divide every spacing by K (K² times the particles, same geometry and end time).
+    #[arg(long, default_value_t = 1)]
+    refine: u32,
 }
 
 /// Parses the command line and runs it.
 pub fn main_with(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run(a) => {
-            let mut scene = case::load(&a.case)?;
+            let mut scene = crate::refine::load(&a.case, a.refine)?;
             if let Some(w) = &a.wall {
                 scene.set_wall(w).map_err(anyhow::Error::msg).context("--wall")?;
             }
@@ -160,6 +165,7 @@ pub fn main_with(cli: Cli) -> Result<()> {
         Command::Bench(a) => crate::bench::run(&a),
         Command::Sweep(a) => crate::sweep::run(&a),
         Command::Backends(a) => crate::backends::run(&a),
+        Command::Cylinder(a) => crate::cylinder::run(&a),
         Command::Dambreak(a) => crate::dambreak::run(&a),
         Command::Stability(a) => crate::stability::run(&a),
     }

@@ -171,3 +171,20 @@ fn info_reports_memory() {
         .stdout(predicate::str::contains("1600 fluid + 160 wall = 1760"))
         .stdout(predicate::str::contains("bytes per particle slot"));
 }
+
+#[test]
+fn refine_scales_the_resolution() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = wcsph()
+        .args(["run", "cases/cavity_paper.toml", "--refine", "2", "--steps", "2", "--json", "--out"])
+        .arg(dir.path())
+        .current_dir(repo(""))
+        .output()
+        .expect("runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(s["fluid_particles"], 6400);
+    assert_eq!(s["wall_particles"], 320);
+    // viscous limit 0.125 h²/ν at h = dx/2 forces dt/4
+    assert_eq!(s["dt"].as_f64(), Some(5e-5 / 4.0));
+}
