@@ -31,16 +31,25 @@ fn generated_case_files_are_up_to_date() {
     }
 }
 
-/// The analytic series start from rest and end at the steady profiles.
+/// The analytic series start from rest (v = F t away from the plates; checked at t = 1e-4 s, where the series has
+/// converged and the plates' boundary layers, sqrt(ν t) = 1e-5 m thin, have not reached the
+/// sample points) and end at the steady profiles.
 #[test]
 fn channel_series_limits() {
     let l = morris::L;
     for k in 1..10 {
         let y = k as f64 / 10.0 * l;
         for kind in [Channel::Poiseuille, Channel::Couette] {
+            // away from the plates the fluid accelerates freely: v = F t (Poiseuille), 0 (Couette)
+            let free = if kind == Channel::Poiseuille {
+                morris::F * 1e-4
+            } else {
+                0.0
+            };
+            let v = channel_analytic(kind, y, 1e-4);
             assert!(
-                channel_analytic(kind, y, 0.0).abs() < 2e-3 * morris::V0,
-                "{kind:?} at rest, y = {y}"
+                (v - free).abs() < 1e-6 * morris::V0,
+                "{kind:?} at rest, y = {y}: {v}"
             );
         }
         let steady_p = morris::F / (2.0 * morris::NU) * y * (l - y);
