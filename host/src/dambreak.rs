@@ -1,7 +1,7 @@
 //! `wcsph dambreak`: the free-surface dam break (Martin & Moyce 1952; Koshizuka & Oka 1996).
 //!
-//! A water column a wide and 2a high stands against the left wall of a tank 4a wide (walls 3a
-//! high) and collapses under gravity. The case is `cases/dam_break.toml`, written by
+//! A water column a wide and 2a high stands against the left wall of a tank 4a wide (walls 6a
+//! high, domain 8a) and collapses under gravity. The case is `cases/dam_break.toml`, written by
 //! [`case_toml`]: Tait EOS (Eq. 16, γ = 7), Monaghan artificial viscosity, gravity, quintic
 //! kernel with h = dx, three layers of wall particles (the kernel support 3h is covered), both
 //! wall models selectable with `--wall`.
@@ -26,7 +26,7 @@
 //!   each reference time; for each series we give the largest and the RMS relative error
 //!   |Z_sph - Z_ref|/Z_ref over the reference points with T <= 2.5 (the issue's target: within
 //!   5 % on the front up to T = 2.5), and for the column height over τ up to the end of the run.
-//! - **Penetrations**: fluid particles outside the container [0, 4a] × [0, top] at the end of a
+//! - **Penetrations**: fluid particles outside the container [0, 4a] × [0, 8a] at the end of a
 //!   step (through the floor or a side wall), most at any step; out-of-domain particles likewise.
 //!
 //! Outputs in `--out` (default `out/dambreak`): `dambreak_WALL.csv` (step, t, T, τ, Z, H, ρ range,
@@ -74,7 +74,7 @@ pub struct Args {
 }
 
 /// The dam-break case file for `n` particles across the column (`cases/dam_break.toml` is
-/// `case_toml(40)`). a = 1 m, g = 9.81 m/s², tank 4a × 3a, dx = h = a/n, c = 10 sqrt(2 g 2a),
+/// `case_toml(40)`). a = 1 m, g = 9.81 m/s², tank 4a wide (walls 6a high), dx = h = a/n, c = 10 sqrt(2 g 2a),
 /// dt = 0.2 h/c (the CFL limit 0.25 h/(c + |v|) with room for |v| up to c/4), run to τ = 4.5.
 pub fn case_toml(n: usize) -> String {
     let a = 1.0f64;
@@ -87,16 +87,29 @@ pub fn case_toml(n: usize) -> String {
     let steps = (tau_end / (g / a).sqrt() / dt).ceil() as u64;
     let every = steps / 20;
     let layers = 3.0;
-    let (w, top) = (4.0 * a, 3.0 * a);
-    let m = |v: f64| format!("{v:e}");
+    // walls 6a and domain 8a high, so that the run-up on the far wall stays in the tank and
+    // tracked (with 3a walls and a 4a domain, Lennard-Jones run-up splashed out of the domain)
+    let (w, top, dom_top) = (4.0 * a, 6.0 * a, 8.0 * a);
+    let m = |v: f64| {
+        // 10 significant digits, trailing zeros trimmed: exact enough for the whole-number checks
+        let s = format!("{v:.9e}");
+        let (mant, exp) = s.split_once('e').unwrap_or((&s, "0"));
+        let mant = if mant.contains('.') {
+            mant.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            mant
+        };
+        format!("{mant}e{exp}")
+    };
     let lo = -(layers - 0.5) * dx;
     let dom_lo = -(layers + 3.0) * dx;
     let lj_d = 5.0 * g * 2.0 * a;
     format!(
         r#"# Dam break (Martin & Moyce 1952; Koshizuka & Oka 1996): a water column a wide and 2a high
-# against the left wall of a tank 4a wide (walls 3a high) collapses under gravity.
+# against the left wall of a tank 4a wide (walls 6a high) collapses under gravity.
 # a = 1 m, g = 9.81 m/s^2, dx = h = a/{n} ({n} x {n2} fluid particles), quintic kernel (support 3h),
-# three layers of wall particles at spacing dx outside the container [0, 4a] x [0, 4a].
+# three layers of wall particles at spacing dx outside the container [0, 4a] x [0, 8a]
+# (the domain is 8a high so that the run-up on the far wall stays tracked).
 # Tait EOS (Eq. 16, gamma = 7), c = 10 sqrt(2 g 2a) (10 x the largest flow speed, the front's
 # 2 sqrt(g 2a) ~ 8.9 m/s); Monaghan artificial viscosity alpha = 0.05; continuity density.
 # dt = 0.2 h/c: the CFL limit 0.25 h/(c + |v|max) with room for |v| up to c/4.
@@ -183,7 +196,7 @@ every = {every}
         t_big = tau_end * 2f64.sqrt(),
         dlo = m(dom_lo),
         dxmax = m(w - dom_lo),
-        dymax = m(4.0 * a),
+        dymax = m(dom_top),
         c = m(c),
         dx = m(dx),
         h = m(h),
@@ -222,8 +235,14 @@ pub struct Geometry {
 impl Geometry {
     /// Reads the geometry from the fluid particles and the body force.
     pub fn of(scene: &Scene) -> Result<Self> {
-        let fl: Vec<_> = scene.particles.iter().filter(|p| p.kind == Kind::Fluid).collect();
-        let first = fl.first().ok_or_else(|| anyhow!("the scene has no fluid"))?;
+        let fl: Vec<_> = scene
+            .particles
+            .iter()
+            .filter(|p| p.kind == Kind::Fluid)
+            .collect();
+        let first = fl
+            .first()
+            .ok_or_else(|| anyhow!("the scene has no fluid"))?;
         let dx = (first.mass / first.rho).sqrt();
         let (mut x0, mut x1, mut y0) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY);
         for p in &fl {
@@ -232,8 +251,17 @@ impl Geometry {
             y0 = y0.min(p.x[1]);
         }
         let g = -scene.params.body_force[1];
-        anyhow::ensure!(g > 0.0, "a dam break needs gravity along -y (body_force[1] < 0)");
-        Ok(Self { a: x1 - x0 + dx, g, dx, x_wall: x0 - 0.5 * dx, y_floor: y0 - 0.5 * dx })
+        anyhow::ensure!(
+            g > 0.0,
+            "a dam break needs gravity along -y (body_force[1] < 0)"
+        );
+        Ok(Self {
+            a: x1 - x0 + dx,
+            g,
+            dx,
+            x_wall: x0 - 0.5 * dx,
+            y_floor: y0 - 0.5 * dx,
+        })
     }
     /// T = t sqrt(2g/a).
     pub fn t_front(&self, t: f64) -> f64 {
@@ -276,7 +304,9 @@ pub fn prepare(scene: &mut Scene) -> Result<Geometry> {
 
 /// Front Z = z/a and column height H = η/(2a) of a snapshot (see the module docs).
 pub fn measure(s: &Snapshot, geo: &Geometry) -> (f64, f64) {
-    let idx: Vec<usize> = (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid && s.x[i].is_finite() && s.y[i].is_finite()).collect();
+    let idx: Vec<usize> = (0..s.len())
+        .filter(|&i| s.kind[i] == Kind::Fluid && s.x[i].is_finite() && s.y[i].is_finite())
+        .collect();
     let rad = NEIGHBOUR_RADIUS * geo.dx;
     let cell = rad;
     let (mut xmin, mut ymin) = (f64::INFINITY, f64::INFINITY);
@@ -336,7 +366,10 @@ pub fn measure(s: &Snapshot, geo: &Geometry) -> (f64, f64) {
             }
         }
     }
-    ((front + 0.5 * geo.dx) / geo.a, (height + 0.5 * geo.dx) / (2.0 * geo.a))
+    (
+        (front + 0.5 * geo.dx) / geo.a,
+        (height + 0.5 * geo.dx) / (2.0 * geo.a),
+    )
 }
 
 /// One sample of the history.
@@ -392,7 +425,13 @@ pub struct DamRun {
 }
 
 /// Runs a prepared scene (see [`prepare`]) for `steps` steps, sampling every `every` steps.
-pub fn run_scene(scene: &Scene, geo: Geometry, steps: u64, every: u64, threads: usize) -> Result<DamRun> {
+pub fn run_scene(
+    scene: &Scene,
+    geo: Geometry,
+    steps: u64,
+    every: u64,
+    threads: usize,
+) -> Result<DamRun> {
     let dt = scene.params.dt;
     let every = every.max(1);
     sim::with_engine::<f32, _, _>(scene, |e| {
@@ -413,21 +452,22 @@ pub fn run_scene(scene: &Scene, geo: Geometry, steps: u64, every: u64, threads: 
             particles: scene.particles.len(),
             last: Snapshot::default(),
         };
-        let push = |run: &mut DamRun, s: &Snapshot, step: u64, r: Option<&wcsph_core::StepReport>| {
-            let (z, hgt) = measure(s, &geo);
-            let t = step as f64 * dt;
-            run.samples.push(Sample {
-                step,
-                t,
-                big_t: geo.t_front(t),
-                tau: geo.t_height(t),
-                z,
-                height: hgt,
-                rho_min: r.map_or(f64::NAN, |r| r.rho_min),
-                rho_max: r.map_or(f64::NAN, |r| r.rho_max),
-                penetrations: r.map_or(0, |r| r.penetrations),
-            });
-        };
+        let push =
+            |run: &mut DamRun, s: &Snapshot, step: u64, r: Option<&wcsph_core::StepReport>| {
+                let (z, hgt) = measure(s, &geo);
+                let t = step as f64 * dt;
+                run.samples.push(Sample {
+                    step,
+                    t,
+                    big_t: geo.t_front(t),
+                    tau: geo.t_height(t),
+                    z,
+                    height: hgt,
+                    rho_min: r.map_or(f64::NAN, |r| r.rho_min),
+                    rho_max: r.map_or(f64::NAN, |r| r.rho_max),
+                    penetrations: r.map_or(0, |r| r.penetrations),
+                });
+            };
         push(&mut run, &e.snapshot(), 0, None);
         for _ in 0..steps {
             let t0 = Instant::now();
@@ -474,7 +514,11 @@ pub fn reference_dir() -> PathBuf {
     if let Ok(d) = std::env::var("WCSPH_REFERENCE_DIR") {
         return PathBuf::from(d);
     }
-    for c in ["../shared/reference", "../../shared/reference", "/work/shared/reference"] {
+    for c in [
+        "../shared/reference",
+        "../../shared/reference",
+        "/work/shared/reference",
+    ] {
         let p = PathBuf::from(c);
         if p.join("martin_moyce1952_n2_2_surge_front.csv").exists() {
             return p;
@@ -487,18 +531,33 @@ pub fn reference_dir() -> PathBuf {
 pub fn references(dir: &Path) -> Result<Vec<RefSeries>> {
     let two = |file: &str| -> Result<Vec<(f64, f64)>> {
         let p = dir.join(file);
-        let mut r = csv::Reader::from_path(&p).with_context(|| format!("reading {}", p.display()))?;
+        let mut r =
+            csv::Reader::from_path(&p).with_context(|| format!("reading {}", p.display()))?;
         let mut v = Vec::new();
         for rec in r.records() {
             let rec = rec?;
-            let f = |k: usize| -> Result<f64> { Ok(rec.get(k).ok_or_else(|| anyhow!("short row"))?.trim().parse()?) };
+            let f = |k: usize| -> Result<f64> {
+                Ok(rec
+                    .get(k)
+                    .ok_or_else(|| anyhow!("short row"))?
+                    .trim()
+                    .parse()?)
+            };
             v.push((f(0)?, f(1)?));
         }
         Ok(v)
     };
     let mut out = vec![
-        RefSeries { name: "Martin & Moyce front".into(), front: true, points: two("martin_moyce1952_n2_2_surge_front.csv")? },
-        RefSeries { name: "Martin & Moyce height".into(), front: false, points: two("martin_moyce1952_n2_2_column_height.csv")? },
+        RefSeries {
+            name: "Martin & Moyce front".into(),
+            front: true,
+            points: two("martin_moyce1952_n2_2_surge_front.csv")?,
+        },
+        RefSeries {
+            name: "Martin & Moyce height".into(),
+            front: false,
+            points: two("martin_moyce1952_n2_2_column_height.csv")?,
+        },
     ];
     let p = dir.join("koshizuka_oka1996_surge_front.csv");
     let mut r = csv::Reader::from_path(&p).with_context(|| format!("reading {}", p.display()))?;
@@ -506,7 +565,13 @@ pub fn references(dir: &Path) -> Result<Vec<RefSeries>> {
     for rec in r.records() {
         let rec = rec?;
         let s = rec.get(0).unwrap_or("").trim().to_string();
-        let f = |k: usize| -> Result<f64> { Ok(rec.get(k).ok_or_else(|| anyhow!("short row"))?.trim().parse()?) };
+        let f = |k: usize| -> Result<f64> {
+            Ok(rec
+                .get(k)
+                .ok_or_else(|| anyhow!("short row"))?
+                .trim()
+                .parse()?)
+        };
         let pt = (f(1)?, f(2)?);
         if s == "experiment" {
             ex.push(pt);
@@ -514,8 +579,16 @@ pub fn references(dir: &Path) -> Result<Vec<RefSeries>> {
             mps.push(pt);
         }
     }
-    out.push(RefSeries { name: "Koshizuka & Oka experiment".into(), front: true, points: ex });
-    out.push(RefSeries { name: "Koshizuka & Oka MPS".into(), front: true, points: mps });
+    out.push(RefSeries {
+        name: "Koshizuka & Oka experiment".into(),
+        front: true,
+        points: ex,
+    });
+    out.push(RefSeries {
+        name: "Koshizuka & Oka MPS".into(),
+        front: true,
+        points: mps,
+    });
     Ok(out)
 }
 
@@ -524,7 +597,11 @@ pub fn interp(pts: &[(f64, f64)], x: f64) -> f64 {
     for w in pts.windows(2) {
         let ((x0, y0), (x1, y1)) = (w[0], w[1]);
         if x >= x0 && x <= x1 {
-            return if x1 > x0 { y0 + (y1 - y0) * (x - x0) / (x1 - x0) } else { y0 };
+            return if x1 > x0 {
+                y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+            } else {
+                y0
+            };
         }
     }
     f64::NAN
@@ -572,13 +649,27 @@ pub fn errors(run: &DamRun, refs: &[RefSeries]) -> Vec<RefError> {
             reference: format!("{}{label}", r.name),
             up_to,
             points: n,
-            max_rel: errs.iter().fold(if n == 0 { f64::NAN } else { 0.0 }, |m, e| m.max(e.abs())),
-            rms_rel: if n == 0 { f64::NAN } else { (errs.iter().map(|e| e * e).sum::<f64>() / nf).sqrt() },
-            mean_rel: if n == 0 { f64::NAN } else { errs.iter().sum::<f64>() / nf },
+            max_rel: errs
+                .iter()
+                .fold(if n == 0 { f64::NAN } else { 0.0 }, |m, e| m.max(e.abs())),
+            rms_rel: if n == 0 {
+                f64::NAN
+            } else {
+                (errs.iter().map(|e| e * e).sum::<f64>() / nf).sqrt()
+            },
+            mean_rel: if n == 0 {
+                f64::NAN
+            } else {
+                errs.iter().sum::<f64>() / nf
+            },
         });
     };
     let t_last = run.samples.last().map_or(0.0, |s| s.big_t);
-    let t_wall = run.samples.iter().find(|s| s.z >= 3.9).map_or(t_last, |s| s.big_t);
+    let t_wall = run
+        .samples
+        .iter()
+        .find(|s| s.z >= 3.9)
+        .map_or(t_last, |s| s.big_t);
     let tau_last = run.samples.last().map_or(0.0, |s| s.tau);
     for r in refs {
         if r.front {
@@ -595,7 +686,17 @@ pub fn errors(run: &DamRun, refs: &[RefSeries]) -> Vec<RefError> {
 pub fn write_history(path: &Path, run: &DamRun) -> Result<()> {
     write_atomic(path, |w| {
         let mut c = csv::Writer::from_writer(w);
-        c.write_record(["step", "t", "T", "tau", "Z", "H", "rho_min", "rho_max", "penetrations"])?;
+        c.write_record([
+            "step",
+            "t",
+            "T",
+            "tau",
+            "Z",
+            "H",
+            "rho_min",
+            "rho_max",
+            "penetrations",
+        ])?;
         for s in &run.samples {
             c.write_record([
                 s.step.to_string(),
@@ -618,7 +719,15 @@ pub fn write_history(path: &Path, run: &DamRun) -> Result<()> {
 pub fn write_errors(path: &Path, errs: &[RefError]) -> Result<()> {
     write_atomic(path, |w| {
         let mut c = csv::Writer::from_writer(w);
-        c.write_record(["wall", "reference", "up_to", "points", "max_rel", "rms_rel", "mean_rel"])?;
+        c.write_record([
+            "wall",
+            "reference",
+            "up_to",
+            "points",
+            "max_rel",
+            "rms_rel",
+            "mean_rel",
+        ])?;
         for e in errs {
             c.write_record([
                 e.wall.clone(),
@@ -646,12 +755,17 @@ type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 /// 8 × 8 bitmap text (font8x8), so no system font is needed.
 fn text(area: &Area, s: &str, x: i32, y: i32, color: &RGBColor) -> Result<()> {
     for (k, ch) in s.chars().enumerate() {
-        let code = if ch.is_ascii() { ch as usize } else { '?' as usize };
+        let code = if ch.is_ascii() {
+            ch as usize
+        } else {
+            '?' as usize
+        };
         let glyph = font8x8::legacy::BASIC_LEGACY[code];
         for (row, bits) in glyph.iter().enumerate() {
             for col in 0..8 {
                 if bits & (1 << col) != 0 {
-                    area.draw_pixel((x + k as i32 * 8 + col, y + row as i32), color).map_err(perr)?;
+                    area.draw_pixel((x + k as i32 * 8 + col, y + row as i32), color)
+                        .map_err(perr)?;
                 }
             }
         }
@@ -670,28 +784,47 @@ impl Panel {
         let (l, t, r, b) = self.px;
         let fx = (x - self.x.0) / (self.x.1 - self.x.0);
         let fy = (y - self.y.0) / (self.y.1 - self.y.0);
-        ((l as f64 + fx * (r - l) as f64).round() as i32, (b as f64 - fy * (b - t) as f64).round() as i32)
+        (
+            (l as f64 + fx * (r - l) as f64).round() as i32,
+            (b as f64 - fy * (b - t) as f64).round() as i32,
+        )
     }
     fn inside(&self, x: f64, y: f64) -> bool {
-        x.is_finite() && y.is_finite() && x >= self.x.0 && x <= self.x.1 && y >= self.y.0 && y <= self.y.1
+        x.is_finite()
+            && y.is_finite()
+            && x >= self.x.0
+            && x <= self.x.1
+            && y >= self.y.0
+            && y <= self.y.1
     }
-    fn frame(&self, area: &Area, title: &str, xl: &str, yl: &str, xt: &[f64], yt: &[f64]) -> Result<()> {
+    fn frame(
+        &self,
+        area: &Area,
+        title: &str,
+        xl: &str,
+        yl: &str,
+        xt: &[f64],
+        yt: &[f64],
+    ) -> Result<()> {
         let (l, t, r, b) = self.px;
         let black = RGBColor(0, 0, 0);
         let grey = RGBColor(225, 225, 225);
         for &v in xt {
             let (x, _) = self.at(v, self.y.0);
-            area.draw(&PathElement::new(vec![(x, t), (x, b)], grey)).map_err(perr)?;
+            area.draw(&PathElement::new(vec![(x, t), (x, b)], grey))
+                .map_err(perr)?;
             let s = format!("{v}");
             text(area, &s, x - 4 * s.len() as i32, b + 6, &black)?;
         }
         for &v in yt {
             let (_, y) = self.at(self.x.0, v);
-            area.draw(&PathElement::new(vec![(l, y), (r, y)], grey)).map_err(perr)?;
+            area.draw(&PathElement::new(vec![(l, y), (r, y)], grey))
+                .map_err(perr)?;
             let s = format!("{v}");
             text(area, &s, l - 8 - 8 * s.len() as i32, y - 4, &black)?;
         }
-        area.draw(&Rectangle::new([(l, t), (r, b)], black)).map_err(perr)?;
+        area.draw(&Rectangle::new([(l, t), (r, b)], black))
+            .map_err(perr)?;
         text(area, title, l, t - 16, &black)?;
         text(area, xl, (l + r) / 2 - 4 * xl.len() as i32, b + 22, &black)?;
         text(area, yl, l - 40, t - 4, &black)?;
@@ -699,17 +832,45 @@ impl Panel {
     }
 }
 
-const COLORS: [RGBColor; 6] =
-    [RGBColor(214, 39, 40), RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14), RGBColor(0, 0, 0)];
+const COLORS: [RGBColor; 6] = [
+    RGBColor(214, 39, 40),
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(0, 0, 0),
+];
 
 /// Draws the front and the column height of the runs against the references.
 pub fn plot(path: &Path, runs: &[DamRun], refs: &[RefSeries]) -> Result<()> {
     let root = BitMapBackend::new(path, (1200, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(perr)?;
-    let left = Panel { px: (60, 50, 560, 480), x: (0.0, 3.5), y: (1.0, 4.2) };
-    let right = Panel { px: (660, 50, 1160, 480), x: (0.0, 5.0), y: (0.0, 1.05) };
-    left.frame(&root, "surge front Z = z/a vs T = t sqrt(2g/a)", "T", "", &[0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5], &[1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0])?;
-    right.frame(&root, "column height H = eta/(2a) vs tau = t sqrt(g/a)", "tau", "", &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0], &[0.0, 0.2, 0.4, 0.6, 0.8, 1.0])?;
+    let left = Panel {
+        px: (60, 50, 560, 480),
+        x: (0.0, 3.5),
+        y: (1.0, 4.2),
+    };
+    let right = Panel {
+        px: (660, 50, 1160, 480),
+        x: (0.0, 5.0),
+        y: (0.0, 1.05),
+    };
+    left.frame(
+        &root,
+        "surge front Z = z/a vs T = t sqrt(2g/a)",
+        "T",
+        "",
+        &[0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5],
+        &[1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0],
+    )?;
+    right.frame(
+        &root,
+        "column height H = eta/(2a) vs tau = t sqrt(g/a)",
+        "tau",
+        "",
+        &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0],
+        &[0.0, 0.2, 0.4, 0.6, 0.8, 1.0],
+    )?;
     let mut legend: Vec<(String, RGBColor, bool)> = Vec::new();
     for (k, r) in refs.iter().enumerate() {
         let panel = if r.front { &left } else { &right };
@@ -723,7 +884,8 @@ pub fn plot(path: &Path, runs: &[DamRun], refs: &[RefSeries]) -> Result<()> {
             if panel.inside(p.0, p.1) {
                 let c = panel.at(p.0, p.1);
                 if mps {
-                    root.draw(&Cross::new(c, 4, col.stroke_width(1))).map_err(perr)?;
+                    root.draw(&Cross::new(c, 4, col.stroke_width(1)))
+                        .map_err(perr)?;
                 } else {
                     root.draw(&Circle::new(c, 4, col.filled())).map_err(perr)?;
                 }
@@ -735,22 +897,39 @@ pub fn plot(path: &Path, runs: &[DamRun], refs: &[RefSeries]) -> Result<()> {
     }
     for (k, run) in runs.iter().enumerate() {
         let col = COLORS[k % COLORS.len()];
-        let f: Vec<(i32, i32)> = run.samples.iter().filter(|s| left.inside(s.big_t, s.z)).map(|s| left.at(s.big_t, s.z)).collect();
-        let h: Vec<(i32, i32)> = run.samples.iter().filter(|s| right.inside(s.tau, s.height)).map(|s| right.at(s.tau, s.height)).collect();
+        let f: Vec<(i32, i32)> = run
+            .samples
+            .iter()
+            .filter(|s| left.inside(s.big_t, s.z))
+            .map(|s| left.at(s.big_t, s.z))
+            .collect();
+        let h: Vec<(i32, i32)> = run
+            .samples
+            .iter()
+            .filter(|s| right.inside(s.tau, s.height))
+            .map(|s| right.at(s.tau, s.height))
+            .collect();
         if f.len() > 1 {
-            root.draw(&PathElement::new(f, col.stroke_width(2))).map_err(perr)?;
+            root.draw(&PathElement::new(f, col.stroke_width(2)))
+                .map_err(perr)?;
         }
         if h.len() > 1 {
-            root.draw(&PathElement::new(h, col.stroke_width(2))).map_err(perr)?;
+            root.draw(&PathElement::new(h, col.stroke_width(2)))
+                .map_err(perr)?;
         }
         legend.push((format!("SPH, {} wall", run.wall), col, true));
     }
     for (k, (name, col, line)) in legend.iter().enumerate() {
         let (x, y) = (80, 70 + 16 * k as i32);
         if *line {
-            root.draw(&PathElement::new(vec![(x, y + 4), (x + 20, y + 4)], col.stroke_width(2))).map_err(perr)?;
+            root.draw(&PathElement::new(
+                vec![(x, y + 4), (x + 20, y + 4)],
+                col.stroke_width(2),
+            ))
+            .map_err(perr)?;
         } else {
-            root.draw(&Circle::new((x + 10, y + 4), 4, col.filled())).map_err(perr)?;
+            root.draw(&Circle::new((x + 10, y + 4), 4, col.filled()))
+                .map_err(perr)?;
         }
         text(&root, name, x + 28, y, &RGBColor(0, 0, 0))?;
     }
@@ -761,7 +940,13 @@ pub fn plot(path: &Path, runs: &[DamRun], refs: &[RefSeries]) -> Result<()> {
 // ---------------------------------------------------------------- command
 
 /// Loads, prepares and runs the case with each wall model; writes the outputs.
-pub fn run_case(case: &Path, walls: &[String], out: &Path, tau_end: Option<f64>, threads: usize) -> Result<(Vec<DamRun>, Vec<RefError>)> {
+pub fn run_case(
+    case: &Path,
+    walls: &[String],
+    out: &Path,
+    tau_end: Option<f64>,
+    threads: usize,
+) -> Result<(Vec<DamRun>, Vec<RefError>)> {
     let base = crate::case::load(case)?;
     let refs = references(&reference_dir())?;
     fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -769,17 +954,25 @@ pub fn run_case(case: &Path, walls: &[String], out: &Path, tau_end: Option<f64>,
     let mut errs = Vec::new();
     for w in walls {
         let mut scene = base.clone();
-        scene.set_wall(w).map_err(anyhow::Error::msg).context("--wall")?;
+        scene
+            .set_wall(w)
+            .map_err(anyhow::Error::msg)
+            .context("--wall")?;
         let geo = prepare(&mut scene)?;
         let steps = match tau_end {
             Some(t) => ((t / (geo.g / geo.a).sqrt()) / scene.params.dt).ceil() as u64,
             None => scene.steps,
         };
         // a sample every ΔT ≈ 0.01
-        let every = ((0.01 / (2.0 * geo.g / geo.a).sqrt()) / scene.params.dt).round().max(1.0) as u64;
+        let every = ((0.01 / (2.0 * geo.g / geo.a).sqrt()) / scene.params.dt)
+            .round()
+            .max(1.0) as u64;
         let run = run_scene(&scene, geo, steps, every, threads)?;
         write_history(&out.join(format!("dambreak_{}.csv", run.wall)), &run)?;
-        output::write_particles(&out.join(format!("particles_{}_final.csv", run.wall)), &run.last)?;
+        output::write_particles(
+            &out.join(format!("particles_{}_final.csv", run.wall)),
+            &run.last,
+        )?;
         errs.extend(errors(&run, &refs));
         runs.push(run);
     }
@@ -807,7 +1000,10 @@ pub fn print(runs: &[DamRun], errs: &[RefError]) {
             r.min_limit
         );
     }
-    println!("{:<14} {:<50} {:>6} {:>4} {:>8} {:>8} {:>8}", "wall", "reference", "up to", "pts", "max rel", "rms rel", "mean");
+    println!(
+        "{:<14} {:<50} {:>6} {:>4} {:>8} {:>8} {:>8}",
+        "wall", "reference", "up to", "pts", "max rel", "rms rel", "mean"
+    );
     for e in errs {
         println!(
             "{:<14} {:<50} {:>6.2} {:>4} {:>7.1}% {:>7.1}% {:>+7.1}%",
@@ -824,11 +1020,18 @@ pub fn print(runs: &[DamRun], errs: &[RefError]) {
 
 /// `wcsph dambreak`.
 pub fn run(a: &Args) -> Result<()> {
-    let walls = if a.wall.is_empty() { vec!["collision".to_string(), "lennard-jones".to_string()] } else { a.wall.clone() };
+    let walls = if a.wall.is_empty() {
+        vec!["collision".to_string(), "lennard-jones".to_string()]
+    } else {
+        a.wall.clone()
+    };
     let (runs, errs) = run_case(&a.case, &walls, &a.out, a.tau_end, a.threads)?;
     print(&runs, &errs);
     println!("output in {}", a.out.display());
-    let failed: Vec<_> = runs.iter().filter_map(|r| r.failure.as_ref().map(|f| format!("{}: {f}", r.wall))).collect();
+    let failed: Vec<_> = runs
+        .iter()
+        .filter_map(|r| r.failure.as_ref().map(|f| format!("{}: {f}", r.wall)))
+        .collect();
     anyhow::ensure!(failed.is_empty(), "{}", failed.join("; "));
     Ok(())
 }

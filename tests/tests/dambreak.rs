@@ -1,0 +1,50 @@
+//! The dam break (host/src/dambreak.rs): a coarse column (a/20) to T = 1 with each wall model.
+
+use wcsph::dambreak::{self, Geometry};
+use wcsph_tests::repo;
+
+/// `cases/dam_break.toml` is what `case_toml(40)` writes (regenerate with
+/// `WCSPH_WRITE_CASES=1 cargo test -p wcsph-tests --test dambreak`).
+#[test]
+fn case_file_is_generated() {
+    let text = dambreak::case_toml(40);
+    let path = repo("cases/dam_break.toml");
+    if std::env::var_os("WCSPH_WRITE_CASES").is_some() {
+        std::fs::write(&path, &text).expect("write case");
+    }
+    let on_disk = std::fs::read_to_string(&path).expect("read case");
+    assert_eq!(on_disk, text, "cases/dam_break.toml is stale");
+    let scene = wcsph::case::parse(&text, "dam_break.toml").expect("parses");
+    assert_eq!(scene.n_fluid(), 40 * 80);
+    let g = Geometry::of(&scene).expect("geometry");
+    assert!((g.a - 1.0).abs() < 1e-9 && (g.g - 9.81).abs() < 1e-12);
+    assert!(g.x_wall.abs() < 1e-9 && g.y_floor.abs() < 1e-9);
+}
+
+/// A coarse column (a/20, 20 × 40 fluid particles) to T = 1 with each wall model: the front
+/// against Martin & Moyce and Koshizuka & Oka's experiment within 10 % (measured at a/20: see
+/// the report in the commit), no particle through the floor or the walls, none lost.
+#[test]
+fn coarse_dam_break_front_and_no_penetration() {
+    let base = wcsph::case::parse(&dambreak::case_toml(20), "dam_break_a20.toml").expect("parses");
+    let refs = dambreak::references(&wcsph_tests::reference("")).expect("references");
+    for wall in ["collision", "lennard-jones"] {
+        let mut s = base.clone();
+        s.set_wall(wall).expect("wall");
+        let geo = dambreak::prepare(&mut s).expect("prepare");
+        let steps = ((1.0 / (2.0 * geo.g / geo.a).sqrt()) / s.params.dt).ceil() as u64;
+        let run = dambreak::run_scene(&s, geo, steps, 10, 1).expect("runs");
+        assert!(run.failure.is_none(), "{wall}: {:?}", run.failure);
+        assert_eq!(run.max_penetrations, 0, "{wall}: penetrations");
+        assert_eq!(run.max_out_of_domain, 0, "{wall}: lost");
+        let last = run.samples.last().expect("samples");
+        assert!((last.big_t - 1.0).abs() < 0.01);
+        for e in dambreak::errors(&run, &refs) {
+            if e.reference == "Martin & Moyce front" || e.reference == "Koshizuka & Oka experiment"
+            {
+                assert!(e.points >= 2, "{wall}: {e:?}");
+                assert!(e.max_rel < 0.10, "{wall}: front error {e:?}");
+            }
+        }
+    }
+}
