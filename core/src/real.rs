@@ -46,6 +46,10 @@ pub trait Real:
     fn digest_bits(self) -> u64;
     /// `floor(self)` as an `i32`, or `None` when not finite or out of `i32` range.
     fn floor_i32(self) -> Option<i32>;
+    /// The exact bit pattern (NaN payloads included), for checkpoints.
+    fn to_bits64(self) -> u64;
+    /// Inverse of [`Real::to_bits64`].
+    fn from_bits64(bits: u64) -> Self;
 
     /// Absolute value.
     #[inline(always)]
@@ -95,6 +99,12 @@ pub fn powi<R: Real>(x: R, n: u32) -> R {
 }
 
 impl Real for f32 {
+    fn to_bits64(self) -> u64 {
+        self.to_bits() as u64
+    }
+    fn from_bits64(bits: u64) -> Self {
+        f32::from_bits(bits as u32)
+    }
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const BYTES: usize = 4;
@@ -134,6 +144,12 @@ impl Real for f32 {
 }
 
 impl Real for f64 {
+    fn to_bits64(self) -> u64 {
+        self.to_bits()
+    }
+    fn from_bits64(bits: u64) -> Self {
+        f64::from_bits(bits)
+    }
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const BYTES: usize = 8;
@@ -276,6 +292,12 @@ newtype_ops!(Approx32, |a: f32, b: f32| a + b, |a: f32, b: f32| a - b, |a: f32, 
 
 #[cfg(feature = "micromath")]
 impl Real for Approx32 {
+    fn to_bits64(self) -> u64 {
+        self.0.to_bits() as u64
+    }
+    fn from_bits64(bits: u64) -> Self {
+        Approx32(f32::from_bits(bits as u32))
+    }
     const ZERO: Self = Approx32(0.0);
     const ONE: Self = Approx32(1.0);
     const BYTES: usize = 4;
@@ -345,6 +367,12 @@ newtype_ops!(
 
 #[cfg(feature = "fixed")]
 impl Real for Fix {
+    fn to_bits64(self) -> u64 {
+        self.0.to_bits() as u64
+    }
+    fn from_bits64(bits: u64) -> Self {
+        Fix(fixed::types::I32F32::from_bits(bits as i64))
+    }
     const ZERO: Self = Fix(fixed::types::I32F32::ZERO);
     const ONE: Self = Fix(fixed::types::I32F32::ONE);
     const BYTES: usize = 8;

@@ -5,8 +5,9 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
+use crate::checkpoint::Origin;
 use crate::run::{self, Precision, RunOptions};
-use crate::{case, compare, sim};
+use crate::compare;
 
 /// Weakly-compressible SPH with Lennard-Jones and particle-collision walls.
 #[derive(Parser, Debug)]
@@ -20,11 +21,19 @@ pub struct Cli {
 enum Command {
     /// Run a case file.
     Run(RunArgs),
-    /// Print what a case holds and the memory it takes.
-    Info {
-        /// Case file (TOML).
-        case: PathBuf,
+    /// Continue a run from the checkpoint in its output directory.
+    Resume {
+        /// The run's output directory (holding checkpoint.bin).
+        dir: PathBuf,
+        /// Threads (0: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Print the summary as JSON on stdout.
+        #[arg(long)]
+        json: bool,
     },
+    /// Print what a case holds and the memory it takes.
+    Info(crate::info::Args),
     /// σ between two line probes (SPH against a reference), after the paper's Eq. 28.
     Compare(compare::CompareArgs),
     /// Grid reference solutions.
@@ -86,78 +95,118 @@ struct RunArgs {
     /// Divide every spacing by K (K² times the particles, same geometry and end time).
     #[arg(long, default_value_t = 1)]
     refine: u32,
+    /// Write a checkpoint (DIR/checkpoint.bin, atomic) every N steps; `wcsph resume DIR` continues.
+    #[arg(long, default_value_t = 0)]
+    checkpoint_every: u64,
+}
+
+/// The scene of a run: the case text with the command-line overrides applied.
+fn scene_of(o: &Origin, path: Option<&std::path::Path>) -> Result<crate::scene::Scene> {
+    let mut scene = match path {
+        // a fresh run reads the file (so errors name it and its lines)
+        Some(p) => crate::refine::load(p, o.refine)?,
+        // a resumed run uses the text stored in the checkpoint
+        None => {
+            let text = crate::refine::refine_text(&o.case_text, o.refine)?;
+            crate::case::parse(&text, &o.case_path).map_err(|e| anyhow::anyhow!("{e}"))?
+        }
+    };
+    if let Some(w) = &o.wall {
+        scene.set_wall(w).map_err(anyhow::Error::msg).context("--wall")?;
+    }
+    if let Some(s) = o.steps {
+        anyhow::ensure!(s > 0, "--steps must be at least 1");
+        scene.steps = s;
+    }
+    if let Some(e) = o.output_every {
+        scene.output.every = e;
+    }
+    if o.vtk {
+        scene.output.vtk = true;
+    }
+    Ok(scene)
+}
+
+fn execute(
+    scene: &crate::scene::Scene,
+    origin: &Origin,
+    out: PathBuf,
+    threads: usize,
+    json: bool,
+    resume: Option<crate::checkpoint::Checkpoint>,
+) -> Result<()> {
+    anyhow::ensure!(
+        origin.checkpoint_every == 0 || origin.refine >= 1,
+        "--checkpoint-every needs a case file"
+    );
+    let opts = RunOptions {
+        out: Some(out.clone()),
+        allow_unstable: origin.allow_unstable,
+        progress: true,
+        precision: if origin.f64 { Precision::F64 } else { Precision::F32 },
+        threads,
+        sort_every: origin.sort_every,
+        checkpoint_every: origin.checkpoint_every,
+        origin: Some(origin.clone()),
+        resume,
+    };
+    let s = run::run(scene, &opts)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&s)?);
+    } else {
+        println!(
+            "{}: {} fluid + {} wall particles, {} steps ({} s simulated) with wall model {}\n  \
+             {:.2} s, {:.3e} particle-steps/s; penetrations {} (max {}), out of domain {} (max {}); \
+             digest {}\n  output in {}",
+            s.name,
+            s.fluid_particles,
+            s.wall_particles,
+            s.steps,
+            s.simulated_time,
+            s.wall_model,
+            s.wall_seconds,
+            s.particle_steps_per_second,
+            s.penetrations,
+            s.max_penetrations,
+            s.out_of_domain,
+            s.max_out_of_domain,
+            s.final_digest,
+            out.display()
+        );
+    }
+    Ok(())
 }
 
 /// Parses the command line and runs it.
 pub fn main_with(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run(a) => {
-            let mut scene = crate::refine::load(&a.case, a.refine)?;
-            if let Some(w) = &a.wall {
-                scene.set_wall(w).map_err(anyhow::Error::msg).context("--wall")?;
-            }
-            if let Some(s) = a.steps {
-                anyhow::ensure!(s > 0, "--steps must be at least 1");
-                scene.steps = s;
-            }
-            if let Some(e) = a.output_every {
-                scene.output.every = e;
-            }
-            if a.vtk {
-                scene.output.vtk = true;
-            }
-            let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
-            let opts = RunOptions {
-                out: Some(out.clone()),
+            let text = std::fs::read_to_string(&a.case)
+                .with_context(|| format!("{}: cannot read the case file", a.case.display()))?;
+            let origin = Origin {
+                case_path: a.case.display().to_string(),
+                case_text: text,
+                wall: a.wall.clone(),
+                steps: a.steps,
+                output_every: a.output_every,
+                refine: a.refine,
+                vtk: a.vtk,
+                f64: a.f64,
                 allow_unstable: a.allow_unstable,
-                progress: true,
-                precision: if a.f64 { Precision::F64 } else { Precision::F32 },
-                threads: a.threads,
                 sort_every: a.sort_every,
+                checkpoint_every: a.checkpoint_every,
             };
-            let s = run::run(&scene, &opts)?;
-            if a.json {
-                println!("{}", serde_json::to_string_pretty(&s)?);
-            } else {
-                println!(
-                    "{}: {} fluid + {} wall particles, {} steps ({} s simulated) with wall model {}\n  \
-                     {:.2} s, {:.3e} particle-steps/s; penetrations {} (max {}), out of domain {} (max {}); \
-                     digest {}\n  output in {}",
-                    s.name,
-                    s.fluid_particles,
-                    s.wall_particles,
-                    s.steps,
-                    s.simulated_time,
-                    s.wall_model,
-                    s.wall_seconds,
-                    s.particle_steps_per_second,
-                    s.penetrations,
-                    s.max_penetrations,
-                    s.out_of_domain,
-                    s.max_out_of_domain,
-                    s.final_digest,
-                    out.display()
-                );
-            }
-            Ok(())
+            let scene = scene_of(&origin, Some(&a.case))?;
+            let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+            execute(&scene, &origin, out, a.threads, a.json, None)
         }
-        Command::Info { case: path } => {
-            let scene = case::load(&path)?;
-            let (n, c) = sim::pick_preset(&scene)?;
-            let bytes = sim::with_engine::<f32, _, _>(&scene, |e| Ok(e.static_bytes()))?;
-            let p = &scene.params;
-            println!("case: {}", path.display());
-            println!("name: {}", scene.name);
-            println!("particles: {} fluid + {} wall = {}", scene.n_fluid(), scene.n_wall(), scene.particles.len());
-            println!("kernel: {:?}, h = {:e} m, support = {:e} m", p.kernel, p.h, p.support());
-            println!("density: {:?}; viscosity: {:?}; eos: {:?}", p.density, p.viscosity, p.eos);
-            println!("wall model: {:?} (walls are sources: {})", p.wall, p.walls_are_sources);
-            println!("dt = {:e} s, steps = {}, simulated time = {:e} s", p.dt, scene.steps, p.dt * scene.steps as f64);
-            println!("grid cells needed: {}", sim::cells_needed(&scene));
-            println!("capacity preset: {n} particles, {c} cells; static memory {bytes} bytes ({:.1} bytes per particle slot)",
-                bytes as f64 / n as f64);
-            Ok(())
+        Command::Resume { dir, threads, json } => {
+            let ck = crate::checkpoint::read(&dir)?;
+            let origin = ck.origin.clone();
+            let scene = scene_of(&origin, None)?;
+            execute(&scene, &origin, dir, threads, json, Some(ck))
         }
+        Command::Info(a) => crate::info::run(&a),
         Command::Compare(a) => compare::run(&a),
         Command::Reference(r) => crate::reference_cli::run(r),
         Command::Validate(a) => crate::validate::run(&a),

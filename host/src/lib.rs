@@ -4,10 +4,12 @@
 pub mod backends;
 pub mod bench;
 pub mod case;
+pub mod checkpoint;
 pub mod cli;
 pub mod compare;
 pub mod cylinder;
 pub mod dambreak;
+pub mod info;
 pub mod output;
 pub mod paper;
 pub mod probe;

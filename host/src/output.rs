@@ -131,6 +131,30 @@ impl Log {
         Ok(Self { file })
     }
 
+    /// Reopens an existing `log.csv` to continue a resumed run: rows after step `step` (written
+    /// after the checkpoint, before the run was stopped) are dropped, so no row is duplicated.
+    pub fn resume(path: &Path, step: u64) -> Result<Self> {
+        let text = fs::read_to_string(path).unwrap_or_default();
+        let mut kept = format!("{LOG_HEADER}\n");
+        for line in text.lines().skip(1) {
+            let s = line.split(',').next().and_then(|v| v.parse::<u64>().ok());
+            // a torn last line (no newline, unparsable) is dropped too
+            if matches!(s, Some(v) if v <= step) && line.split(',').count() == 10 {
+                kept.push_str(line);
+                kept.push('\n');
+            }
+        }
+        write_atomic(path, |w| {
+            w.write_all(kept.as_bytes())?;
+            Ok(())
+        })?;
+        let file = fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .with_context(|| format!("opening {}", path.display()))?;
+        Ok(Self { file })
+    }
+
     /// Appends a row (one `write`, flushed).
     pub fn row(&mut self, r: &StepReport, digest: u64) -> Result<()> {
         let line = format!(

@@ -40,6 +40,12 @@ pub struct RunOptions {
     pub threads: usize,
     /// Re-sort fluid particles into cell order every this many steps (0: never).
     pub sort_every: u64,
+    /// Write `checkpoint.bin` every this many steps (0: never; needs `out` and `origin`).
+    pub checkpoint_every: u64,
+    /// How the scene was made (stored in checkpoints so `wcsph resume` can rebuild it).
+    pub origin: Option<crate::checkpoint::Origin>,
+    /// Continue from this checkpoint instead of starting at step 0.
+    pub resume: Option<crate::checkpoint::Checkpoint>,
 }
 
 /// What a run produced.
@@ -150,13 +156,30 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
     let dt = scene.params.dt;
     let threads = sim::Threads::new(opts.threads)?;
     let initial = e.initial_limits().map_err(|err| anyhow::anyhow!("{err}"))?;
-    if !opts.allow_unstable {
+    if !opts.allow_unstable && opts.resume.is_none() {
         check_dt(dt, &initial)?;
+    }
+    let mut progress = crate::checkpoint::Progress {
+        min_limits: [initial.cfl, initial.viscous, initial.force],
+        ids: (0..scene.particles.len() as u32).collect(),
+        ..Default::default()
+    };
+    if let Some(ck) = &opts.resume {
+        anyhow::ensure!(
+            ck.scalar_bytes as usize == e.scalar_bytes(),
+            "the checkpoint was written by a {}-byte scalar world",
+            ck.scalar_bytes
+        );
+        anyhow::ensure!(ck.step < scene.steps, "the run had already finished ({} steps)", ck.step);
+        e.restore_arrays(&scene.params, ck.step, &ck.arrays)?;
+        progress = ck.progress.clone();
     }
     // only now, with the scene valid, touch the output directory
     let out = opts.out.as_deref();
     let mut log = None;
-    if let Some(dir) = out {
+    if let (Some(dir), Some(ck)) = (out, &opts.resume) {
+        log = Some(Log::resume(&file(dir, "log.csv"), ck.step)?);
+    } else if let Some(dir) = out {
         fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         for entry in fs::read_dir(dir)? {
             let p = entry?.path();
@@ -172,7 +195,7 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         log = Some(Log::create(&file(dir, "log.csv"))?);
     }
     let every = scene.output.every;
-    let mut ids: Vec<u32> = (0..scene.particles.len() as u32).collect();
+    let mut ids: Vec<u32> = std::mem::take(&mut progress.ids);
     let dump = |e: &dyn Engine, ids: &[u32], tag: &str| -> Result<()> {
         if let Some(dir) = out {
             let snap = e.snapshot().unpermuted(ids);
@@ -183,7 +206,7 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         }
         Ok(())
     };
-    if every > 0 {
+    if every > 0 && opts.resume.is_none() {
         dump(e, &ids, "000000")?;
     }
 
@@ -200,15 +223,18 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
     };
 
     let n = scene.particles.len();
-    let mut min_lim = initial;
-    let mut unstable = 0u64;
-    let mut max_pen = 0;
-    let mut max_ood = 0;
-    let mut max_nb = 0;
+    let [cfl, viscous, force] = progress.min_limits;
+    let mut min_lim = DtLimits { cfl, viscous, force };
+    let mut unstable = progress.unstable_steps;
+    let mut max_pen = progress.max_penetrations;
+    let mut max_ood = progress.max_out_of_domain;
+    let mut max_nb = progress.max_neighbours;
     let mut last = StepReport::default();
     let mut status = String::from("completed");
-    let mut stepping = 0.0f64;
-    for k in 0..scene.steps {
+    let mut stepping = progress.stepping_seconds;
+    let first = e.step_count();
+    bar.set_position(first);
+    for k in first..scene.steps {
         let t0 = Instant::now();
         if opts.sort_every > 0 && k % opts.sort_every == 0 {
             e.sort_by_cell(&mut ids).map_err(|err| anyhow::anyhow!("{err}"))?;
@@ -248,6 +274,20 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
             }
             dump(e, &ids, &format!("{:06}", r.step))?;
         }
+        if let (Some(dir), Some(origin)) = (out, &opts.origin) {
+            if opts.checkpoint_every > 0 && r.step % opts.checkpoint_every == 0 && r.step < scene.steps {
+                let p = crate::checkpoint::Progress {
+                    max_penetrations: max_pen,
+                    max_out_of_domain: max_ood,
+                    max_neighbours: max_nb,
+                    unstable_steps: unstable,
+                    min_limits: [min_lim.cfl, min_lim.viscous, min_lim.force],
+                    stepping_seconds: stepping,
+                    ids: ids.clone(),
+                };
+                crate::checkpoint::write(dir, e.scalar_bytes() as u32, r.step, origin, &p, &e.state_arrays())?;
+            }
+        }
     }
     bar.finish_and_clear();
 
@@ -282,7 +322,11 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         dt,
         simulated_time: steps as f64 * dt,
         wall_seconds: stepping,
-        particle_steps_per_second: if stepping > 0.0 { (n as f64) * steps as f64 / stepping } else { 0.0 },
+        particle_steps_per_second: if stepping > 0.0 {
+            (n as f64) * (steps - first) as f64 / (stepping - progress.stepping_seconds).max(1e-12)
+        } else {
+            0.0
+        },
         final_digest: format!("{:016x}", e.digest()),
         penetrations: last.penetrations,
         max_penetrations: max_pen,

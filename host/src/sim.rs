@@ -145,6 +145,10 @@ pub trait Engine: Send {
     fn step_on(&mut self, threads: &Threads) -> Result<StepReport, WorldError>;
     /// State digest.
     fn digest(&self) -> u64;
+    /// The state as exact bit patterns (see [`crate::checkpoint`]).
+    fn state_arrays(&self) -> Vec<Vec<u64>>;
+    /// Restores a state written by [`Engine::state_arrays`].
+    fn restore_arrays(&mut self, params: &wcsph_core::Params, step: u64, arrays: &[Vec<u64>]) -> Result<()>;
     /// Reorders fluid particles into cell order; `ids` is permuted alongside.
     fn sort_by_cell(&mut self, ids: &mut [u32]) -> Result<(), WorldError>;
     /// Sets the body force from the next step on.
@@ -184,6 +188,12 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R
     }
     fn sort_by_cell(&mut self, ids: &mut [u32]) -> Result<(), WorldError> {
         World::sort_by_cell(self, ids)
+    }
+    fn state_arrays(&self) -> Vec<Vec<u64>> {
+        crate::checkpoint::state_arrays(&self.state())
+    }
+    fn restore_arrays(&mut self, params: &wcsph_core::Params, step: u64, arrays: &[Vec<u64>]) -> Result<()> {
+        crate::checkpoint::restore(self, params, step, arrays)
     }
     fn set_body_force(&mut self, f: [f64; 2]) -> Result<(), WorldError> {
         World::set_body_force(self, f)

@@ -8,7 +8,7 @@ use predicates::prelude::*;
 use wcsph_tests::repo;
 
 fn wcsph() -> Command {
-    Command::cargo_bin("wcsph").expect("binary")
+    wcsph_tests::wcsph()
 }
 
 fn header(path: &Path) -> String {

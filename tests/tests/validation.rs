@@ -102,8 +102,7 @@ fn rows(path: &std::path::Path) -> Vec<csv::StringRecord> {
 fn validate_quick_exit_status_matches_its_table() {
     let dir = tempfile::tempdir().expect("tmp");
     let out = dir.path().join("v");
-    let a = Command::cargo_bin("wcsph")
-        .expect("binary")
+    let a = wcsph_tests::wcsph()
         .args(["validate", "--quick", "--out"])
         .arg(&out)
         .env("WCSPH_REFERENCE", reference(""))
@@ -142,8 +141,7 @@ fn validate_quick_exit_status_matches_its_table() {
 fn a_blown_up_run_is_a_failed_row() {
     let dir = tempfile::tempdir().expect("tmp");
     let out = dir.path().join("v");
-    Command::cargo_bin("wcsph")
-        .expect("binary")
+    wcsph_tests::wcsph()
         .args(["validate", "--quick", "--case", "paper-literal", "--out"])
         .arg(&out)
         .current_dir(repo(""))

@@ -1,0 +1,267 @@
+//! Checkpoints: the full state of a run in one file, written atomically, so that a killed run
+//! resumes and finishes with the same bits as an uninterrupted one.
+//!
+//! File `checkpoint.bin` in the output directory:
+//!
+//! ```text
+//! b"WCSPHCKP"  u32 format version (1)  u64 payload length  payload  u64 FNV-1a(payload)
+//! payload = u32 header length, header (JSON: how to rebuild the scene, run statistics,
+//!           particle ids), then the world state: for each array of the core's `State`
+//!           (kind, x, y, vx, vy, rho, drho, ax, ay, u, du, mass) a u64 count and the values'
+//!           exact bit patterns as little-endian u64
+//! ```
+//!
+//! All integers are little-endian. The file is written to `checkpoint.bin.tmp`, synced and
+//! renamed. A file with another magic, version, length or checksum is refused with a message
+//! saying which.
+
+use std::path::Path;
+
+use anyhow::{bail, ensure, Context, Result};
+use serde::{Deserialize, Serialize};
+use wcsph_core::digest::Fnv1a;
+use wcsph_core::{Kind, Params, Real, State, World};
+
+use crate::output::write_atomic;
+
+const MAGIC: &[u8; 8] = b"WCSPHCKP";
+/// Checkpoint format version this build writes and reads.
+pub const VERSION: u32 = 1;
+/// File name inside the output directory.
+pub const FILE: &str = "checkpoint.bin";
+
+/// How to rebuild the scene of a run: its case file and the command-line overrides.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Origin {
+    /// Path of the case file, as given (for messages).
+    pub case_path: String,
+    /// The case file's text when the run started.
+    pub case_text: String,
+    /// `--wall`.
+    pub wall: Option<String>,
+    /// `--steps`.
+    pub steps: Option<u64>,
+    /// `--output-every`.
+    pub output_every: Option<u64>,
+    /// `--refine`.
+    pub refine: u32,
+    /// `--vtk`.
+    pub vtk: bool,
+    /// `--f64`.
+    pub f64: bool,
+    /// `--allow-unstable`.
+    pub allow_unstable: bool,
+    /// `--sort-every`.
+    pub sort_every: u64,
+    /// `--checkpoint-every`.
+    pub checkpoint_every: u64,
+}
+
+/// Run statistics carried across a restart.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// Most penetrations at a step.
+    pub max_penetrations: u32,
+    /// Most out-of-domain particles at a step.
+    pub max_out_of_domain: u32,
+    /// Largest neighbour count.
+    pub max_neighbours: u32,
+    /// Steps over a stability limit.
+    pub unstable_steps: u64,
+    /// Smallest limits: cfl, viscous, force.
+    pub min_limits: [f64; 3],
+    /// Seconds spent stepping.
+    pub stepping_seconds: f64,
+    /// `ids[i]`: original index of the particle stored at i.
+    pub ids: Vec<u32>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Header {
+    scalar_bytes: u32,
+    step: u64,
+    particles: u64,
+    origin: Origin,
+    progress: Progress,
+}
+
+/// A decoded checkpoint.
+#[derive(Clone, Debug)]
+pub struct Checkpoint {
+    /// Bytes per scalar of the world that wrote it (4: f32, 8: f64).
+    pub scalar_bytes: u32,
+    /// Steps taken.
+    pub step: u64,
+    /// How to rebuild the scene.
+    pub origin: Origin,
+    /// Statistics so far.
+    pub progress: Progress,
+    /// The world state arrays (see the module docs).
+    pub arrays: Vec<Vec<u64>>,
+}
+
+/// Serialises a world's state.
+pub fn state_arrays<R: Real>(s: &State<'_, R>) -> Vec<Vec<u64>> {
+    let b = |a: &[R]| a.iter().map(|v| v.to_bits64()).collect::<Vec<u64>>();
+    vec![
+        s.kind.iter().map(|k| *k as u64).collect(),
+        b(s.x),
+        b(s.y),
+        b(s.vx),
+        b(s.vy),
+        b(s.rho),
+        b(s.drho),
+        b(s.ax),
+        b(s.ay),
+        b(s.u),
+        b(s.du),
+        b(s.mass),
+    ]
+}
+
+/// Restores a world from serialised state arrays.
+pub fn restore<R: Real, const N: usize, const C: usize, const A: usize>(
+    w: &mut World<R, N, C, A>,
+    params: &Params,
+    step: u64,
+    arrays: &[Vec<u64>],
+) -> Result<()> {
+    ensure!(arrays.len() == 12, "checkpoint holds {} state arrays, expected 12", arrays.len());
+    let kind: Vec<Kind> = arrays[0]
+        .iter()
+        .map(|&k| if k == Kind::Wall as u64 { Kind::Wall } else { Kind::Fluid })
+        .collect();
+    let r = |a: &Vec<u64>| a.iter().map(|&b| R::from_bits64(b)).collect::<Vec<R>>();
+    let v: Vec<Vec<R>> = arrays[1..].iter().map(r).collect();
+    let state = State {
+        step,
+        kind: &kind,
+        x: &v[0],
+        y: &v[1],
+        vx: &v[2],
+        vy: &v[3],
+        rho: &v[4],
+        drho: &v[5],
+        ax: &v[6],
+        ay: &v[7],
+        u: &v[8],
+        du: &v[9],
+        mass: &v[10],
+    };
+    w.restore(params, &state).map_err(|e| anyhow::anyhow!("restoring the checkpoint: {e}"))
+}
+
+/// Writes `dir/checkpoint.bin` atomically.
+pub fn write(
+    dir: &Path,
+    scalar_bytes: u32,
+    step: u64,
+    origin: &Origin,
+    progress: &Progress,
+    arrays: &[Vec<u64>],
+) -> Result<()> {
+    let header = Header {
+        scalar_bytes,
+        step,
+        particles: arrays.first().map_or(0, |a| a.len() as u64),
+        origin: origin.clone(),
+        progress: progress.clone(),
+    };
+    let json = serde_json::to_vec(&header)?;
+    let mut payload = Vec::with_capacity(json.len() + 8 * arrays.iter().map(Vec::len).sum::<usize>() + 128);
+    payload.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    payload.extend_from_slice(&json);
+    for a in arrays {
+        payload.extend_from_slice(&(a.len() as u64).to_le_bytes());
+        for v in a {
+            payload.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    let mut h = Fnv1a::new();
+    h.write(&payload);
+    write_atomic(&dir.join(FILE), |w| {
+        w.write_all(MAGIC)?;
+        w.write_all(&VERSION.to_le_bytes())?;
+        w.write_all(&(payload.len() as u64).to_le_bytes())?;
+        w.write_all(&payload)?;
+        w.write_all(&h.finish().to_le_bytes())?;
+        Ok(())
+    })
+}
+
+fn take<'a>(b: &mut &'a [u8], n: usize, what: &str) -> Result<&'a [u8]> {
+    if b.len() < n {
+        bail!("the checkpoint is truncated (reading {what})");
+    }
+    let (head, rest) = b.split_at(n);
+    *b = rest;
+    Ok(head)
+}
+
+fn u32_at(b: &mut &[u8], what: &str) -> Result<u32> {
+    let s = take(b, 4, what)?;
+    Ok(u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+}
+
+fn u64_at(b: &mut &[u8], what: &str) -> Result<u64> {
+    let s = take(b, 8, what)?;
+    let mut a = [0u8; 8];
+    a.copy_from_slice(s);
+    Ok(u64::from_le_bytes(a))
+}
+
+/// Reads and checks `dir/checkpoint.bin`.
+pub fn read(dir: &Path) -> Result<Checkpoint> {
+    let path = dir.join(FILE);
+    let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+    decode(&bytes).with_context(|| format!("{} is not a usable checkpoint", path.display()))
+}
+
+/// Decodes and checks checkpoint bytes.
+pub fn decode(bytes: &[u8]) -> Result<Checkpoint> {
+    let mut b = bytes;
+    let magic = take(&mut b, 8, "the magic number")?;
+    ensure!(magic == MAGIC, "not a wcsph checkpoint (bad magic number)");
+    let version = u32_at(&mut b, "the format version")?;
+    ensure!(version == VERSION, "checkpoint format version {version}; this build reads version {VERSION}");
+    let len = u64_at(&mut b, "the payload length")? as usize;
+    ensure!(
+        b.len() == len.saturating_add(8),
+        "the checkpoint is truncated or has trailing bytes ({} bytes of payload and checksum, expected {})",
+        b.len(),
+        len.saturating_add(8)
+    );
+    let payload = take(&mut b, len, "the payload")?;
+    let sum = u64_at(&mut b, "the checksum")?;
+    let mut h = Fnv1a::new();
+    h.write(payload);
+    ensure!(h.finish() == sum, "the checksum does not match: the checkpoint is corrupt");
+    let mut p = payload;
+    let hl = u32_at(&mut p, "the header length")? as usize;
+    let header: Header = serde_json::from_slice(take(&mut p, hl, "the header")?).context("the header")?;
+    let mut arrays: Vec<Vec<u64>> = Vec::new();
+    while !p.is_empty() {
+        let n = u64_at(&mut p, "an array length")? as usize;
+        let raw = take(&mut p, n.saturating_mul(8), "an array")?;
+        arrays.push(raw.chunks_exact(8).map(|c| {
+            let mut a = [0u8; 8];
+            a.copy_from_slice(c);
+            u64::from_le_bytes(a)
+        }).collect());
+    }
+    ensure!(
+        arrays.len() == 12 && arrays[0].len() as u64 == header.particles,
+        "the checkpoint's state arrays are inconsistent"
+    );
+    ensure!(
+        header.progress.ids.len() as u64 == header.particles,
+        "the checkpoint's particle ids are inconsistent"
+    );
+    Ok(Checkpoint {
+        scalar_bytes: header.scalar_bytes,
+        step: header.step,
+        origin: header.origin,
+        progress: header.progress,
+        arrays,
+    })
+}

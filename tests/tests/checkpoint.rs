@@ -1,0 +1,129 @@
+//! Runs that survive being killed: SIGKILL at several points, `wcsph resume`, and the final
+//! digest and log equal the uninterrupted run's; corrupt or truncated checkpoints are refused.
+
+use std::fs;
+use std::path::Path;
+use std::process::{Command as Process, Stdio};
+use std::time::{Duration, Instant};
+
+use predicates::prelude::*;
+use wcsph_tests::repo;
+
+const ARGS: [&str; 10] = [
+    "run", "cases/cavity_paper.toml", "--steps", "600", "--output-every", "50", "--checkpoint-every", "100",
+    "--threads", "2",
+];
+
+fn digest_of(stdout: &[u8]) -> String {
+    let s: serde_json::Value = serde_json::from_slice(stdout).expect("json summary");
+    s["final_digest"].as_str().unwrap_or("").to_string()
+}
+
+fn log_rows(dir: &Path) -> Vec<String> {
+    fs::read_to_string(dir.join("log.csv")).expect("log").lines().map(str::to_string).collect()
+}
+
+#[test]
+fn killed_runs_resume_bit_for_bit() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let full = tmp.path().join("full");
+    let out = wcsph_tests::wcsph()
+        .args(ARGS)
+        .args(["--json", "--out"])
+        .arg(&full)
+        .current_dir(repo(""))
+        .output()
+        .expect("run");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let want = digest_of(&out.stdout);
+    let want_log = log_rows(&full);
+    assert_eq!(want_log.len(), 1 + 12, "header and rows every 50 steps");
+
+    let mut resumed = 0;
+    for (k, extra_ms) in [0u64, 150, 400, 900].iter().enumerate() {
+        let dir = tmp.path().join(format!("killed{k}"));
+        let mut child = Process::new(wcsph_tests::wcsph_bin())
+            .args(ARGS)
+            .arg("--out")
+            .arg(&dir)
+            .current_dir(repo(""))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn");
+        // wait for the first checkpoint, then kill at a later point
+        let t0 = Instant::now();
+        while !dir.join("checkpoint.bin").exists() && t0.elapsed() < Duration::from_secs(60) {
+            if child.try_wait().expect("wait").is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        std::thread::sleep(Duration::from_millis(*extra_ms));
+        let _ = child.kill(); // SIGKILL
+        let finished_anyway = child.wait().expect("wait").success();
+        if finished_anyway {
+            continue; // the run ended before the kill: nothing to resume
+        }
+        let out = wcsph_tests::wcsph()
+            .args(["resume"])
+            .arg(&dir)
+            .args(["--json", "--threads", "1"])
+            .output()
+            .expect("resume");
+        assert!(out.status.success(), "resume {k}: {}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(digest_of(&out.stdout), want, "kill {k}: final digest");
+        assert_eq!(log_rows(&dir), want_log, "kill {k}: log rows lost or duplicated");
+        assert_eq!(
+            fs::read(dir.join("particles_final.csv")).expect("final"),
+            fs::read(full.join("particles_final.csv")).expect("final"),
+            "kill {k}: final particles"
+        );
+        resumed += 1;
+    }
+    assert!(resumed >= 2, "only {resumed} runs were killed mid-way");
+}
+
+#[test]
+fn corrupt_and_truncated_checkpoints_are_refused() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let dir = tmp.path().join("run");
+    wcsph_tests::wcsph()
+        .args(["run", "cases/cavity_paper.toml", "--steps", "30", "--checkpoint-every", "10", "--out"])
+        .arg(&dir)
+        .current_dir(repo(""))
+        .assert()
+        .success();
+    let path = dir.join("checkpoint.bin");
+    let good = fs::read(&path).expect("checkpoint");
+    // the last checkpoint is at step 20: resuming it replays steps 21-30 to the same bits
+    let summary = |out: &[u8]| digest_of(out);
+    let first = fs::read_to_string(dir.join("summary.json")).expect("summary");
+    let again = wcsph_tests::wcsph().arg("resume").arg(&dir).arg("--json").output().expect("resume");
+    assert!(again.status.success());
+    assert_eq!(summary(&again.stdout), digest_of(first.as_bytes()));
+    let mut flipped = good.clone();
+    let mid = flipped.len() / 2;
+    flipped[mid] ^= 0x40;
+    fs::write(&path, &flipped).expect("write");
+    wcsph_tests::wcsph()
+        .arg("resume")
+        .arg(&dir)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("checksum does not match"));
+    fs::write(&path, &good[..good.len() - 100]).expect("write");
+    wcsph_tests::wcsph()
+        .arg("resume")
+        .arg(&dir)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("truncated"));
+    fs::write(&path, b"not a checkpoint at all").expect("write");
+    wcsph_tests::wcsph()
+        .arg("resume")
+        .arg(&dir)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("bad magic number"));
+}
