@@ -253,6 +253,128 @@ pub fn build_paper_cavity<R: Real, const N: usize, const C: usize, const A: usiz
     result
 }
 
+/// Units to rewrite a scene in: the SI values of a unit of length, of time and of mass.
+///
+/// [`paper_natural_units`] gives the paper cavity's natural units, and [`scale_params`] and
+/// [`scale_particle`] rewrite a scene in them with the same floating-point operations, in the
+/// same order, as the host's `Scene::scaled` (so the scaled scene is the same bits as the
+/// host's `scene.scaled(Units::natural(&scene))`; checked by `tests/tests/embedded.rs`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Units {
+    /// Unit of length (m).
+    pub length: f64,
+    /// Unit of time (s).
+    pub time: f64,
+    /// Unit of mass (kg per unit depth).
+    pub mass: f64,
+}
+
+/// The natural units of the paper cavity: lengths in h, velocities in the lid speed U, masses
+/// in ρ0 h². Every value of the scaled cavity is of order 10⁻² to 10², which I32F32 fixed point
+/// ([`crate::real::Fix`]) holds with ~10 significant digits.
+pub fn paper_natural_units() -> Units {
+    let h = PAPER_DX;
+    let u = PAPER_LID_SPEED;
+    Units {
+        length: h,
+        time: h / u,
+        mass: PAPER_RHO0 * h * h,
+    }
+}
+
+/// A wall model in units `u` (the host's `Scene::scaled` arithmetic).
+pub fn scale_wall(w: WallModel, u: Units) -> WallModel {
+    let (l, t) = (u.length, u.time);
+    let vel = l / t;
+    match w {
+        WallModel::None => WallModel::None,
+        WallModel::LennardJones { d, r0, n1, n2 } => WallModel::LennardJones {
+            d: d / (vel * vel),
+            r0: r0 / l,
+            n1,
+            n2,
+        },
+        WallModel::Collision {
+            r0,
+            d_p,
+            approach_only,
+        } => WallModel::Collision {
+            r0: r0 / l,
+            d_p: d_p / l,
+            approach_only,
+        },
+    }
+}
+
+/// Parameters in units `u` (the host's `Scene::scaled` arithmetic). The SPH equations are
+/// dimensionally consistent, so the scaled scene is the same flow; only rounding differs.
+pub fn scale_params(params: &Params, u: Units) -> Params {
+    let (l, t, m) = (u.length, u.time, u.mass);
+    let vel = l / t;
+    let bx = |b: Aabb| Aabb::new([b.min[0] / l, b.min[1] / l], [b.max[0] / l, b.max[1] / l]);
+    let mut p = *params;
+    p.h /= l;
+    p.dt /= t;
+    p.rho0 /= m / (l * l);
+    p.c /= vel;
+    p.nu /= l * l / t;
+    p.body_force = [
+        p.body_force[0] / (l / (t * t)),
+        p.body_force[1] / (l / (t * t)),
+    ];
+    p.domain.bounds = bx(p.domain.bounds);
+    p.barriers.container = p.barriers.container.map(bx);
+    for b in p.barriers.solids.iter_mut().flatten() {
+        *b = bx(*b);
+    }
+    p.wall = scale_wall(p.wall, u);
+    p
+}
+
+/// A particle in units `u` (the host's `Scene::scaled` arithmetic).
+pub fn scale_particle(q: ParticleInit, u: Units) -> ParticleInit {
+    let (l, t, m) = (u.length, u.time, u.mass);
+    let vel = l / t;
+    ParticleInit {
+        x: [q.x[0] / l, q.x[1] / l],
+        v: [q.v[0] / vel, q.v[1] / vel],
+        rho: q.rho / (m / (l * l)),
+        mass: q.mass / m,
+    }
+}
+
+/// [`paper_cavity`] in the natural units of [`paper_natural_units`] (`wall` is given in SI
+/// units, as for [`paper_cavity`]).
+pub fn paper_cavity_natural(per_side: u32, wall: WallModel) -> Params {
+    scale_params(&paper_cavity(per_side, wall), paper_natural_units())
+}
+
+/// [`build_paper_cavity`] in natural units: the scene for fixed point, which cannot hold the SI
+/// values (a particle mass of 6.25e-7 kg is 2684 units of I32F32's last place).
+pub fn build_paper_cavity_natural<R: Real, const N: usize, const C: usize, const A: usize>(
+    world: &mut World<R, N, C, A>,
+    per_side: u32,
+    wall: WallModel,
+) -> Result<(), WorldError> {
+    let u = paper_natural_units();
+    world.configure(&paper_cavity_natural(per_side, wall))?;
+    let mut result = Ok(());
+    paper_cavity_particles(per_side, |kind, p| {
+        if result.is_err() {
+            return;
+        }
+        let p = scale_particle(p, u);
+        let pushed = match kind {
+            Kind::Fluid => world.push_fluid(&p),
+            Kind::Wall => world.push_wall(&p),
+        };
+        if let Err(e) = pushed {
+            result = Err(e);
+        }
+    });
+    result
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -289,6 +411,28 @@ mod tests {
         assert_eq!(p.domain.bounds, Aabb::new([-2e-4, -2e-4], [1.2e-3, 1.2e-3]));
         assert_eq!(p.validate(), Ok(()));
         assert_eq!(PAPER_LENNARD_JONES.range(), 1.25e-5);
+    }
+
+    #[test]
+    fn natural_units_are_order_one() {
+        let p = paper_cavity_natural(40, PAPER_COLLISION);
+        assert_eq!(p.validate(), Ok(()));
+        assert_eq!(p.h, 1.0);
+        assert!((p.dt - 2e-3).abs() < 1e-15, "{}", p.dt);
+        assert!((p.c - 10.0).abs() < 1e-12 && (p.rho0 - 1.0).abs() < 1e-12);
+        assert!((p.nu - 40.0).abs() < 1e-9, "{}", p.nu);
+        let q = scale_particle(
+            ParticleInit {
+                x: [1e-3, 5e-4],
+                v: [PAPER_LID_SPEED, 0.0],
+                rho: PAPER_RHO0,
+                mass: PAPER_RHO0 * PAPER_DX * PAPER_DX,
+            },
+            paper_natural_units(),
+        );
+        assert!((q.x[0] - 40.0).abs() < 1e-12 && (q.x[1] - 20.0).abs() < 1e-12);
+        assert!((q.v[0] - 1.0).abs() < 1e-12 && (q.rho - 1.0).abs() < 1e-12);
+        assert!((q.mass - 1.0).abs() < 1e-12);
     }
 
     #[test]

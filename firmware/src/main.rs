@@ -4,7 +4,7 @@
 //! steps it [`STEPS`] times and prints one line over semihosting:
 //!
 //! ```text
-//! wcsph board=an386 per_side=40 n=1760 steps=20 digest=… ke=… ke_bits=… world_bytes=… stack_used=…
+//! wcsph board=an386 backend=f32 per_side=40 n=1760 steps=20 digest=… ke=… ke_bits=… world_bytes=… stack_used=…
 //! ```
 //!
 //! then exits with code 0. A refused scene or a failed step prints `wcsph error: …` on stderr
@@ -15,6 +15,11 @@
 //! Cortex-M4F, 4 MiB RAM) and `an385` (thumbv6m-none-eabi with feature `an385`, mps2-an385)
 //! run the paper's 40 × 40 cavity; `microbit` (thumbv6m-none-eabi, Cortex-M0, 16 KiB RAM)
 //! runs an 8 × 8 one. `WCSPH_STEPS=N` at build time changes the step count.
+//!
+//! Feature `fixed`: the world computes in I32F32 fixed point ([`wcsph_core::real::Fix`], no
+//! floating point in the step at all) on the cavity scaled to natural units; the line then says
+//! `backend=fixed` and its digest equals the host's `Fix` run of `cases/cavity_paper.toml`
+//! scaled by `Units::natural`.
 #![no_std]
 #![no_main]
 
@@ -62,7 +67,31 @@ const fn parse_u32(s: &str) -> u32 {
     v
 }
 
-type Cavity = World<f32, N, C>;
+/// The scalar the world computes in: f32, or I32F32 fixed point with feature `fixed`.
+#[cfg(not(feature = "fixed"))]
+type Scalar = f32;
+/// The scalar the world computes in: f32, or I32F32 fixed point with feature `fixed`.
+#[cfg(feature = "fixed")]
+type Scalar = wcsph_core::real::Fix;
+
+/// Backend name the firmware prints (`backend=`).
+const BACKEND: &str = if cfg!(feature = "fixed") {
+    "fixed"
+} else {
+    "f32"
+};
+
+type Cavity = World<Scalar, N, C>;
+
+/// Builds the cavity: in SI units for f32 (as `cases/cavity_paper.toml`), in natural units for
+/// fixed point (lengths in h, velocities in U, masses in ρ0 h², as `wcsph backends` runs it).
+fn build(world: &mut Cavity) -> Result<(), wcsph_core::WorldError> {
+    if cfg!(feature = "fixed") {
+        scenes::build_paper_cavity_natural(world, PER_SIDE, PAPER_COLLISION)
+    } else {
+        scenes::build_paper_cavity(world, PER_SIDE, PAPER_COLLISION)
+    }
+}
 
 #[entry]
 fn main() -> ! {
@@ -70,7 +99,7 @@ fn main() -> ! {
     let Some(world) = cortex_m::singleton!(WORLD: Cavity = Cavity::new()) else {
         fail("the world was already taken")
     };
-    if let Err(e) = scenes::build_paper_cavity(world, PER_SIDE, PAPER_COLLISION) {
+    if let Err(e) = build(world) {
         fail(e)
     }
     let mut ke = 0.0f64;
@@ -86,7 +115,7 @@ fn main() -> ! {
         }
     }
     println!(
-        "wcsph board={BOARD} per_side={PER_SIDE} n={} steps={} digest={:016x} ke={:e} \
+        "wcsph board={BOARD} backend={BACKEND} per_side={PER_SIDE} n={} steps={} digest={:016x} ke={:e} \
          ke_bits={:016x} world_bytes={} stack_used={}",
         world.len(),
         world.step_count(),
