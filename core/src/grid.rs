@@ -129,19 +129,28 @@ impl<R: Real> Grid<R> {
         }
     }
 
-    /// Wraps a coordinate back into the domain on a periodic axis (one period at most).
+    /// Wraps a coordinate back into the domain on a periodic axis (one period at most); the
+    /// result is always in `[origin, origin + extent)` for a coordinate less than one period out.
     #[inline(always)]
     pub fn wrap(&self, v: R, a: usize) -> R {
         if !self.periodic[a] {
             return v;
         }
-        let hi = self.origin[a] + self.extent[a];
-        if v >= hi {
+        let lo = self.origin[a];
+        let hi = lo + self.extent[a];
+        let w = if v >= hi {
             v - self.extent[a]
-        } else if v < self.origin[a] {
+        } else if v < lo {
             v + self.extent[a]
         } else {
-            v
+            return v;
+        };
+        // rounding can land a wrapped value on (or past) the bound it came from: a particle a
+        // fraction of an ulp below the lower bound maps to exactly `hi`, outside the domain
+        if w >= hi || w < lo {
+            lo
+        } else {
+            w
         }
     }
 }

@@ -9,7 +9,7 @@
 use crate::exec::{self, Executor, Optional, Serial};
 use crate::grid::{self, Bins, Grid, NO_CELL};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, Quintic, WendlandC2};
-use crate::params::{DensityMethod, ParamError, Params};
+use crate::params::{Aabb, DensityMethod, ParamError, Params};
 use crate::real::Real;
 use crate::report::{DtLimits, StepReport};
 use crate::stages::{Consts, Ctx, Fields, Kind, PairStats};
@@ -284,6 +284,16 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             .into());
         }
         self.params = *params;
+        // penetration barriers rounded to R once, so a particle placed on a barrier line
+        // (rounded to R when pushed) is on it, not a rounding error past it
+        let round = |b: Aabb| {
+            let r = |v: f64| R::from_f64(v).to_f64();
+            Aabb::new([r(b.min[0]), r(b.min[1])], [r(b.max[0]), r(b.max[1])])
+        };
+        self.params.barriers.container = params.barriers.container.map(round);
+        for s in self.params.barriers.solids.iter_mut().flatten() {
+            *s = round(*s);
+        }
         self.consts = Consts::new(params);
         self.grid = grid;
         self.configured = true;

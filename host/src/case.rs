@@ -1391,6 +1391,10 @@ impl Builder<'_, '_> {
                 let n = (period[a] / tol).floor().clamp(1.0, 1e15);
                 wrap[a] = n as i64;
                 size[a] = period[a] / n;
+            } else {
+                // at most 1e15 cells across (each still >= tol, so the 3×3 search stays
+                // exact), which keeps cell indices and their neighbours far from i64 overflow
+                size[a] = tol.max(period[a] / 1e15);
             }
         }
         let cell = |x: [f64; 2]| -> [i64; 2] {
