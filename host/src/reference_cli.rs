@@ -5,12 +5,52 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use crate::reference::cavity::{self, CavityConfig, End};
+use crate::reference::channel;
 
 /// Reference solutions.
 #[derive(clap::Subcommand, Debug)]
 pub enum ReferenceCommand {
     /// Lid-driven cavity (stream function–vorticity, second order), transient or steady.
     Cavity(CavityArgs),
+    /// Channel with a square obstacle (lattice Boltzmann): the SPH cylinder case (periodic,
+    /// body force controlled to the mean speed) or Sohankar et al.'s open channel.
+    Channel(ChannelArgs),
+}
+
+/// Arguments of `wcsph reference channel`.
+#[derive(clap::Args, Debug)]
+pub struct ChannelArgs {
+    /// Reynolds number U L / ν.
+    #[arg(long, default_value_t = 150.0)]
+    pub re: f64,
+    /// Lattice cells per L.
+    #[arg(long, default_value_t = 20)]
+    pub n: usize,
+    /// Lattice speed of U (Mach number u_lat √3; ν_lat = u_lat n / Re must keep τ = 3ν + ½ above 0.505).
+    #[arg(long)]
+    pub u_lat: Option<f64>,
+    /// End time (L/U).
+    #[arg(long, default_value_t = 150.0)]
+    pub t: f64,
+    /// Start of the averaging window (L/U; default half of --t).
+    #[arg(long)]
+    pub t_avg: Option<f64>,
+    /// Sohankar et al.'s layout: uniform inflow, free-slip sides at ±height/2, outflow; with
+    /// --height 20 (blockage 5 %), --x-u, --x-d.
+    #[arg(long)]
+    pub sohankar: bool,
+    /// Channel height (L), Sohankar layout.
+    #[arg(long, default_value_t = 20.0)]
+    pub height: f64,
+    /// Inlet to front face (L), Sohankar layout.
+    #[arg(long, default_value_t = 10.0)]
+    pub x_u: f64,
+    /// Rear face to outlet (L), Sohankar layout.
+    #[arg(long, default_value_t = 20.0)]
+    pub x_d: f64,
+    /// Output directory (forces.csv, recovery.csv, tau_xy.csv, summary.json, PNG maps).
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// Arguments of `wcsph reference cavity`.
@@ -59,6 +99,45 @@ pub fn run(c: ReferenceCommand) -> Result<()> {
                 sol.n,
                 sol.t,
                 sol.steps,
+                a.out.display()
+            );
+            Ok(())
+        }
+        ReferenceCommand::Channel(a) => {
+            let mut cfg = if a.sohankar {
+                channel::ChannelConfig::sohankar(a.re, a.n, a.height, a.x_u, a.x_d)
+            } else {
+                channel::ChannelConfig::paper(a.re, a.n)
+            };
+            if let Some(u) = a.u_lat {
+                cfg.u_lat = u;
+            }
+            cfg.t_end = a.t;
+            cfg.t_avg = a.t_avg.unwrap_or(0.5 * a.t);
+            let t0 = std::time::Instant::now();
+            let sol = channel::solve(&cfg)?;
+            channel::write(&sol, &a.out)?;
+            println!(
+                "channel ({:?}) Re = {} on {} × {} nodes (n = {} per L, τ = {:.4}, u_lat = {}): {} steps in {:.1} s\n  \
+                 t = {:.1}..{:.1} L/U: St = {:.4}, Cd = {:.4}, Cl_rms = {:.4}; mean speed {:.4} U, body force {:.5} U²/L, \
+                 max |ρ-1| {:.4}\n  output in {}",
+                cfg.layout,
+                cfg.re,
+                sol.nx,
+                sol.ny,
+                cfg.n,
+                sol.tau,
+                cfg.u_lat,
+                sol.steps,
+                t0.elapsed().as_secs_f64(),
+                cfg.t_avg,
+                cfg.t_end,
+                sol.strouhal,
+                sol.cd_mean,
+                sol.cl_rms,
+                sol.mean_speed,
+                sol.body_force_mean,
+                sol.max_density_deviation,
                 a.out.display()
             );
             Ok(())

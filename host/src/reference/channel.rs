@@ -12,9 +12,15 @@
 //!   so that the mean fluid velocity follows `U` (ramped from 0 over `ramp`, as the SPH run).
 //!   `U` is the mean over the fluid area, which is what the SPH controller measures.
 //! * [`Layout::Open`] — the set-up of Sohankar, Norberg & Davidson (1998) for the cross-check
-//!   against their Re = 100 values: uniform inflow `U` at `x = 0` (equilibrium populations),
-//!   zero-gradient outflow at `x = length`, free-slip lateral boundaries (their "symmetry"
-//!   condition), the obstacle `x_u` downstream of the inlet. Blockage `L / height`.
+//!   against their Re = 100 values: a uniform stream `U` past the obstacle between free-slip
+//!   lateral boundaries (their "symmetry" condition), blockage `L / height`, the obstacle `x_u`
+//!   behind the inlet and `x_d` ahead of the outlet. Inflow and outflow are made by a fringe
+//!   region (Nordström, Nordin & Henningson 1999): the domain is periodic in x and `fringe`
+//!   lengths are appended after the outlet, in which every node is relaxed towards the
+//!   equilibrium at `(ρ, U, 0)` at a rate `σ_max sin²(π ξ)` (ξ across the fringe), which wipes
+//!   out the wake so that a uniform stream re-enters at `x = 0`. An open outflow condition
+//!   (zero-gradient populations) was tried first and blew up when the first vortices reached
+//!   it at `n = 10`.
 //!
 //! # Method
 //!
@@ -36,11 +42,27 @@
 //!
 //! # Accuracy and cost
 //!
-//! The Sohankar cross-check (Re = 100, blockage 5 %, `x_u = 10`, `x_d = 20`) is measured in
-//! `tests/tests/cylinder.rs` and reported in the module docs of [`crate::cylinder`]. Cost: one
-//! node update is about 25-40 ns on one core of the development machine, i.e. the periodic
-//! channel at `n = 20` (40 000 nodes, 400 steps per `L/U` at `u_lat = 0.05`) takes about
-//! 0.5 s of one core per `L/U`.
+//! Sohankar et al. give, at Re = 100 and 5 % blockage (finest grid), St 0.146, Cd 1.478,
+//! Cl_rms 0.153. Measured with this solver (`--sohankar`, `x_u = 10`, window = second half):
+//!
+//! | n per L | x_d | t (L/U) | St | Cd | Cl_rms |
+//! |---|---|---|---|---|---|
+//! | 8 | 10 | 80 | 0.1565 (+7.2 %) | 1.426 (−3.5 %) | 0.177 (+15 %) |
+//! | 10 | 20 | 120 | 0.1471 (+0.8 %) | 1.413 (−4.4 %) | 0.163 (+6 %) |
+//!
+//! (the first is the test in `tests/tests/cylinder.rs`). The start from a uniform stream sends
+//! a pressure pulse (max |ρ − 1| 0.17 at n = 10, `u_lat = 0.08`) that decays long before the
+//! window.
+//!
+//! Cost: one node update is about 25-50 ns on one core of the development machine, i.e. the
+//! periodic channel at `n = 20` (40 000 nodes, 400 steps per `L/U` at `u_lat = 0.05`) takes
+//! about 1-2 s of one core per `L/U`.
+//!
+//! The periodic channel of SPEC §5.2 is not the textbook cylinder: the wake leaves through
+//! `x = 20 L` and comes back at `x = 0`, only 7.5 L ahead of the cylinder, so the cylinder sits
+//! in its own wake. At n = 20 the lift is small and periodic (Cl amplitude ≈ 0.3, Cd ≈ 2.0-2.1)
+//! until t ≈ 28 L/U, when the returning wake makes the whole channel meander: Cl then swings
+//! by ±4-6 and Cd by 2.5-5 (t = 50..100: St 0.276, Cd 3.73, Cl_rms 3.59).
 //!
 //! # Output
 //!
@@ -58,7 +80,17 @@ use serde::Serialize;
 use crate::cylinder::{self, SpeedController};
 use crate::output::{fmt, write_atomic};
 
-const C: [(i32, i32); 9] = [(0, 0), (1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (-1, 1), (-1, -1), (1, -1)];
+const C: [(i32, i32); 9] = [
+    (0, 0),
+    (1, 0),
+    (0, 1),
+    (-1, 0),
+    (0, -1),
+    (1, 1),
+    (-1, 1),
+    (-1, -1),
+    (1, -1),
+];
 const W: [f64; 9] = [
     4.0 / 9.0,
     1.0 / 9.0,
@@ -73,8 +105,6 @@ const W: [f64; 9] = [
 const OPP: [usize; 9] = [0, 3, 4, 1, 2, 7, 8, 5, 6];
 /// `c_y → -c_y`.
 const MIRROR_Y: [usize; 9] = [0, 1, 4, 3, 2, 8, 7, 6, 5];
-/// Source code of an inflow population (equilibrium at the inflow velocity).
-const INFLOW: u32 = u32::MAX;
 
 /// Boundary layout.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -106,6 +136,8 @@ pub struct ChannelConfig {
     pub t_end: f64,
     /// Start of the averaging window (L/U).
     pub t_avg: f64,
+    /// Fringe length after the outlet (open layout; L).
+    pub fringe: f64,
     /// Ramp time of the target speed (periodic layout; L/U).
     pub ramp: f64,
     /// Controller time constant (L/U).
@@ -133,6 +165,7 @@ impl ChannelConfig {
             obstacle: [7.5, 8.5, 2.0, 3.0],
             t_end: 150.0,
             t_avg: 75.0,
+            fringe: 0.0,
             ramp: 5.0,
             control_tau: 1.0,
             sample: 0.05,
@@ -151,16 +184,18 @@ impl ChannelConfig {
             n,
             u_lat: 0.08,
             layout: Layout::Open,
-            length: x_u + 1.0 + x_d,
+            length: x_u + 1.0 + x_d + 5.0,
             height,
             obstacle: [x_u, x_u + 1.0, yc - 0.5, yc + 0.5],
             t_end: 200.0,
             t_avg: 100.0,
+            fringe: 5.0,
             ramp: 0.0,
             control_tau: 1.0,
             sample: 0.05,
             line_y: yc,
             line_x: x_u + 4.5,
+
             map_per_l: 4,
         }
     }
@@ -214,7 +249,7 @@ struct Lattice {
     nx: usize,
     ny: usize,
     solid: Vec<bool>,
-    /// `src[node * 9 + q]`: `(source node << 4) | source direction`, or [`INFLOW`].
+    /// `src[node * 9 + q]`: `(source node << 4) | source direction`.
     src: Vec<u32>,
     /// Bit q set: direction q of this node is bounced back from the obstacle.
     obstacle_links: Vec<u16>,
@@ -225,13 +260,19 @@ fn build(cfg: &ChannelConfig) -> Result<Lattice> {
     let n = cfg.n as f64;
     let nx = (cfg.length * n).round() as usize;
     let ny = (cfg.height * n).round() as usize;
-    ensure!(nx >= 4 && ny >= 4, "the lattice needs at least 4 × 4 nodes, got {nx} × {ny}");
+    ensure!(
+        nx >= 4 && ny >= 4,
+        "the lattice needs at least 4 × 4 nodes, got {nx} × {ny}"
+    );
     ensure!(
         ((cfg.length * n) - nx as f64).abs() < 1e-9 && ((cfg.height * n) - ny as f64).abs() < 1e-9,
         "length and height must be whole numbers of cells (n = {})",
         cfg.n
     );
-    ensure!((nx as u64) * (ny as u64) < (1 << 27), "lattice too large: {nx} × {ny}");
+    ensure!(
+        (nx as u64) * (ny as u64) < (1 << 27),
+        "lattice too large: {nx} × {ny}"
+    );
     let [x0, x1, y0, y1] = cfg.obstacle;
     let mut solid = vec![false; nx * ny];
     for j in 0..ny {
@@ -242,7 +283,6 @@ fn build(cfg: &ChannelConfig) -> Result<Lattice> {
     }
     let fluid_nodes = solid.iter().filter(|s| !**s).count();
     ensure!(fluid_nodes > 0, "no fluid nodes");
-    let periodic = cfg.layout == Layout::Periodic;
     let free_slip = cfg.layout == Layout::Open;
     let mut src = vec![0u32; nx * ny * 9];
     let mut obstacle_links = vec![0u16; nx * ny];
@@ -261,14 +301,9 @@ fn build(cfg: &ChannelConfig) -> Result<Lattice> {
                         code = Some(((node as u32) << 4) | OPP[q] as u32);
                     }
                 }
-                if code.is_none() && (sx < 0 || sx >= nx as i64) {
-                    if periodic {
-                        sx = sx.rem_euclid(nx as i64);
-                    } else if sx < 0 {
-                        code = Some(INFLOW);
-                    } else {
-                        sx = nx as i64 - 1;
-                    }
+                if code.is_none() {
+                    // periodic in x in both layouts (the open one by its fringe)
+                    sx = sx.rem_euclid(nx as i64);
                 }
                 let code = match code {
                     Some(c) => c,
@@ -286,7 +321,14 @@ fn build(cfg: &ChannelConfig) -> Result<Lattice> {
             }
         }
     }
-    Ok(Lattice { nx, ny, solid, src, obstacle_links, fluid_nodes })
+    Ok(Lattice {
+        nx,
+        ny,
+        solid,
+        src,
+        obstacle_links,
+        fluid_nodes,
+    })
 }
 
 fn feq(rho: f64, ux: f64, uy: f64, out: &mut [f64; 9]) {
@@ -310,8 +352,14 @@ struct RowSums {
 pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
     ensure!(cfg.re.is_finite() && cfg.re > 0.0, "Re must be > 0");
     ensure!(cfg.n >= 2, "n must be at least 2 cells per L");
-    ensure!(cfg.u_lat > 0.0 && cfg.u_lat <= 0.2, "u_lat must be in (0, 0.2]");
-    ensure!(cfg.t_end > 0.0 && cfg.sample > 0.0, "t_end and sample must be > 0");
+    ensure!(
+        cfg.u_lat > 0.0 && cfg.u_lat <= 0.2,
+        "u_lat must be in (0, 0.2]"
+    );
+    ensure!(
+        cfg.t_end > 0.0 && cfg.sample > 0.0,
+        "t_end and sample must be > 0"
+    );
     let lat = build(cfg)?;
     let (nx, ny) = (lat.nx, lat.ny);
     let nn = nx * ny;
@@ -331,6 +379,20 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
     let sample_every = ((cfg.sample * steps_per_t).round() as u64).max(1);
     let avg_from = (cfg.t_avg * steps_per_t).round() as u64;
     let periodic = cfg.layout == Layout::Periodic;
+    // fringe strength per column (open layout)
+    let sigma_max = 0.05;
+    let fringe: Vec<f64> = (0..nx)
+        .map(|i| {
+            let x = (i as f64 + 0.5) / n;
+            let x0 = cfg.length - cfg.fringe;
+            if cfg.layout == Layout::Open && cfg.fringe > 0.0 && x > x0 {
+                let xi = (x - x0) / cfg.fringe;
+                sigma_max * (std::f64::consts::PI * xi).sin().powi(2)
+            } else {
+                0.0
+            }
+        })
+        .collect();
 
     // initial state: uniform flow at U (periodic: the ramp's starting value, 0 → start at rest
     // only if ramp > 0), with a small antisymmetric kick behind the obstacle to start shedding
@@ -345,7 +407,11 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
             let (ux, uy) = if lat.solid[node] {
                 (0.0, 0.0)
             } else {
-                let kick = if x > ox1 && x < ox1 + 2.0 && y > oy0 && y < oy1 { 0.1 * u0 } else { 0.0 };
+                let kick = if x > ox1 && x < ox1 + 2.0 && y > oy0 && y < oy1 {
+                    0.1 * u0
+                } else {
+                    0.0
+                };
                 (u_start, kick)
             };
             feq(1.0, ux, uy, &mut eq);
@@ -358,7 +424,12 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
     let mut uy = vec![0.0f64; nn];
     let mut sums = vec![RowSums::default(); ny];
 
-    let mut ctrl = SpeedController::new(1.0, cfg.ramp, cfg.control_tau, 12.0 / (cfg.re * cfg.height * cfg.height));
+    let mut ctrl = SpeedController::new(
+        1.0,
+        cfg.ramp,
+        cfg.control_tau,
+        12.0 / (cfg.re * cfg.height * cfg.height),
+    );
     let mut force_lat = 0.0f64; // body force, lattice units
     let to_lat_force = u0 * u0 / n; // U²/L in lattice units
     let mut max_drho = 0.0f64;
@@ -378,11 +449,6 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
     let mut avg_speed = 0.0;
     let mut n_ctrl = 0usize;
 
-    let inflow_eq = {
-        let mut e = [0.0; 9];
-        feq(1.0, u0, 0.0, &mut e);
-        e
-    };
     let q_norm = 0.5 * u0 * u0 * n; // ½ ρ U² L, lattice units
 
     for step in 1..=steps {
@@ -390,6 +456,7 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
         let src = &lat.src;
         let links = &lat.obstacle_links;
         let solid = &lat.solid;
+        let fringe = &fringe;
         let fo = &f;
         g.par_chunks_mut(nx * 9)
             .zip(ux.par_chunks_mut(nx))
@@ -409,11 +476,7 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
                     }
                     for q in 0..9 {
                         let code = src[node * 9 + q];
-                        fl[q] = if code == INFLOW {
-                            inflow_eq[q]
-                        } else {
-                            fo[((code >> 4) as usize) * 9 + (code & 15) as usize]
-                        };
+                        fl[q] = fo[((code >> 4) as usize) * 9 + (code & 15) as usize];
                     }
                     let l = links[node];
                     if l != 0 {
@@ -457,6 +520,13 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
                         out[a] = fl[a] + dp + dm;
                         out[b] = fl[b] + dp - dm;
                     }
+                    let sg = fringe[i];
+                    if sg > 0.0 {
+                        feq(rho, u0, 0.0, &mut e);
+                        for q in 0..9 {
+                            out[q] += sg * (e[q] - out[q]);
+                        }
+                    }
                 }
                 *s = acc;
             });
@@ -490,7 +560,14 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
             forces.push([t, fxn, fyn, tot.fx / q_norm, tot.fy / q_norm]);
             if step > avg_from {
                 n_avg += 1;
-                let field = Field { ux: &ux, uy: &uy, nx, ny, n, periodic };
+                let field = Field {
+                    ux: &ux,
+                    uy: &uy,
+                    nx,
+                    ny,
+                    n,
+                    periodic: true,
+                };
                 for (k, &x) in rec_x.iter().enumerate() {
                     rec_acc[k] += field.at(x, cfg.line_y).0 / u0;
                 }
@@ -500,7 +577,10 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
                 }
                 for b in 0..my {
                     for a in 0..mx {
-                        let (x, y) = ((a as f64 + 0.5) / cfg.map_per_l as f64, (b as f64 + 0.5) / cfg.map_per_l as f64);
+                        let (x, y) = (
+                            (a as f64 + 0.5) / cfg.map_per_l as f64,
+                            (b as f64 + 0.5) / cfg.map_per_l as f64,
+                        );
                         let (u, v) = field.at(x, y);
                         map_acc[b * mx + a] += (u * u + v * v).sqrt() / u0;
                     }
@@ -508,21 +588,43 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
             }
         }
     }
-    let field = Field { ux: &ux, uy: &uy, nx, ny, n, periodic };
+    let field = Field {
+        ux: &ux,
+        uy: &uy,
+        nx,
+        ny,
+        n,
+        periodic: true,
+    };
     let mut speed_final = vec![0.0; mx * my];
     for b in 0..my {
         for a in 0..mx {
-            let (x, y) = ((a as f64 + 0.5) / cfg.map_per_l as f64, (b as f64 + 0.5) / cfg.map_per_l as f64);
+            let (x, y) = (
+                (a as f64 + 0.5) / cfg.map_per_l as f64,
+                (b as f64 + 0.5) / cfg.map_per_l as f64,
+            );
             let (u, v) = field.at(x, y);
             speed_final[b * mx + a] = (u * u + v * v).sqrt() / u0;
         }
     }
-    let inv = if n_avg > 0 { 1.0 / n_avg as f64 } else { f64::NAN };
-    let recovery = rec_x.iter().zip(&rec_acc).map(|(x, a)| [*x, a * inv]).collect();
+    let inv = if n_avg > 0 {
+        1.0 / n_avg as f64
+    } else {
+        f64::NAN
+    };
+    let recovery = rec_x
+        .iter()
+        .zip(&rec_acc)
+        .map(|(x, a)| [*x, a * inv])
+        .collect();
     let mut ys = vec![0.0];
     ys.extend_from_slice(&ys_tau);
     ys.push(cfg.height);
-    let tau_line = ys.iter().zip(&tau_acc).map(|(y, a)| [*y, a * inv]).collect();
+    let tau_line = ys
+        .iter()
+        .zip(&tau_acc)
+        .map(|(y, a)| [*y, a * inv])
+        .collect();
     let stats = cylinder::force_stats(&forces, cfg.t_avg);
     Ok(ChannelSolution {
         config: cfg.clone(),
@@ -533,8 +635,16 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
         strouhal: stats.strouhal,
         cd_mean: stats.cd_mean,
         cl_rms: stats.cl_rms,
-        body_force_mean: if n_ctrl > 0 { avg_force / n_ctrl as f64 } else { f64::NAN },
-        mean_speed: if n_ctrl > 0 { avg_speed / n_ctrl as f64 } else { f64::NAN },
+        body_force_mean: if n_ctrl > 0 {
+            avg_force / n_ctrl as f64
+        } else {
+            f64::NAN
+        },
+        mean_speed: if n_ctrl > 0 {
+            avg_speed / n_ctrl as f64
+        } else {
+            f64::NAN
+        },
         max_density_deviation: max_drho,
         forces,
         recovery,
@@ -587,7 +697,9 @@ impl Field<'_> {
     fn tau_line(&self, x: f64, u0: f64, re: f64) -> Vec<f64> {
         let ny = self.ny;
         let h = 1.0 / self.n;
-        let u: Vec<f64> = (0..ny).map(|j| self.at(x, (j as f64 + 0.5) * h).0 / u0).collect();
+        let u: Vec<f64> = (0..ny)
+            .map(|j| self.at(x, (j as f64 + 0.5) * h).0 / u0)
+            .collect();
         let dvdx: Vec<f64> = (0..ny)
             .map(|j| {
                 let y = (j as f64 + 0.5) * h;
@@ -626,7 +738,11 @@ pub fn write(sol: &ChannelSolution, dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     cylinder::write_forces(&dir.join("forces.csv"), &sol.forces)?;
     write_pairs(&dir.join("recovery.csv"), ["x", "u_over_U"], &sol.recovery)?;
-    write_pairs(&dir.join("tau_xy.csv"), ["y", "tau_over_rhoU2"], &sol.tau_line)?;
+    write_pairs(
+        &dir.join("tau_xy.csv"),
+        ["y", "tau_over_rhoU2"],
+        &sol.tau_line,
+    )?;
     write_atomic(&dir.join("summary.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, sol)?;
         w.write_all(b"\n")?;
@@ -634,10 +750,19 @@ pub fn write(sol: &ChannelSolution, dir: &Path) -> Result<()> {
     })?;
     let c = &sol.config;
     let ext = [0.0, c.length, 0.0, c.height];
-    let vmax = sol.speed_final.iter().chain(&sol.speed_mean).copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+    let vmax = sol
+        .speed_final
+        .iter()
+        .chain(&sol.speed_mean)
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
     cylinder::write_speed_map(
         &dir.join("velocity_mean.png"),
-        &format!("grid reference (LBM n={}): time-mean |u|/U, Re {}", c.n, c.re),
+        &format!(
+            "grid reference (LBM n={}): time-mean |u|/U, Re {}",
+            c.n, c.re
+        ),
         sol.map_dims,
         &sol.speed_mean,
         ext,
@@ -646,7 +771,10 @@ pub fn write(sol: &ChannelSolution, dir: &Path) -> Result<()> {
     )?;
     cylinder::write_speed_map(
         &dir.join("velocity_final.png"),
-        &format!("grid reference (LBM n={}): |u|/U at t = {} L/U", c.n, c.t_end),
+        &format!(
+            "grid reference (LBM n={}): |u|/U at t = {} L/U",
+            c.n, c.t_end
+        ),
         sol.map_dims,
         &sol.speed_final,
         ext,
@@ -671,12 +799,17 @@ pub fn write_pairs(path: &Path, header: [&str; 2], rows: &[[f64; 2]]) -> Result<
 
 /// Reads two-column CSV written by [`write_pairs`].
 pub fn read_pairs(path: &Path) -> Result<Vec<[f64; 2]>> {
-    let mut r = csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut r =
+        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
     let mut out = Vec::new();
     for rec in r.records() {
         let rec = rec?;
         let g = |k: usize| -> Result<f64> {
-            Ok(rec.get(k).ok_or_else(|| anyhow::anyhow!("{}: short row", path.display()))?.trim().parse()?)
+            Ok(rec
+                .get(k)
+                .ok_or_else(|| anyhow::anyhow!("{}: short row", path.display()))?
+                .trim()
+                .parse()?)
         };
         out.push([g(0)?, g(1)?]);
     }

@@ -3,6 +3,8 @@
 //! Incompressible Navier–Stokes solutions on uniform grids, to validate the SPH runs against:
 //!
 //! * [`cavity`]: the lid-driven square cavity (stream function–vorticity, second order).
+//! * [`channel`]: the periodic channel with a square obstacle, and the open channel of
+//!   Sohankar et al. (lattice Boltzmann, TRT).
 //!
 //! The pieces a second geometry (e.g. a periodic channel with an obstacle) would share live in
 //! their own modules: [`poisson`] (fast direct Poisson solve), `transport` (node fields,
@@ -13,6 +15,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 pub mod cavity;
+pub mod channel;
 mod fft;
 pub mod poisson;
 mod transport;

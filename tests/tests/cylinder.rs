@@ -1,0 +1,200 @@
+//! The square cylinder (SPEC §5.2): the analysis routines of `wcsph cylinder`, the lattice
+//! Boltzmann channel reference (against the laminar channel solution and Sohankar et al. 1998),
+//! and a short SPH run of the paper case.
+
+use wcsph::case;
+use wcsph::cylinder::{self, fit_log, force_stats, strouhal, Args, SpeedController};
+use wcsph::reference::channel::{self, ChannelConfig, Layout};
+use wcsph_tests::repo;
+
+/// The fit recovers the paper's Eq. 29 from exact samples, and a, b, c to within the noise
+/// from noisy ones.
+#[test]
+fn log_fit_recovers_known_coefficients() {
+    let (a, b, c) = (0.03351, 0.00476, 8.49912);
+    let xs: Vec<f64> = (1..=92).map(|k| 8.5 + 0.125 * k as f64).collect();
+    let ys: Vec<f64> = xs.iter().map(|x| a + b * (x - c).ln()).collect();
+    let f = fit_log(&xs, &ys).expect("fit");
+    assert!(
+        (f.a - a).abs() < 1e-7 && (f.b - b).abs() < 1e-7 && (f.c - c).abs() < 1e-5,
+        "{f:?}"
+    );
+    assert!(f.r2_adj > 0.999_999 && f.sse < 1e-12, "{f:?}");
+    // a steeper curve, deterministic pseudo-noise of rms 1e-3
+    let (a, b, c) = (0.2, 0.3, 8.2);
+    let mut state = 12345u64;
+    let ys: Vec<f64> = xs
+        .iter()
+        .map(|x| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let r = ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * 1.732e-3;
+            a + b * (x - c).ln() + r
+        })
+        .collect();
+    let f = fit_log(&xs, &ys).expect("fit");
+    assert!(
+        (f.a - a).abs() < 5e-3 && (f.b - b).abs() < 5e-3 && (f.c - c).abs() < 2e-2,
+        "{f:?}"
+    );
+    assert!((f.mse.sqrt() - 1e-3).abs() < 3e-4, "{f:?}");
+    assert!(f.r2_adj > 0.999, "{f:?}");
+    assert!(fit_log(&xs[..3], &ys[..3]).is_none());
+}
+
+/// St from a sine with a transient, an offset and step-scale noise (as an SPH lift signal).
+#[test]
+fn strouhal_of_a_noisy_sine() {
+    let dt = 0.002;
+    let f0 = 0.1537;
+    let mut state = 99u64;
+    let rows: Vec<[f64; 5]> = (1..=40_000)
+        .map(|k| {
+            let t = k as f64 * dt;
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let noise = ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0;
+            let transient = if t < 30.0 { 3.0 * (-t).exp() } else { 0.0 };
+            let cl =
+                0.8 * (2.0 * std::f64::consts::PI * f0 * t + 0.3).sin() + 0.2 * noise + transient;
+            [t, 0.0, 0.0, 2.0 + 0.1 * noise, cl]
+        })
+        .collect();
+    let s = force_stats(&rows, 20.0);
+    assert!((s.strouhal - f0).abs() < 2e-3 * f0, "{s:?}");
+    assert!((s.cd_mean - 2.0).abs() < 1e-2, "{s:?}");
+    // the block means filter the noise: rms of the sine is 0.8/sqrt(2)
+    assert!(
+        (s.cl_rms_filtered - 0.8 / 2f64.sqrt()).abs() < 0.01,
+        "{s:?}"
+    );
+    assert!(s.cl_rms > s.cl_rms_filtered);
+    let t: Vec<f64> = (0..1000).map(|k| k as f64 * 0.01).collect();
+    let y: Vec<f64> = t
+        .iter()
+        .map(|t| (2.0 * std::f64::consts::PI * 0.5 * t).sin())
+        .collect();
+    assert!((strouhal(&t, &y) - 0.5).abs() < 1e-3);
+}
+
+/// The controller holds a first-order plant with drag at the target.
+#[test]
+fn speed_controller_tracks_the_target() {
+    let mut c = SpeedController::new(1.0, 5.0, 1.0, 0.0);
+    let (mut u, dt) = (0.0, 0.01);
+    let mut f = c.update(0.0, u, 0.0);
+    for k in 1..=3000 {
+        u += dt * (f - 0.3 * u * u);
+        f = c.update(k as f64 * dt, u, dt);
+    }
+    assert!((u - 1.0).abs() < 1e-3, "u = {u}");
+    assert!((f - 0.3).abs() < 1e-2, "f = {f}");
+}
+
+/// Without an obstacle the periodic channel is plane Poiseuille flow: the controlled body
+/// force must come out as 12 ν U / H² and the profile as 6 U y (H − y) / H².
+#[test]
+fn lattice_channel_without_obstacle_is_poiseuille() {
+    let mut cfg = ChannelConfig::paper(1.0, 4);
+    cfg.length = 2.0;
+    cfg.obstacle = [-10.0, -9.0, -10.0, -9.0];
+    cfg.u_lat = 0.01;
+    cfg.t_end = 120.0;
+    cfg.t_avg = 100.0;
+    cfg.line_x = 1.0;
+    cfg.line_y = 2.5;
+    let sol = channel::solve(&cfg).expect("solves");
+    let h = cfg.height;
+    let f_exact = 12.0 / (cfg.re * h * h);
+    assert!(
+        (sol.body_force_mean / f_exact - 1.0).abs() < 0.01,
+        "F = {} vs {f_exact}",
+        sol.body_force_mean
+    );
+    assert!((sol.mean_speed - 1.0).abs() < 1e-3, "{}", sol.mean_speed);
+    // the τ line: τ_xy = ν du/dy = (1/Re) 6 (H − 2y)/H²
+    for p in &sol.tau_line {
+        let exact = 6.0 * (h - 2.0 * p[0]) / (h * h) / cfg.re;
+        assert!(
+            (p[1] - exact).abs() < 0.01 * 6.0 / (h * cfg.re),
+            "τ({}) = {} vs {exact}",
+            p[0],
+            p[1]
+        );
+    }
+}
+
+/// Sohankar, Norberg & Davidson (1998), Re = 100, 5 % blockage, their finest grid: St 0.146,
+/// Cd 1.478, Cl_rms 0.153. Here, to stay cheap (about 15 s of one idle core), n = 8 cells per
+/// L, the fringe 10 L behind the cylinder (their X_d = 10 gives St 0.146, Cd 1.460) and a
+/// window t = 40..80 L/U. Measured: St 0.1565 (+7.2 %), Cd 1.426 (−3.5 %), Cl_rms 0.177
+/// (+15 %); the tolerances are these rounded up. At n = 10, X_d = 20, t = 60..120
+/// (`wcsph reference channel --sohankar --re 100 --n 10 --t 120`, 260 s) the same solver gives
+/// St 0.1471 (+0.8 %), Cd 1.413 (−4.4 %), Cl_rms 0.163 (+6 %).
+#[test]
+fn lattice_channel_matches_sohankar_at_re_100() {
+    let mut cfg = ChannelConfig::sohankar(100.0, 8, 20.0, 10.0, 10.0);
+    cfg.t_end = 80.0;
+    cfg.t_avg = 40.0;
+    cfg.map_per_l = 1;
+    assert_eq!(cfg.layout, Layout::Open);
+    let sol = channel::solve(&cfg).expect("solves");
+    let (st, cd, cl) = (sol.strouhal, sol.cd_mean, sol.cl_rms);
+    eprintln!("Sohankar check n = 8: St {st:.4} Cd {cd:.4} Cl_rms {cl:.4}");
+    assert!((st / 0.146 - 1.0).abs() < 0.08, "St {st}");
+    assert!((cd / 1.478 - 1.0).abs() < 0.05, "Cd {cd}");
+    assert!((cl / 0.153 - 1.0).abs() < 0.20, "Cl_rms {cl}");
+}
+
+/// A short SPH run of the paper case writes a finite force history and the line files.
+#[test]
+fn short_sph_cylinder_run_writes_finite_forces() {
+    let scene = case::load(&repo("cases/square_cylinder_paper.toml")).expect("case");
+    let mut scene = scene;
+    scene.steps = 150;
+    let dir = tempfile::tempdir().expect("tmp");
+    let args = Args {
+        case: repo("cases/square_cylinder_paper.toml"),
+        wall: None,
+        out: None,
+        steps: None,
+        t_avg: Some(0.1),
+        ramp: 5.0,
+        control_tau: 1.0,
+        u: None,
+        sample: 0.1,
+        reference: None,
+        threads: 1,
+        f64: false,
+        allow_unstable: false,
+        json: false,
+    };
+    let g = cylinder::geometry(&scene).expect("geometry");
+    assert!(
+        (g.side - 1.0).abs() < 1e-12
+            && (g.cylinder[0] - 7.5).abs() < 1e-12
+            && (g.cylinder[3] - 3.0).abs() < 1e-12,
+        "{g:?}"
+    );
+    let s = cylinder::simulate(&scene, &args, dir.path()).expect("runs");
+    assert_eq!(s.status, "completed");
+    assert_eq!(s.penetrations[0], 0);
+    assert!((s.re - 150.0).abs() < 1e-9);
+    let rows = cylinder::read_forces(&dir.path().join("forces.csv")).expect("forces.csv");
+    assert_eq!(rows.len(), 150);
+    assert!(rows.iter().flatten().all(|v| v.is_finite()));
+    // the fluid starts at rest and accelerates: drag is positive by the end
+    assert!(rows[149][3] > 0.0, "{:?}", rows[149]);
+    for f in [
+        "recovery.csv",
+        "tau_xy.csv",
+        "summary.json",
+        "velocity_final.png",
+        "velocity_mean.png",
+    ] {
+        assert!(dir.path().join(f).exists(), "{f} missing");
+    }
+    assert!(s.collision_factor[1] < 1.2, "{:?}", s.collision_factor);
+}
