@@ -15,13 +15,20 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use wcsph::info::{firmware_size, Layout};
+use wcsph::scene::{Kind as SceneKind, Units};
+use wcsph_core::real::Fix;
 use wcsph_core::scenes::{self, PAPER_COLLISION};
-use wcsph_core::World;
+use wcsph_core::{Kind, ParticleInit, World};
 
 /// One board: how to build the firmware for it and how QEMU runs it.
 struct Board {
     /// Name the firmware prints (`board=`).
     name: &'static str,
+    /// Scalar backend the firmware prints (`backend=`): `f32`, or `fixed` (feature `fixed`).
+    backend: &'static str,
+    /// Steps to build in (`WCSPH_STEPS`), or the firmware's default (20).
+    steps: Option<u32>,
     target: &'static str,
     features: &'static [&'static str],
     machine: &'static str,
@@ -35,7 +42,12 @@ struct Board {
 fn build(b: &Board) -> PathBuf {
     let root = wcsph_tests::repo("");
     let dir = root.join("firmware");
-    let target_dir = root.join("target/firmware").join(b.name);
+    let sub = if b.backend == "f32" {
+        b.name.to_string()
+    } else {
+        format!("{}-{}", b.name, b.backend)
+    };
+    let target_dir = root.join("target/firmware").join(sub);
     let mut cmd = Command::new(env!("CARGO"));
     cmd.args(["build", "--release", "--target", b.target])
         .current_dir(&dir)
@@ -45,6 +57,10 @@ fn build(b: &Board) -> PathBuf {
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
         .env_remove("CARGO_BUILD_RUSTFLAGS")
         .env_remove("CARGO_BUILD_TARGET");
+    match b.steps {
+        Some(n) => cmd.env("WCSPH_STEPS", n.to_string()),
+        None => cmd.env_remove("WCSPH_STEPS"),
+    };
     if !b.features.is_empty() {
         cmd.args(["--features", &b.features.join(",")]);
     }
@@ -175,6 +191,25 @@ fn host(per_side: u32, steps: u64) -> (u64, usize, u64) {
         .expect("host world")
 }
 
+/// The host's digest, particle count and kinetic-energy bits of `cases/cavity_paper.toml` in
+/// I32F32 fixed point after `steps`, the way `wcsph backends` runs it: the case file loaded
+/// by the host and scaled to natural units by `Scene::scaled(Units::natural(…))`.
+fn host_fixed(steps: u64) -> (u64, usize, u64) {
+    let scene = wcsph::case::load(&wcsph_tests::repo("cases/cavity_paper.toml")).expect("case");
+    let scaled = scene.scaled(Units::natural(&scene));
+    wcsph::sim::with_small_engine::<Fix, _, _>(&scaled, |e| {
+        let mut ke = 0.0f64;
+        for _ in 0..steps {
+            ke = e
+                .step()
+                .map_err(|err| anyhow::anyhow!("{err}"))?
+                .kinetic_energy;
+        }
+        Ok((e.digest(), scaled.particles.len(), ke.to_bits()))
+    })
+    .expect("host fixed run")
+}
+
 /// Builds, boots and cross-checks one board.
 fn check(b: &Board) {
     let elf = build(b);
@@ -189,6 +224,11 @@ fn check(b: &Board) {
     );
     let f = fields(&run.stdout);
     assert_eq!(f.get("board").map(String::as_str), Some(b.name), "{f:?}");
+    assert_eq!(
+        f.get("backend").map(String::as_str),
+        Some(b.backend),
+        "{f:?}"
+    );
     let per_side: u32 = field(&f, "per_side", false);
     assert_eq!(per_side, b.per_side);
     let steps: u64 = field(&f, "steps", false);
@@ -203,7 +243,19 @@ fn check(b: &Board) {
          world_bytes={world_bytes} stack_used={stack} qemu_wall={:.2?}",
         b.name, b.machine, run.wall
     );
-    let (h_digest, h_n, h_ke) = host(per_side, steps);
+    if let Some(n) = b.steps {
+        assert_eq!(steps, u64::from(n), "WCSPH_STEPS was not applied");
+    }
+    let (h_digest, h_n, h_ke) = match b.backend {
+        "fixed" => {
+            assert_eq!(
+                per_side, 40,
+                "the host's fixed run is the 40 × 40 case file"
+            );
+            host_fixed(steps)
+        }
+        _ => host(per_side, steps),
+    };
     assert_eq!(n, h_n, "particle count");
     assert_eq!(n, scenes::paper_cavity_len(per_side));
     assert_eq!(
@@ -213,6 +265,46 @@ fn check(b: &Board) {
     );
     assert_eq!(ke_bits, h_ke, "kinetic-energy bits {} vs host", b.name);
     assert!(stack > 0, "the stack measurement read nothing");
+    sizes_agree(b, &elf, n, per_side, world_bytes);
+}
+
+/// `wcsph info`'s memory figures for this build agree with the firmware and with binutils: its
+/// layout gives the world size the firmware prints (to the few bytes that `usize` fields take
+/// more on the 64-bit host), and its ELF reading gives the flash and RAM that
+/// `arm-none-eabi-size` does (when installed).
+fn sizes_agree(b: &Board, elf: &Path, n: usize, per_side: u32, world_bytes: usize) {
+    let cells = scenes::paper_cavity_cells(per_side);
+    let layout = match b.backend {
+        "fixed" => Layout::of::<Fix>(),
+        _ => Layout::of::<f32>(),
+    };
+    // the host's layout: a few `usize` fields are 8 bytes there and 4 on the thumb targets
+    let host_bytes = layout.bytes(n, cells, 0);
+    assert!(
+        world_bytes <= host_bytes && host_bytes - world_bytes <= 16,
+        "wcsph info's world size {host_bytes} (host layout) vs the firmware's {world_bytes}"
+    );
+    let size = firmware_size(elf).expect("the firmware ELF parses");
+    assert!(size.ram as usize >= world_bytes, "{size:?}");
+    assert!(size.flash > 0, "{size:?}");
+    if let Ok(out) = Command::new("arm-none-eabi-size").arg(elf).output() {
+        let text = String::from_utf8_lossy(&out.stdout);
+        let v: Vec<u64> = text
+            .lines()
+            .nth(1)
+            .unwrap_or("")
+            .split_whitespace()
+            .take(3)
+            .filter_map(|x| x.parse().ok())
+            .collect();
+        assert_eq!(v.len(), 3, "arm-none-eabi-size printed {text}");
+        let (t, d, bss) = (v[0], v[1], v[2]);
+        assert_eq!(
+            (size.flash, size.ram),
+            (t + d, d + bss),
+            "vs arm-none-eabi-size: {text}"
+        );
+    }
 }
 
 /// Cortex-M4F with FPU (thumbv7em-none-eabihf) on mps2-an386: the paper's 40 × 40 cavity.
@@ -220,6 +312,8 @@ fn check(b: &Board) {
 fn m4f_an386_paper_cavity_matches_host_bit_for_bit() {
     check(&Board {
         name: "an386",
+        backend: "f32",
+        steps: None,
         target: "thumbv7em-none-eabihf",
         features: &[],
         machine: "mps2-an386",
@@ -233,6 +327,8 @@ fn m4f_an386_paper_cavity_matches_host_bit_for_bit() {
 fn m0_microbit_small_cavity_matches_host_bit_for_bit() {
     check(&Board {
         name: "microbit",
+        backend: "f32",
+        steps: None,
         target: "thumbv6m-none-eabi",
         features: &[],
         machine: "microbit",
@@ -247,10 +343,67 @@ fn m0_microbit_small_cavity_matches_host_bit_for_bit() {
 fn thumbv6m_soft_float_paper_cavity_on_an385_matches_host_bit_for_bit() {
     check(&Board {
         name: "an385",
+        backend: "f32",
+        steps: None,
         target: "thumbv6m-none-eabi",
         features: &["an385"],
         machine: "mps2-an385",
         per_side: 40,
         limit: Duration::from_secs(300),
+    });
+}
+
+/// The natural-unit cavity the fixed-point firmware builds (`scenes::paper_cavity_natural`,
+/// `scenes::scale_particle`) is, bit for bit, the host's `cases/cavity_paper.toml` scaled by
+/// `Scene::scaled(Units::natural(…))`.
+#[test]
+fn natural_unit_paper_cavity_equals_the_hosts_scaled_case() {
+    let scene = wcsph::case::load(&wcsph_tests::repo("cases/cavity_paper.toml")).expect("case");
+    let units = Units::natural(&scene);
+    let core_units = scenes::paper_natural_units();
+    assert_eq!(
+        (units.length, units.time, units.mass),
+        (core_units.length, core_units.time, core_units.mass)
+    );
+    let scaled = scene.scaled(units);
+    assert_eq!(
+        scenes::paper_cavity_natural(40, PAPER_COLLISION),
+        scaled.params
+    );
+    let mut ours: Vec<(Kind, ParticleInit)> = Vec::new();
+    scenes::paper_cavity_particles(40, |k, p| {
+        ours.push((k, scenes::scale_particle(p, core_units)))
+    });
+    assert_eq!(ours.len(), scaled.particles.len());
+    for (i, ((k, p), q)) in ours.iter().zip(&scaled.particles).enumerate() {
+        let qk = match q.kind {
+            SceneKind::Fluid => Kind::Fluid,
+            SceneKind::Wall => Kind::Wall,
+        };
+        assert_eq!(*k, qk, "particle {i}");
+        assert_eq!(
+            (p.x, p.v, p.rho, p.mass),
+            (q.x, q.v, q.rho, q.mass),
+            "particle {i}"
+        );
+    }
+}
+
+/// I32F32 fixed point on the FPU-less thumbv6m build (mps2-an385, 40 × 40 cavity in natural
+/// units): no floating point in the step, and the same bits as the host's `Fix` run of the
+/// scaled case file. Fixed point on an M0 is slow under QEMU (software 64 × 64 → 128-bit
+/// products and divisions, about 5 s of CPU time per step in QEMU, against about 1 s in soft
+/// float f32), so this board runs 5 steps; the limit leaves room for a loaded machine.
+#[test]
+fn fixed_point_thumbv6m_paper_cavity_on_an385_matches_host_bit_for_bit() {
+    check(&Board {
+        name: "an385",
+        backend: "fixed",
+        steps: Some(5),
+        target: "thumbv6m-none-eabi",
+        features: &["an385", "fixed"],
+        machine: "mps2-an385",
+        per_side: 40,
+        limit: Duration::from_secs(480),
     });
 }
