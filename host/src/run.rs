@@ -91,6 +91,8 @@ pub struct Summary {
     pub non_finite: u32,
     /// Largest neighbour count seen.
     pub max_neighbours: u32,
+    /// Most fluid–wall pairs at r = 0 skipped by Lennard-Jones in one step.
+    pub max_coincident_pairs: u32,
     /// Smallest of each stability limit over the run (s).
     pub dt_limits: DtLimitsOut,
     /// Steps whose limits were below dt.
@@ -229,6 +231,7 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
     let mut max_pen = progress.max_penetrations;
     let mut max_ood = progress.max_out_of_domain;
     let mut max_nb = progress.max_neighbours;
+    let mut max_coincident = 0;
     let mut last = StepReport::default();
     let mut status = String::from("completed");
     let mut stepping = progress.stepping_seconds;
@@ -250,6 +253,7 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         max_pen = max_pen.max(r.penetrations);
         max_ood = max_ood.max(r.out_of_domain);
         max_nb = max_nb.max(r.max_neighbours);
+        max_coincident = max_coincident.max(r.coincident_pairs);
         last = r;
         bar.inc(1);
         if r.non_finite > 0 {
@@ -334,6 +338,7 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         max_out_of_domain: max_ood,
         non_finite: last.non_finite,
         max_neighbours: max_nb,
+        max_coincident_pairs: max_coincident,
         dt_limits: min_lim.into(),
         unstable_steps: unstable,
         rho_min: last.rho_min,

@@ -169,3 +169,19 @@ fn measured_wall_force_balances_the_fluid() {
         assert!((sy + f[1]).abs() < 1e-10 * scale, "{wall:?}: y {sy} + {} ", f[1]);
     }
 }
+
+/// A fluid and a wall particle at exactly the same point: Lennard-Jones has no direction
+/// there, so the pair is skipped and counted, and nothing becomes non-finite.
+#[test]
+fn coincident_lennard_jones_pairs_are_counted() {
+    use wcsph_core::WallModel;
+    let (mut p, _) = periodic_box(KernelKind::Quintic, Viscosity::None);
+    p.wall = WallModel::LennardJones { d: 1.0, r0: 0.03, n1: 12, n2: 4 };
+    let mut w = World::<f64, 512, 512>::new();
+    w.configure(&p).expect("configure");
+    w.push_fluid(&ParticleInit { x: [0.5, 0.5], v: [0.0, 0.0], rho: 1.0, mass: 0.004 }).expect("fluid");
+    w.push_wall(&ParticleInit { x: [0.5, 0.5], v: [0.0, 0.0], rho: 1.0, mass: 0.004 }).expect("wall");
+    let r = w.step().expect("step");
+    assert_eq!(r.coincident_pairs, 1, "{r:?}");
+    assert_eq!(r.non_finite, 0);
+}
