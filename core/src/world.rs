@@ -316,7 +316,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             .into());
         }
         let vals = [p.x[0], p.x[1], p.v[0], p.v[1], p.rho, p.mass];
-        if vals.iter().any(|v| !v.is_finite()) {
+        // finite as f64 and still finite once converted to R (1e39 is not an f32)
+        if vals.iter().any(|v| !v.is_finite() || !R::from_f64(*v).is_finite()) {
             return Err(WorldError::NonFiniteInput { index });
         }
         if p.mass <= 0.0 || (kind == Kind::Fluid && p.rho <= 0.0) {
