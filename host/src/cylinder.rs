@@ -44,7 +44,8 @@
 //! * Strouhal number ([`strouhal`]): the lift after `t_avg` (default: the second half of the
 //!   run) is block-averaged to about 100 samples per `L/U`, its mean removed, Hann-windowed,
 //!   and the frequency of the largest periodogram value is searched on a grid of `1/(20 T)`
-//!   (T the window) between `2/T` and `2 U/L`, then refined by golden section. For a clean
+//!   (T the window) between `2/T` and `0.6 U/L` (above it the SPH lift is acoustic noise, which
+//!   at dx = L/8 otherwise wins), then refined by golden section. For a clean
 //!   sinusoid of a few periods the error is far below the grid spacing (tested).
 //! * `Cl_rms = sqrt(mean(Cl²))` over the window, from the raw per-step signal and from the
 //!   block means (the SPH force carries acoustic noise at the step scale that inflates the raw
@@ -232,7 +233,7 @@ pub fn strouhal(t: &[f64], y: &[f64]) -> f64 {
     };
     let dt = tw / (n - 1) as f64;
     let f_lo = 2.0 / tw;
-    let f_hi = (0.25 / dt).min(2.0);
+    let f_hi = (0.25 / dt).min(0.6); // bluff-body shedding: St < 0.6; above it SPH lift is noise
     if !(f_hi > f_lo) {
         return f64::NAN;
     }
