@@ -75,6 +75,13 @@ impl<R: Real> Grid<R> {
         })
     }
 
+    /// Origin, extent and cell scale are finite in `R`.
+    pub fn all_finite(&self) -> bool {
+        (0..2).all(|a| {
+            self.origin[a].is_finite() && self.extent[a].is_finite() && self.inv_cell[a].is_finite()
+        })
+    }
+
     /// Cells along x and y.
     pub fn dims(&self) -> [u32; 2] {
         self.n

@@ -145,6 +145,24 @@ impl<R: Real> Consts<R> {
         }
     }
 
+    /// Every constant is finite in `R` (a scene in unsuitable units can overflow f32 or I32F32).
+    pub(crate) fn all_finite(&self) -> bool {
+        let k = &self.kernel;
+        let mut v = [
+            k.inv_h, k.norm, k.norm_dr, k.support, k.support2, self.dt, self.half_dt, self.rho0,
+            self.c2, self.tait_b, self.eta2, self.body[0], self.body[1], self.xsph, self.wall_r2,
+        ]
+        .iter()
+        .all(|x| x.is_finite());
+        v &= match self.visc {
+            Visc::None => true,
+            Visc::Stress { mu } => mu.is_finite(),
+            Visc::Morris { two_mu } => two_mu.is_finite(),
+            Visc::Artificial { alpha_c, beta, h } => alpha_c.is_finite() && beta.is_finite() && h.is_finite(),
+        };
+        v && self.wall.all_finite()
+    }
+
     /// The equation of state: Eq. 17 `p = c² ρ`, or Eq. 16 (Tait) with an integer power.
     #[inline(always)]
     pub(crate) fn pressure(&self, rho: R) -> R {

@@ -146,6 +146,16 @@ impl<R: Real> WallConsts<R> {
         }
     }
 
+    pub(crate) fn all_finite(&self) -> bool {
+        match *self {
+            WallConsts::None => true,
+            WallConsts::LennardJones { d, r0, r0sq, .. } => d.is_finite() && r0.is_finite() && r0sq.is_finite(),
+            WallConsts::Collision { r0sq, five_over_dp2, inv_dt, .. } => {
+                r0sq.is_finite() && five_over_dp2.is_finite() && inv_dt.is_finite()
+            }
+        }
+    }
+
     pub(crate) fn is_none(&self) -> bool {
         matches!(self, WallConsts::None)
     }

@@ -74,6 +74,9 @@ pub enum WorldError {
     NotConfigured,
     /// A [`State`] whose arrays have different lengths.
     StateMismatch,
+    /// A parameter, or a constant derived from the parameters (c², the kernel normalisation,
+    /// the grid's cells per metre, ...), is not finite in the world's scalar type.
+    NotRepresentable,
 }
 
 impl From<ParamError> for WorldError {
@@ -105,6 +108,11 @@ impl core::fmt::Display for WorldError {
                 write!(f, "the world has no parameters yet (configure first)")
             }
             WorldError::StateMismatch => write!(f, "a saved state's arrays differ in length"),
+            WorldError::NotRepresentable => write!(
+                f,
+                "a parameter or a constant derived from it is out of range of the scalar type \
+                 (rescale the scene)"
+            ),
         }
     }
 }
@@ -294,7 +302,11 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
         for s in self.params.barriers.solids.iter_mut().flatten() {
             *s = round(*s);
         }
-        self.consts = Consts::new(params);
+        let consts = Consts::<R>::new(params);
+        if !consts.all_finite() || !grid.all_finite() {
+            return Err(WorldError::NotRepresentable);
+        }
+        self.consts = consts;
         self.grid = grid;
         self.configured = true;
         self.n = 0;
