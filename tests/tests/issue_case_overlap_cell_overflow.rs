@@ -2,13 +2,17 @@
 //! with overflow" (in builds with overflow checks: debug, tests, fuzzing) on a valid-looking
 //! case whose domain is huge compared with the overlap tolerance `1e-3 fluid.dx`.
 //!
+//! **Fixed** in ece8797: `check_overlaps` now uses at most 1e15 cells across a non-periodic axis.
+//! The test guards the fix.
+//!
 //! `check_overlaps` (host/src/case.rs) sorts particles into cells of side `tol = 1e-3 dx`:
 //! `((x - domain.min) / tol).floor() as i64` saturates at `i64::MAX` once the quotient passes
 //! 9.2e18 (here `1e18 / 1e-7`), and the neighbour search then computes `c[0] + ox` with
 //! `ox = 1`: overflow. Without overflow checks (release) it wraps and the search degrades to
 //! comparing every pair in the saturated column, O(N²). The domain passes `Params::validate`
 //! (finite, max > min); such a case would only be refused later, when the world's grid needs
-//! too many cells. A fix: saturating cell arithmetic, or refusing a domain that is more than
+//! too many cells. The fix suggested: saturating cell arithmetic, or refusing a domain that is more
+//! than
 //! ~1e15 overlap tolerances across before the check.
 
 const CASE: &str = r#"
@@ -37,6 +41,8 @@ max = [1e-3, 1e-3]
 
 #[test]
 fn a_huge_domain_is_an_error_or_a_scene_not_a_panic() {
-    let r = std::panic::catch_unwind(|| wcsph::case::parse(CASE, "huge_domain.toml").map(|s| s.particles.len()));
+    let r = std::panic::catch_unwind(|| {
+        wcsph::case::parse(CASE, "huge_domain.toml").map(|s| s.particles.len())
+    });
     assert!(r.is_ok(), "case::parse panicked");
 }

@@ -1,0 +1,305 @@
+//! Step invariants, checked from the outside against a world's public state.
+//!
+//! After every [`World::step`]:
+//! - the particle count and the fluid count are unchanged, and `report.fluid` says so;
+//! - `report.non_finite` and `report.first_non_finite` equal a recount over position,
+//!   velocity, density, pressure (and energy when on), plus one for an overflowing kinetic
+//!   energy or largest speed; and when the report says 0, every value of the saved [`State`]
+//!   (accelerations and rates included) is finite: nothing non-finite goes unreported;
+//! - `report.out_of_domain` equals the number of particles the grid cannot bin, and a particle
+//!   clearly outside the domain box (non-periodic axes) is among them; one clearly inside is not;
+//! - `report.penetrations` and `report.nonpositive_density` equal a recount;
+//! - nothing is dropped: every fluid particle moved by exactly `x + dt v` (wrapped on periodic
+//!   axes) with `v` its new velocity, and (without XSPH) that velocity is exactly the old one
+//!   plus `kdt a`; a fluid particle that was out of the domain felt the body force only; wall
+//!   particles did not move and kept their velocity;
+//! - on a periodic axis, a particle that was inside and moved less than half a period is
+//!   inside after the wrap.
+
+use std::sync::OnceLock;
+
+use wcsph_core::grid::{Grid, NO_CELL};
+use wcsph_core::{Kind, Real, State, StepReport, World};
+
+/// Checks for bugs that are reported and not fixed yet are off unless the environment sets
+/// `WCSPH_FUZZ_KNOWN_BUGS=1`, so that a campaign is not stopped by the same known crash over
+/// and over. Each has an `#[ignore]`d regression test in `tests/tests/` naming it.
+///
+/// - parameters that overflow the scalar type
+///   (`tests/tests/issue_configure_accepts_params_unrepresentable_in_r.rs`): `configure`
+///   checks the `f64` values, not the constants it derives in `R` (`c²`, `1/h`, the grid's
+///   cells per metre); `scene_step` skips such scenes.
+///
+/// Fixed (their gates removed): the periodic wrap landing on the upper bound, barriers compared
+/// unrounded with `f32` positions, the case parser's overlap-cell overflow, `push_*` accepting
+/// values that overflow `R` (`tests/tests/issue_*.rs`).
+pub fn known_bugs() -> bool {
+    static ON: OnceLock<bool> = OnceLock::new();
+    *ON.get_or_init(|| std::env::var("WCSPH_FUZZ_KNOWN_BUGS").is_ok_and(|v| v == "1"))
+}
+
+/// What a step needs to be checked against: the state before it.
+pub struct Before<R> {
+    /// Positions.
+    pub x: Vec<R>,
+    /// Positions.
+    pub y: Vec<R>,
+    /// Half-step velocities.
+    pub vx: Vec<R>,
+    /// Half-step velocities.
+    pub vy: Vec<R>,
+    /// Binned by the grid at the start of the step.
+    pub binned: Vec<bool>,
+    /// Fluid particles.
+    pub fluid: u32,
+}
+
+/// The grid a configured world uses (the same construction as `World::configure`).
+pub fn grid_of<R: Real, const N: usize, const C: usize, const A: usize>(
+    w: &World<R, N, C, A>,
+) -> Grid<R> {
+    let p = w.params();
+    match Grid::new(&p.domain, p.support()) {
+        Ok(g) => g,
+        Err(e) => panic!("configured world whose grid cannot be built: {e:?}"),
+    }
+}
+
+/// Records the state before a step.
+pub fn before<R: Real, const N: usize, const C: usize, const A: usize>(
+    w: &World<R, N, C, A>,
+    g: &Grid<R>,
+) -> Before<R> {
+    Before {
+        x: w.x().to_vec(),
+        y: w.y().to_vec(),
+        vx: w.vx().to_vec(),
+        vy: w.vy().to_vec(),
+        binned: w
+            .x()
+            .iter()
+            .zip(w.y())
+            .map(|(&x, &y)| g.cell_of(x, y) != NO_CELL)
+            .collect(),
+        fluid: w.kinds().iter().filter(|k| **k == Kind::Fluid).count() as u32,
+    }
+}
+
+fn same<R: Real>(a: R, b: R) -> bool {
+    a.digest_bits() == b.digest_bits()
+}
+
+fn inside_axis<R: Real>(g: &Grid<R>, v: R, a: usize) -> bool {
+    let rel = v - g.origin()[a];
+    rel >= R::ZERO && rel < g.extent(a)
+}
+
+/// Every value of a saved state is finite.
+pub fn state_finite<R: Real>(s: &State<'_, R>) -> bool {
+    [
+        s.x, s.y, s.vx, s.vy, s.rho, s.drho, s.ax, s.ay, s.u, s.du, s.mass,
+    ]
+    .iter()
+    .all(|a| a.iter().all(|v| v.is_finite()))
+}
+
+/// Checks one step's report and state against the state before it (see the module doc).
+pub fn check_step<R: Real, const N: usize, const C: usize, const A: usize>(
+    w: &World<R, N, C, A>,
+    g: &Grid<R>,
+    b: &Before<R>,
+    r: &StepReport,
+) -> Result<(), String> {
+    let n = w.len();
+    let p = *w.params();
+    if n != b.x.len() {
+        return Err(format!("particle count changed: {} -> {n}", b.x.len()));
+    }
+    let kinds = w.kinds();
+    let (x, y, vx, vy) = (w.x(), w.y(), w.vx(), w.vy());
+    let (rho, pr, m, u) = (w.rho(), w.p(), w.mass(), w.energy());
+    let (ax, ay) = w.acceleration();
+
+    // --- counters
+    let fluid = kinds.iter().filter(|k| **k == Kind::Fluid).count() as u32;
+    if fluid != b.fluid || r.fluid != fluid {
+        return Err(format!(
+            "fluid count: before {}, now {fluid}, reported {}",
+            b.fluid, r.fluid
+        ));
+    }
+    let mut non_finite = 0u32;
+    let mut first = None;
+    let mut ke = R::ZERO;
+    let mut vmax2 = R::ZERO;
+    let half = R::from_f64(0.5);
+    let mut out = 0u32;
+    let mut pen = 0u32;
+    let mut nonpos = 0u32;
+    let bar = p.barriers;
+    let per = p.domain.periodic;
+    for i in 0..n {
+        let vals = [x[i], y[i], vx[i], vy[i], rho[i], pr[i]];
+        let bad = vals.iter().filter(|v| !v.is_finite()).count() as u32
+            + u32::from(p.energy && !u[i].is_finite());
+        non_finite += bad;
+        if bad > 0 && first.is_none() {
+            first = Some(i as u32);
+        }
+        if g.cell_of(x[i], y[i]) == NO_CELL {
+            out += 1;
+        }
+        if kinds[i] != Kind::Fluid {
+            continue;
+        }
+        let v2 = vx[i] * vx[i] + vy[i] * vy[i];
+        vmax2 = vmax2.max(v2);
+        ke += half * m[i] * v2;
+        if !(rho[i].to_f64() > 0.0) {
+            nonpos += 1;
+        }
+        let (xf, yf) = (x[i].to_f64(), y[i].to_f64());
+        let mut is_pen = false;
+        if let Some(cb) = bar.container {
+            let outside = |v: f64, a: usize| !(per[a] || (v >= cb.min[a] && v <= cb.max[a]));
+            is_pen |= outside(xf, 0) || outside(yf, 1);
+        }
+        for s in bar.solids.iter().flatten() {
+            is_pen |= xf > s.min[0] && xf < s.max[0] && yf > s.min[1] && yf < s.max[1];
+        }
+        pen += u32::from(is_pen);
+    }
+    if !ke.to_f64().is_finite() || !vmax2.sqrt().to_f64().is_finite() {
+        non_finite += 1;
+    }
+    let want = (non_finite, first, out, pen, nonpos);
+    let got = (
+        r.non_finite,
+        r.first_non_finite,
+        r.out_of_domain,
+        r.penetrations,
+        r.nonpositive_density,
+    );
+    if want != got {
+        return Err(format!(
+            "report (non_finite, first_non_finite, out_of_domain, penetrations, nonpositive_density) \
+             = {got:?}, recount {want:?}"
+        ));
+    }
+    if r.non_finite == 0 && !state_finite(&w.state()) {
+        return Err("report says no non-finite value, but the saved state has one".into());
+    }
+
+    // --- the domain box, in f64 with a tolerance for the scalar type's rounding
+    let bd = p.domain.bounds;
+    for i in 0..n {
+        let c = [x[i].to_f64(), y[i].to_f64()];
+        if !(c[0].is_finite() && c[1].is_finite()) {
+            continue;
+        }
+        let mut clearly_out = false;
+        let mut clearly_in = true;
+        for a in 0..2 {
+            let len = bd.max[a] - bd.min[a];
+            let tol = 1e-4 * len + 1e-6 * (bd.min[a].abs() + bd.max[a].abs());
+            if c[a] < bd.min[a] - tol || c[a] >= bd.max[a] + tol {
+                clearly_out |= !per[a];
+                clearly_in = false;
+            } else if c[a] < bd.min[a] + tol || c[a] >= bd.max[a] - tol {
+                clearly_in = false;
+            }
+        }
+        let binned = g.cell_of(x[i], y[i]) != NO_CELL;
+        if clearly_out && binned {
+            return Err(format!(
+                "particle {i} at {c:?} is outside the domain {bd:?} but binned"
+            ));
+        }
+        if clearly_in && !binned {
+            return Err(format!(
+                "particle {i} at {c:?} is inside the domain {bd:?} but not binned"
+            ));
+        }
+    }
+
+    // --- integration: nothing dropped, walls untouched
+    let dt = R::from_f64(p.dt);
+    let kdt = if w.step_count() == 1 {
+        R::from_f64(0.5 * p.dt)
+    } else {
+        dt
+    };
+    let body = [
+        R::ZERO + R::from_f64(p.body_force[0]),
+        R::ZERO + R::from_f64(p.body_force[1]),
+    ];
+    for i in 0..n {
+        if kinds[i] != Kind::Fluid {
+            if !(same(x[i], b.x[i])
+                && same(y[i], b.y[i])
+                && same(vx[i], b.vx[i])
+                && same(vy[i], b.vy[i]))
+            {
+                return Err(format!("wall particle {i} moved or changed velocity"));
+            }
+            continue;
+        }
+        let xe = g.wrap(b.x[i] + dt * vx[i], 0);
+        let ye = g.wrap(b.y[i] + dt * vy[i], 1);
+        if !(same(x[i], xe) && same(y[i], ye)) {
+            return Err(format!(
+                "fluid particle {i} at ({:?}, {:?}), expected ({xe:?}, {ye:?}) from x + dt v",
+                x[i], y[i]
+            ));
+        }
+        if p.xsph == 0.0 {
+            let (vxe, vye) = (b.vx[i] + kdt * ax[i], b.vy[i] + kdt * ay[i]);
+            if !(same(vx[i], vxe) && same(vy[i], vye)) {
+                return Err(format!("fluid particle {i}: velocity is not v + kdt a"));
+            }
+        }
+        if !b.binned[i] && !(same(ax[i], body[0]) && same(ay[i], body[1])) {
+            return Err(format!(
+                "fluid particle {i} was out of the domain but felt ({:?}, {:?}), not the body force",
+                ax[i], ay[i]
+            ));
+        }
+        for a in 0..2 {
+            if !per[a] {
+                continue;
+            }
+            let (old, new, v) = if a == 0 {
+                (b.x[i], x[i], vx[i])
+            } else {
+                (b.y[i], y[i], vy[i])
+            };
+            let moved = (dt * v).abs();
+            if inside_axis(g, old, a) && moved < half * g.extent(a) && !inside_axis(g, new, a) {
+                return Err(format!(
+                    "periodic axis {a}: fluid particle {i} went from {old:?} to {new:?} (moved {moved:?}) \
+                     and the wrap left it outside [{:?}, {:?} + {:?})",
+                    g.origin()[a],
+                    g.origin()[a],
+                    g.extent(a)
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Steps `w` once and checks the step; panics with the failure (the fuzzer's crash).
+pub fn step_checked<R: Real, const N: usize, const C: usize, const A: usize>(
+    w: &mut World<R, N, C, A>,
+    g: &Grid<R>,
+) -> StepReport {
+    let b = before(w, g);
+    let r = match w.step() {
+        Ok(r) => r,
+        Err(e) => panic!("step of a configured world failed: {e}"),
+    };
+    if let Err(e) = check_step(w, g, &b, &r) {
+        panic!("step {}: {e}\nreport: {r:?}", r.step);
+    }
+    r
+}
