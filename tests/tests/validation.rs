@@ -9,7 +9,6 @@
 
 use std::fs;
 
-use assert_cmd::Command;
 use wcsph::case;
 use wcsph::validate::drive::channel_analytic;
 use wcsph::validate::gen::{morris, Channel};
