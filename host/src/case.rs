@@ -1385,6 +1385,7 @@ impl Builder<'_, '_> {
         let mut size = [tol; 2];
         let mut wrap = [0i64; 2];
         let mut period = [0.0; 2];
+        let mut origin = b.min;
         for a in 0..2 {
             period[a] = b.max[a] - b.min[a];
             if domain.periodic[a] {
@@ -1392,15 +1393,24 @@ impl Builder<'_, '_> {
                 wrap[a] = n as i64;
                 size[a] = period[a] / n;
             } else {
-                // at most 1e15 cells across (each still >= tol, so the 3×3 search stays
-                // exact), which keeps cell indices and their neighbours far from i64 overflow
-                size[a] = tol.max(period[a] / 1e15);
+                // cells over the particles' own extent, not the domain's (a huge domain would
+                // otherwise put every particle in one column), at most 1e15 across (each still
+                // >= tol, so the 3×3 search stays exact), far from i64 overflow
+                let (lo, hi) = particles
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.x[a]), hi.max(p.x[a])));
+                if lo.is_finite() && hi.is_finite() {
+                    origin[a] = lo;
+                    size[a] = tol.max((hi - lo) / 1e15);
+                } else {
+                    size[a] = tol.max(period[a] / 1e15);
+                }
             }
         }
         let cell = |x: [f64; 2]| -> [i64; 2] {
             let mut c = [0; 2];
             for a in 0..2 {
-                c[a] = ((x[a] - b.min[a]) / size[a]).floor() as i64;
+                c[a] = ((x[a] - origin[a]) / size[a]).floor() as i64;
                 if wrap[a] > 0 {
                     c[a] = c[a].clamp(0, wrap[a] - 1);
                 }
