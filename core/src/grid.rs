@@ -154,10 +154,12 @@ impl<R: Real> Grid<R> {
         };
         // rounding can land a wrapped value on (or past) the bound it came from: a particle a
         // fraction of an ulp below the lower bound maps to exactly `hi`, outside the domain
-        if w >= hi || w < lo {
-            lo
-        } else {
+        // the same predicate the binning uses (`0 <= w - origin < extent`), so the two agree
+        let rel = w - lo;
+        if rel >= R::ZERO && rel < self.extent[a] {
             w
+        } else {
+            lo
         }
     }
 }

@@ -70,10 +70,7 @@ impl Rng {
 /// Random scenes pushed to a fraction of the envelope's speed limit, towards the wall: counts
 /// the runs that stayed inside the envelope and penetrated (violations) and prints them.
 fn stress(n: usize, seed: u64) {
-    use wcsph_fuzz::walls::{
-        approach_only_stopping_length, collision_stopping_length, initial_distance,
-        initial_lj_potential, inside_with, lj_barrier, Limits,
-    };
+    use wcsph_fuzz::walls::{initial_distance, inside_with, Limits};
     let env = |k: &str, d: f64| std::env::var(k).map_or(d, |v| v.parse().expect("number"));
     let lim = Limits {
         collision_speed: env("COLLISION_SPEED", Limits::DEFAULT.collision_speed),
@@ -191,35 +188,10 @@ fn stress(n: usize, seed: u64) {
         if d0 < lim.min_distance {
             continue;
         }
-        let limit = match model {
-            Model::Collision {
-                r0,
-                dp,
-                approach_only,
-            } => {
-                let f = if approach_only {
-                    approach_only_stopping_length
-                } else {
-                    collision_stopping_length
-                };
-                let l = lim.collision_speed * f(s, r0.min(sup), dp, d0);
-                if l <= 0.0 {
-                    continue;
-                }
-                l
-            }
-            Model::LennardJones { r0, d, n1, n2 } => {
-                let g = (sp.body[0].powi(2) + sp.body[1].powi(2)).sqrt();
-                let room = lim.lj_energy * lj_barrier(s, r0.min(sup), d, n1, n2)
-                    - g * r0
-                    - initial_lj_potential(&sp);
-                if room <= 0.0 {
-                    continue;
-                }
-                (2.0 * room).sqrt().min(lim.lj_speed)
-            }
-            Model::None => continue,
-        };
+        let limit = sp.speed_limit(&lim);
+        if limit <= 0.0 {
+            continue;
+        }
         let ratio = rng.range(0.3, 1.0);
         let u = ratio * limit;
         for f in sp.fluid.iter_mut() {

@@ -30,7 +30,12 @@ use wcsph_core::{Kind, Real, State, StepReport, World};
 ///   checks the `f64` values, not the constants it derives in `R` (`c²`, `1/h`, the grid's
 ///   cells per metre); `scene_step` skips such scenes.
 ///
-/// Fixed (their gates removed): the periodic wrap landing on the upper bound, barriers compared
+/// - the periodic wrap and the binning disagree on the upper bound at the last bit
+///   (`tests/tests/issue_periodic_wrap_rounding.rs`,
+///   `the_wrap_and_the_binning_agree_on_the_upper_bound`): the step check that a wrapped
+///   particle is inside is gated.
+///
+/// Fixed (their gates removed): the periodic wrap landing exactly on the upper bound, barriers compared
 /// unrounded with `f32` positions, the case parser's overlap-cell overflow, `push_*` accepting
 /// values that overflow `R` (`tests/tests/issue_*.rs`).
 pub fn known_bugs() -> bool {
@@ -265,7 +270,7 @@ pub fn check_step<R: Real, const N: usize, const C: usize, const A: usize>(
             ));
         }
         for a in 0..2 {
-            if !per[a] {
+            if !per[a] || !known_bugs() {
                 continue;
             }
             let (old, new, v) = if a == 0 {

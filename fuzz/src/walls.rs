@@ -42,6 +42,9 @@ pub struct WallInput {
     pub cfl: u16,
     /// Largest initial speed `|v| dt / h`, log in `1e-4..=1`.
     pub speed: u16,
+    /// Instead of `speed`: the largest initial speed as a fraction `0.3..=1` of the envelope's
+    /// speed limit for this scene ([`Spec::speed_limit`]), to put runs near the envelope's edge.
+    pub relative: Option<u16>,
     /// Body force `g dt² / h` per axis, `±1e-3` (i8 linear).
     pub body: (i8, i8),
     /// Steps, `1 + steps % 200`.
@@ -231,7 +234,7 @@ impl WallInput {
                 (pos, [signed(f.vx) * vmax, signed(f.vy) * vmax])
             })
             .collect();
-        Some(Spec {
+        let mut spec = Spec {
             geometry: self.geometry,
             s: lin(self.spacing as u16 * 257, 0.25, 2.0),
             model,
@@ -260,7 +263,22 @@ impl WallInput {
             scale: SCALES[self.scale as usize % SCALES.len()],
             double: self.double,
             fluid,
-        })
+        };
+        if let Some(f) = self.relative {
+            let limit = spec.speed_limit(&Limits::DEFAULT);
+            let now = spec
+                .fluid
+                .iter()
+                .map(|(_, v)| v[0].hypot(v[1]))
+                .fold(0.0, f64::max);
+            if limit > 0.0 && now > 0.0 {
+                let k = lin(f, 0.3, 1.0) * limit / now;
+                for (_, v) in spec.fluid.iter_mut() {
+                    *v = [v[0] * k, v[1] * k];
+                }
+            }
+        }
+        Some(spec)
     }
 }
 
@@ -282,6 +300,40 @@ pub struct WallScene {
 }
 
 impl Spec {
+    /// The largest speed `|v| dt/h` the envelope allows at the start (0 where it allows none:
+    /// model None, no barrier, no room): `Limits::collision_speed × Λ(d0)` (or `Λ_ao`), or for
+    /// Lennard-Jones `min(lj_speed, √(2 (lj_energy Φ_min - |g| r0 - Φ0)))`.
+    pub fn speed_limit(&self, l: &Limits) -> f64 {
+        let d0 = initial_distance(self);
+        let sup = self.kernel.support();
+        match self.model {
+            Model::None => 0.0,
+            Model::Collision {
+                r0,
+                dp,
+                approach_only,
+            } => {
+                let f = if approach_only {
+                    approach_only_stopping_length
+                } else {
+                    collision_stopping_length
+                };
+                l.collision_speed * f(self.s, r0.min(sup), dp, d0)
+            }
+            Model::LennardJones { r0, d, n1, n2 } => {
+                let g = self.body[0].hypot(self.body[1]);
+                let room = l.lj_energy * lj_barrier(self.s, r0.min(sup), d, n1, n2)
+                    - g * r0
+                    - initial_lj_potential(self);
+                if room > 0.0 {
+                    (2.0 * room).sqrt().min(l.lj_speed)
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
     /// The scene in SI units. Fluid positions, by geometry (units of h): `Straight`:
     /// `(x/period, y)` with y the height above the wall line; `Corner`: `(x, y)` from the
     /// corner; `Box`: `(x/W, y/W)`; `Solid`: `(t, d)`, t in `0..4` going round the square's
@@ -463,7 +515,7 @@ pub struct Outcome {
     /// Largest summed collision factor `Σ_j 1/(1 + 5 r²/d_p²)` over wall particles within r0
     /// of a fluid particle, over the same steps (0 for other models).
     pub factor: f64,
-    /// Largest `v·n`-free kinetic energy per mass `½|v|²` over the same steps (m²/s²).
+    /// Largest kinetic energy per mass `½ |v|²` of a fluid particle over the same steps (m²/s²).
     pub half_v2: f64,
     /// Smallest distance of a fluid particle to a wall particle over the same steps, in h.
     pub closest: f64,
@@ -471,6 +523,27 @@ pub struct Outcome {
     pub non_finite: bool,
     /// Last report.
     pub last: Option<StepReport>,
+}
+
+/// The period of each axis (0 when not periodic).
+fn periods(p: &Params) -> [f64; 2] {
+    let b = p.domain.bounds;
+    [0, 1].map(|a| {
+        if p.domain.periodic[a] {
+            b.max[a] - b.min[a]
+        } else {
+            0.0
+        }
+    })
+}
+
+/// The minimum image of a coordinate difference on an axis of period `period` (0: none).
+fn min_image(d: f64, period: f64) -> f64 {
+    if period > 0.0 {
+        d - period * (d / period).round()
+    } else {
+        d
+    }
 }
 
 /// Runs a scene in `f32` or `f64`, checking every step (see [`check`]); `None` when the world
@@ -502,6 +575,7 @@ fn run_in<R: Real>(sc: &WallScene) -> Option<Outcome> {
         _ => (0.0, 1.0),
     };
     let dt = sc.params.dt;
+    let period = periods(&sc.params);
     for _ in 0..sc.steps {
         if o.first_penetration.is_none() {
             // the positions the next step's forces are evaluated at
@@ -515,7 +589,8 @@ fn run_in<R: Real>(sc: &WallScene) -> Option<Outcome> {
                     if kinds[j] == wcsph_core::Kind::Fluid {
                         continue;
                     }
-                    let (dx, dy) = (x[i].to_f64() - x[j].to_f64(), y[i].to_f64() - y[j].to_f64());
+                    let dx = min_image(x[i].to_f64() - x[j].to_f64(), period[0]);
+                    let dy = min_image(y[i].to_f64() - y[j].to_f64(), period[1]);
                     let r2 = dx * dx + dy * dy;
                     o.closest = o.closest.min(r2.sqrt() / sc.h);
                     if r2 < r0 * r0 {
@@ -529,7 +604,13 @@ fn run_in<R: Real>(sc: &WallScene) -> Option<Outcome> {
         o.steps += 1;
         o.non_finite |= r.non_finite > 0;
         if o.first_penetration.is_none() {
-            o.speed = o.speed.max(r.max_speed * dt / sc.h);
+            // a non-finite state has no speed bound: outside every envelope
+            let speed = if r.non_finite > 0 || !r.max_speed.is_finite() {
+                f64::INFINITY
+            } else {
+                r.max_speed
+            };
+            o.speed = o.speed.max(speed * dt / sc.h);
             o.half_v2 = o.half_v2.max(0.5 * r.max_speed * r.max_speed);
             if r.penetrations > 0 {
                 o.first_penetration = Some(r.step as u32);
@@ -625,7 +706,10 @@ pub fn initial_lj_potential(spec: &Spec) -> f64 {
     for q in &sc.fluid {
         let mut phi = 0.0;
         for w in &sc.walls {
-            let r = ((q.x[0] - w.x[0]).powi(2) + (q.x[1] - w.x[1]).powi(2)).sqrt() / h;
+            let period = periods(&sc.params);
+            let dx = min_image(q.x[0] - w.x[0], period[0]);
+            let dy = min_image(q.x[1] - w.x[1], period[1]);
+            let r = (dx * dx + dy * dy).sqrt() / h;
             phi += if r > 0.0 {
                 lj_potential(r, r0, d, n1, n2)
             } else {
