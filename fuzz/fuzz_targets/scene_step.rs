@@ -1,7 +1,8 @@
 //! Arbitrary small scenes stepped K times keep their invariants.
 //!
 //! Parameters come from the input (usually in a typical range, sometimes any `f64`); a scene
-//! that `Params::validate` or `World::configure` refuses is skipped, and so is a particle that
+//! that `Params::validate` or `World::configure` refuses (including parameters whose derived
+//! constants overflow the scalar type, `WorldError::NotRepresentable`) is skipped, and so is a particle that
 //! `push_*` refuses. Every step is checked by `wcsph_fuzz::check` (no panic, counts conserved,
 //! every non-finite value reported, out-of-domain particles counted and still integrated,
 //! walls untouched, periodic wraps land inside). Halfway, a second world restored from the
@@ -204,55 +205,7 @@ fn particle(q: &Particle, p: &Params) -> ParticleInit {
     }
 }
 
-/// Every parameter and the constants the world derives from them (1/h, the kernel
-/// normalisation a/h², the support², c², 1/dt, 5/d_p², r0², the grid's cells per metre) are
-/// finite and, unless 0, normal in `R`. `configure` does not check this
-/// (tests/tests/issue_configure_accepts_params_unrepresentable_in_r.rs): an `f32` world with
-/// `c = 1e20` has `c² = inf`, a domain 1e-313 m wide has an infinite cell scale and bins
-/// nothing. Such scenes are skipped unless `WCSPH_FUZZ_KNOWN_BUGS=1`.
-fn representable<R: Real>(p: &Params) -> bool {
-    let support = p.support();
-    let b = p.domain.bounds;
-    let mut v = vec![
-        p.h,
-        1.0 / p.h,
-        1.0 / (p.h * p.h * p.h),
-        support * support,
-        p.dt,
-        0.5 * p.dt,
-        p.rho0,
-        p.c * p.c,
-        p.rho0 * p.c * p.c,
-        p.nu * p.rho0,
-        0.01 * p.h * p.h,
-        p.xsph,
-        p.body_force[0],
-        p.body_force[1],
-    ];
-    for a in 0..2 {
-        let len = b.max[a] - b.min[a];
-        v.extend([
-            b.min[a],
-            b.max[a],
-            len,
-            (len / support).floor().max(1.0) / len,
-        ]);
-    }
-    match p.wall {
-        WallModel::None => {}
-        WallModel::LennardJones { d, r0, .. } => v.extend([d, r0, r0 * r0]),
-        WallModel::Collision { r0, d_p, .. } => v.extend([r0 * r0, 5.0 / (d_p * d_p), 1.0 / p.dt]),
-    }
-    v.iter().all(|&x| {
-        let r = R::from_f64(x);
-        r.is_finite() && (x == 0.0 || r.abs().to_f64() >= 1e-30)
-    })
-}
-
 fn run<R: Real>(p: &Params, parts: &[(bool, ParticleInit)], steps: u32) {
-    if !check::known_bugs() && !representable::<R>(p) {
-        return;
-    }
     let mut w = World::<R, 64, 1024, 64>::new();
     if w.configure(p).is_err() {
         return;

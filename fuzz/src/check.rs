@@ -23,21 +23,11 @@ use wcsph_core::{Kind, Real, State, StepReport, World};
 
 /// Checks for bugs that are reported and not fixed yet are off unless the environment sets
 /// `WCSPH_FUZZ_KNOWN_BUGS=1`, so that a campaign is not stopped by the same known crash over
-/// and over. Each has an `#[ignore]`d regression test in `tests/tests/` naming it.
-///
-/// - parameters that overflow the scalar type
-///   (`tests/tests/issue_configure_accepts_params_unrepresentable_in_r.rs`): `configure`
-///   checks the `f64` values, not the constants it derives in `R` (`c²`, `1/h`, the grid's
-///   cells per metre); `scene_step` skips such scenes.
-///
-/// - the periodic wrap and the binning disagree on the upper bound at the last bit
-///   (`tests/tests/issue_periodic_wrap_rounding.rs`,
-///   `the_wrap_and_the_binning_agree_on_the_upper_bound`): the step check that a wrapped
-///   particle is inside is gated.
-///
-/// Fixed (their gates removed): the periodic wrap landing exactly on the upper bound, barriers compared
-/// unrounded with `f32` positions, the case parser's overlap-cell overflow, `push_*` accepting
-/// values that overflow `R` (`tests/tests/issue_*.rs`).
+/// and over; each such gate names the `#[ignore]`d regression test of its bug. None is open
+/// now. Fixed, with their gates removed (`tests/tests/issue_*.rs`): the periodic wrap landing on
+/// or, by the binning's test, past the upper bound; barriers compared unrounded with `f32`
+/// positions; the case parser's overlap-cell overflow and its O(N²) search on huge domains;
+/// `push_*` and `configure` accepting values that overflow `R`.
 pub fn known_bugs() -> bool {
     static ON: OnceLock<bool> = OnceLock::new();
     *ON.get_or_init(|| std::env::var("WCSPH_FUZZ_KNOWN_BUGS").is_ok_and(|v| v == "1"))
@@ -270,7 +260,7 @@ pub fn check_step<R: Real, const N: usize, const C: usize, const A: usize>(
             ));
         }
         for a in 0..2 {
-            if !per[a] || !known_bugs() {
+            if !per[a] {
                 continue;
             }
             let (old, new, v) = if a == 0 {

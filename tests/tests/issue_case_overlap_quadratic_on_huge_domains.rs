@@ -2,14 +2,14 @@
 //! `issue_case_overlap_cell_overflow`): the parser's overlap check is quadratic in the particle
 //! count when the domain is more than 1e15 overlap tolerances (`1e-3 fluid.dx`) across.
 //!
-//! `check_overlaps` (host/src/case.rs) now caps a non-periodic axis at 1e15 cells:
-//! `size = tol.max(extent / 1e15)`. With `domain.min = [-6e87, ..]` the cells are 6e72 m
-//! wide, every particle falls in one column of cells, and the 3×3 search compares each
-//! particle with every other one in its column and the two next to it: O(N √N) for a square
-//! block (the fuzzer's input, 1e6 fluid particles, did not finish in 60 s), O(N²) for a row of
-//! particles along the degenerate axis (here 40 000: seconds instead of milliseconds). Cells
-//! relative to the particles' own bounding box (not the domain's), or a sort of the particles
-//! by their f64 cell coordinates, would keep it O(N log N) whatever the domain.
+//! **Fixed** in 4b8e410: the overlap check bins the particles over their own extent, not the
+//! domain's. What was wrong: `check_overlaps` (host/src/case.rs) capped a non-periodic axis at 1e15
+//! cells: `size = tol.max(extent / 1e15)`. With `domain.min = [-6e87, ..]` the cells are 6e72 m
+//! wide, every particle falls in one column of cells, and the 3×3 search compares each particle
+//! with every other one in its column and the two next to it: O(N √N) for a square block (the
+//! fuzzer's input, 1e6 fluid particles, did not finish in 60 s), O(N²) for a row of particles along
+//! the degenerate axis (here 40 000: seconds instead of milliseconds). Cells over the particles'
+//! own bounding box (the fix) keep it O(N log N) whatever the domain.
 //!
 //! A timing test, so it is not run by default; run it with `--ignored` (release build).
 

@@ -3,16 +3,19 @@
 //! accepts parameters that are valid as `f64` but whose constants overflow or vanish in the
 //! world's scalar type.
 //!
+//! **Fixed** in f9dd7f0: `configure` returns `WorldError::NotRepresentable` when a constant it
+//! derives is not finite in `R`. The tests guard the fix.
+//!
 //! `configure` (core/src/world.rs) runs `Params::validate` on the `f64` values and then builds
 //! `Consts::new` (core/src/stages.rs) and `Grid::new` (core/src/grid.rs) in `R` without checking
 //! the results: in `f32`, `c = 1e20` gives `c² = inf` (every pressure infinite from the first
-//! step); a domain 1e-313 m wide (valid: finite, max > min, with `h` below it) has an infinite
-//! cell scale in `f64`, so no particle is ever binned. Nothing is silent afterwards — the step
-//! reports the non-finite pressures or the out-of-domain particles — but the crate's policy is to
-//! refuse bad inputs where they enter, as `push_*` now does. A fix: check in `configure` that the
-//! derived constants (c², 1/h, the kernel normalisation, support², 1/dt, 5/d_p², r0², D, the
-//! body force, the grid's cells per metre) are finite (and non-zero where they must be) in `R`,
-//! and return `WorldError::Param`.
+//! step); a domain 1e-313 m wide (valid: finite, max > min, with `h` below it) has an infinite cell
+//! scale in `f64`, so no particle is ever binned. Nothing is silent afterwards — the step reports
+//! the non-finite pressures or the out-of-domain particles — but the crate's policy is to refuse
+//! bad inputs where they enter, as `push_*` now does. The fix suggested: check in `configure` that
+//! the derived constants (c², 1/h, the kernel normalisation, support², 1/dt, 5/d_p², r0², D, the
+//! body force, the grid's cells per metre) are finite (and non-zero where they must be) in `R`, and
+//! return `WorldError::Param`.
 
 use wcsph_core::{Aabb, Domain, Params, Viscosity, World};
 

@@ -75,13 +75,13 @@ fn the_same_crossing_in_f64_stays_in_the_domain() {
     assert_eq!(r.out_of_domain, 0);
 }
 
-/// Found by `scene_step` after the fix: the wrap now tests its result against `hi = origin +
+/// Found by `scene_step` after the first fix: the wrap tested its result against `hi = origin +
 /// extent` (rounded), but the grid bins with `v - origin < extent` (rounded differently), and
-/// the two can disagree at the last bit. In `f32` with origin `-2.9965209e-5` and extent
+/// the two can disagree at the last bit. **Fixed** in 3fce484 (the wrap now uses the binning's
+/// predicate). In `f32` with origin `-2.9965209e-5` and extent
 /// `3.0744588e-5`, a particle at the origin moving down by 1e-12 m wraps to `7.7937693e-7`,
 /// which is below `hi = 7.7937875e-7` but has `v - origin` rounding to the extent: outside for
-/// the grid. A fix: test the wrapped value with the grid's own predicate
-/// (`rel = w - origin; 0 <= rel < extent`, as `Grid::axis_cell` does).
+/// the grid.
 #[test]
 fn the_wrap_and_the_binning_agree_on_the_upper_bound() {
     let lo = -2.9965209250804037e-05; // an f32 value
@@ -89,14 +89,28 @@ fn the_wrap_and_the_binning_agree_on_the_upper_bound() {
     let mut p = params();
     p.h = 3e-6;
     p.dt = 1e-12;
-    p.domain = Domain { bounds: Aabb::new([0.0, lo], [1e-4, lo + ext]), periodic: [false, true] };
+    p.domain = Domain {
+        bounds: Aabb::new([0.0, lo], [1e-4, lo + ext]),
+        periodic: [false, true],
+    };
     let mut w = World::<f32, 4, 1024>::new();
     w.configure(&p).expect("configure");
-    w.push_fluid(&ParticleInit { x: [5e-5, lo], v: [0.0, -1.0], rho: 1000.0, mass: 1e-8 })
-        .expect("push");
+    w.push_fluid(&ParticleInit {
+        x: [5e-5, lo],
+        v: [0.0, -1.0],
+        rho: 1000.0,
+        mass: 1e-8,
+    })
+    .expect("push");
     let r = w.step().expect("step");
     let y = w.y()[0];
     let rel = y - lo as f32;
-    assert!(rel >= 0.0 && rel < ext as f32, "y = {y:e}: y - origin = {rel:e}, extent {ext:e}");
-    assert_eq!(r.out_of_domain, 0, "a particle on a periodic axis is out of the domain");
+    assert!(
+        rel >= 0.0 && rel < ext as f32,
+        "y = {y:e}: y - origin = {rel:e}, extent {ext:e}"
+    );
+    assert_eq!(
+        r.out_of_domain, 0,
+        "a particle on a periodic axis is out of the domain"
+    );
 }

@@ -2,19 +2,18 @@
 //! that is finite as `f64` but not in the world's scalar type, so a non-finite value enters
 //! the state without being refused, and a non-finite mass is never reported.
 //!
-//! **Fixed** in ff7904a: `push_*` now also checks the values converted to `R`; the parameter half
-//! is still open: `issue_configure_accepts_params_unrepresentable_in_r`. The test guards the fix.
+//! **Fixed** in ff7904a: `push_*` now also checks the values converted to `R` (the parameter
+//! half, `issue_configure_accepts_params_unrepresentable_in_r`, in f9dd7f0). The tests guard
+//! the fix.
 //!
 //! `push` (core/src/world.rs) checks `p.x, p.v, p.rho, p.mass` with `f64::is_finite` and then
 //! stores `R::from_f64` of them. In an `f32` world a mass of `1e301` (or a coordinate of `1e39`)
 //! becomes `inf`. The crate's non-finite policy says inputs are checked where they enter; the
 //! step report counts position, velocity, density and pressure but not mass, so an infinite
 //! wall mass in a scene without fluid nearby shows nowhere (`StepReport::non_finite == 0`)
-//! while the saved `State` holds `inf`. The fix suggested: check the converted values (or the f64
-//! range of
-//! `R`) in `push` and return `WorldError::NonFiniteInput`. The same holds for the parameters
-//! converted in `Consts::new` (e.g. `c = 1e20` gives `c² = inf` in `f32`), which `configure`
-//! accepts.
+//! while the saved `State` holds `inf`. The fix: check the converted values in `push` and
+//! return `WorldError::NonFiniteInput`. The same held for the parameters converted in
+//! `Consts::new` (e.g. `c = 1e20` gives `c² = inf` in `f32`), which `configure` accepted.
 
 use wcsph_core::{Aabb, Domain, Params, ParticleInit, Viscosity, World, WorldError};
 
