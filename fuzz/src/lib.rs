@@ -5,7 +5,8 @@
 //! - [`check`]: the step invariants, checked against a world's state after every step: the
 //!   report's counters recounted from the state, no unreported non-finite value, every
 //!   particle still integrated (never dropped), walls untouched.
-//! - [`walls`]: the wall scenes of the `wall_penetration` target and its envelope.
+//! - [`walls`]: the `wall_penetration` target's input, decoded into the host's wall scenes
+//!   (`wcsph::walls`, re-exported) and run with the step checks.
 
 pub mod check;
 pub mod num;

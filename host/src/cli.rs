@@ -55,6 +55,9 @@ enum Command {
     Dambreak(crate::dambreak::Args),
     /// Stability suite: hard cases for each wall model.
     Stability(crate::stability::Args),
+    /// Where each wall model lets a lone particle through: critical approach speed over the
+    /// model's parameters, angle, corner and time step (envelope.csv, PNG maps).
+    Envelope(crate::envelope::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -217,5 +220,6 @@ pub fn main_with(cli: Cli) -> Result<()> {
         Command::Cylinder(a) => crate::cylinder::run(&a),
         Command::Dambreak(a) => crate::dambreak::run(&a),
         Command::Stability(a) => crate::stability::run(&a),
+        Command::Envelope(a) => crate::envelope::run(&a),
     }
 }

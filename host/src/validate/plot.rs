@@ -588,3 +588,115 @@ pub fn heatmap(
     root.present().map_err(err)?;
     Ok(())
 }
+
+/// One panel of [`heatmap_panels`]: a grid `[row][col]` of positive values (log colour
+/// scale shared by all panels; values that are not positive are grey).
+#[derive(Clone, Debug, Default)]
+pub struct Panel {
+    /// Title above the panel.
+    pub title: String,
+    /// Values, `[row][col]`, row 0 at the bottom.
+    pub values: Vec<Vec<f64>>,
+    /// The text of each cell.
+    pub labels: Vec<Vec<String>>,
+    /// A second, smaller line under each label.
+    pub notes: Vec<Vec<String>>,
+    /// Cells framed in red.
+    pub marked: Vec<Vec<bool>>,
+}
+
+/// Heat maps side by side on a common log colour scale, with shared column and row labels, a
+/// title and a legend line.
+#[allow(clippy::too_many_arguments)]
+pub fn heatmap_panels(
+    path: &Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    cols: &[String],
+    rows: &[String],
+    panels: &[Panel],
+    legend: &str,
+) -> Result<()> {
+    let (cw, ch) = (72i32, 44i32);
+    let (nc, nr) = (cols.len().max(1) as i32, rows.len().max(1) as i32);
+    let (left, gap, top) = (70i32, 40i32, 70i32);
+    let pw = nc * cw;
+    let w = left + panels.len().max(1) as i32 * (pw + gap);
+    let w = w.max(text_width(legend, 1) + 20).max(text_width(title, 2) + 20);
+    let h = top + nr * ch + 70;
+    let root = BitMapBackend::new(path, (w as u32, h as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let black = RGBColor(0, 0, 0);
+    let red = RGBColor(214, 39, 40);
+    let (lo, hi) = panels
+        .iter()
+        .flat_map(|p| p.values.iter().flatten())
+        .filter(|v| v.is_finite() && **v > 0.0)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v.log10()), b.max(v.log10()))
+        });
+    let b = top + nr * ch;
+    for (k, p) in panels.iter().enumerate() {
+        let l = left + k as i32 * (pw + gap);
+        text(
+            &root,
+            &p.title,
+            l + pw / 2 - text_width(&p.title, 1) / 2,
+            top - 16,
+            1,
+            &black,
+            false,
+        )?;
+        for (r, row) in p.values.iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                let x0 = l + c as i32 * cw;
+                let y0 = b - (r as i32 + 1) * ch;
+                let t = if hi > lo {
+                    (v.log10() - lo) / (hi - lo)
+                } else {
+                    0.5
+                };
+                let color = if v.is_finite() && *v > 0.0 {
+                    sequential(t)
+                } else {
+                    RGBColor(170, 170, 170)
+                };
+                root.draw(&Rectangle::new([(x0, y0), (x0 + cw, y0 + ch)], color.filled()))
+                    .map_err(err)?;
+                if p.marked.get(r).and_then(|m| m.get(c)).copied().unwrap_or(false) {
+                    for d in 1..3 {
+                        root.draw(&Rectangle::new(
+                            [(x0 + d, y0 + d), (x0 + cw - d, y0 + ch - d)],
+                            red,
+                        ))
+                        .map_err(err)?;
+                    }
+                }
+                let tc = if v.is_finite() && *v > 0.0 && t > 0.6 {
+                    black
+                } else {
+                    WHITE
+                };
+                let label = p.labels.get(r).and_then(|m| m.get(c)).cloned().unwrap_or_default();
+                text(&root, &label, x0 + cw / 2 - text_width(&label, 1) / 2, y0 + 10, 1, &tc, false)?;
+                let note = p.notes.get(r).and_then(|m| m.get(c)).cloned().unwrap_or_default();
+                text(&root, &note, x0 + cw / 2 - text_width(&note, 1) / 2, y0 + 26, 1, &tc, false)?;
+            }
+        }
+        root.draw(&Rectangle::new([(l, top), (l + pw, b)], black))
+            .map_err(err)?;
+        for (c, s) in cols.iter().enumerate() {
+            text(&root, s, l + c as i32 * cw + cw / 2 - text_width(s, 1) / 2, b + 6, 1, &black, false)?;
+        }
+        for (r, s) in rows.iter().enumerate() {
+            text(&root, s, l - 6 - text_width(s, 1), b - r as i32 * ch - ch / 2 - 4, 1, &black, false)?;
+        }
+        text(&root, xlabel, l + pw / 2 - text_width(xlabel, 1) / 2, b + 20, 1, &black, false)?;
+        text(&root, ylabel, l - 50, (top + b) / 2 + text_width(ylabel, 1) / 2, 1, &black, true)?;
+    }
+    text(&root, title, 10, 10, 2, &black, false)?;
+    text(&root, legend, 10, b + 40, 1, &black, false)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
