@@ -734,6 +734,8 @@ pub fn inside_with(spec: &Spec, out: &Outcome, l: &Limits) -> Result<String, Str
             let r0 = r0.min(spec.kernel.support());
             let barrier = lj_barrier(spec.s, r0, d, n1, n2);
             let e = 0.5 * out.speed * out.speed + g * r0 + initial_lj_potential(spec);
+            // written so that a NaN energy is outside the envelope
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
             if !(e <= l.lj_energy * barrier) {
                 return Err(format!(
                     "energy {e:.3e} > {} barrier {barrier:.3e}",
