@@ -618,9 +618,9 @@ pub fn heatmap_panels(
     panels: &[Panel],
     legend: &str,
 ) -> Result<()> {
-    let (cw, ch) = (72i32, 44i32);
+    let (cw, ch) = (84i32, 44i32);
     let (nc, nr) = (cols.len().max(1) as i32, rows.len().max(1) as i32);
-    let (left, gap, top) = (70i32, 40i32, 70i32);
+    let (left, gap, top) = (70i32, 64i32, 70i32);
     let pw = nc * cw;
     let w = left + panels.len().max(1) as i32 * (pw + gap);
     let w = w.max(text_width(legend, 1) + 20).max(text_width(title, 2) + 20);
