@@ -7,8 +7,75 @@
 //! so it stays `no_std`. Reductions (largest neighbour count, pair counters) are maxima and
 //! integer sums, which do not depend on the split either.
 
+/// A stage of the step, in the order [`crate::World::step_with`] runs them; announced to the
+/// executor by [`Executor::stage`] as it begins.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Stage {
+    /// Values at the full step from the half-step state and the last rates.
+    Predict = 0,
+    /// Counting sort of the particles into grid cells.
+    Bin = 1,
+    /// Density: summation, or the continuity rate when it does not run with the strain rate.
+    Density = 2,
+    /// Equation of state.
+    Eos = 3,
+    /// Strain rate (with the continuity rate from the same pairs).
+    Strain = 4,
+    /// Pressure, viscous, body and wall forces (and energy, XSPH).
+    Forces = 5,
+    /// Measured-wall force and the maxima for the time-step limits.
+    Reduce = 6,
+    /// Leapfrog update of velocity, density and position.
+    Integrate = 7,
+    /// The step report: non-finite values, penetrations, energy.
+    Diagnose = 8,
+    /// The step has ended (no work follows).
+    Done = 9,
+}
+
+impl Stage {
+    /// Number of stages, [`Stage::Done`] included.
+    pub const COUNT: usize = 10;
+    /// Every stage, in order.
+    pub const ALL: [Stage; Stage::COUNT] = [
+        Stage::Predict,
+        Stage::Bin,
+        Stage::Density,
+        Stage::Eos,
+        Stage::Strain,
+        Stage::Forces,
+        Stage::Reduce,
+        Stage::Integrate,
+        Stage::Diagnose,
+        Stage::Done,
+    ];
+    /// Short lower-case name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Stage::Predict => "predict",
+            Stage::Bin => "bin",
+            Stage::Density => "density",
+            Stage::Eos => "eos",
+            Stage::Strain => "strain",
+            Stage::Forces => "forces",
+            Stage::Reduce => "reduce",
+            Stage::Integrate => "integrate",
+            Stage::Diagnose => "diagnose",
+            Stage::Done => "done",
+        }
+    }
+}
+
 /// Runs two closures, possibly in parallel.
 pub trait Executor: Sync {
+    /// Called on the stepping thread as each stage of a step begins, in order, and with
+    /// [`Stage::Done`] when the step ends: a hook for profiling (a host can read a clock here).
+    /// It sees no particle data and cannot change the result. The default does nothing and
+    /// compiles to nothing.
+    #[inline(always)]
+    fn stage(&self, _stage: Stage) {}
+
     /// Runs `a` and `b` and returns both results.
     fn join<A, B, RA, RB>(&self, a: A, b: B) -> (RA, RB)
     where

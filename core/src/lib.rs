@@ -40,7 +40,7 @@ pub mod stages;
 pub mod wall;
 pub mod world;
 
-pub use exec::{Executor, Serial};
+pub use exec::{Executor, Serial, Stage};
 pub use kernel::KernelKind;
 pub use params::{
     Aabb, Barriers, DensityMethod, Domain, Eos, Param, ParamError, Params, Viscosity, MAX_SOLIDS,

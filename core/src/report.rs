@@ -36,6 +36,9 @@ pub struct StepReport {
     pub fluid: u32,
     /// Largest number of neighbours (within the support, self excluded) of a fluid particle.
     pub max_neighbours: u32,
+    /// Fluid–neighbour pairs within the support met by the force stage (self excluded; wall
+    /// neighbours counted when walls are sources): the pair interactions of the force loop.
+    pub pairs: u64,
     /// Largest number of particles in one grid cell. The counting-sort grid has no per-cell
     /// limit, so no bucket can overflow; this tells how crowded the densest cell is.
     pub max_cell_occupancy: u32,

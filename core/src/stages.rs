@@ -205,6 +205,8 @@ pub(crate) struct ForceOut<R> {
     pub du: R,
     pub xsx: R,
     pub xsy: R,
+    /// Continuity rate (Eq. 12) when it is computed in the force loop, else 0.
+    pub drho: R,
     /// Acceleration of i due to the measured wall particles.
     pub bx: R,
     pub by: R,
@@ -215,6 +217,8 @@ pub(crate) struct ForceOut<R> {
 pub(crate) struct PairStats {
     pub max_neighbours: u32,
     pub coincident: u32,
+    /// Neighbour pairs summed over particles.
+    pub pairs: u64,
 }
 
 impl crate::exec::Stat for PairStats {
@@ -222,6 +226,7 @@ impl crate::exec::Stat for PairStats {
         Self {
             max_neighbours: self.max_neighbours.max(o.max_neighbours),
             coincident: self.coincident + o.coincident,
+            pairs: self.pairs + o.pairs,
         }
     }
 }
@@ -312,8 +317,10 @@ impl<R: Real> Ctx<'_, R> {
                 let (dvx, dvy) = (f.vx[j] - vxi, f.vy[j] - vyi);
                 let div = dvx * gx + dvy * gy;
                 if cont {
-                    // v_ij · ∇W = -(v_ji · ∇W)
-                    drho += f.m[j] * ((vxi - f.vx[j]) * gx + (vyi - f.vy[j]) * gy);
+                    // v_ij · ∇W = -(v_ji · ∇W), so the term is -m_j div: subtracting it gives the
+                    // bits of adding m_j (v_ij · ∇W) (negation is exact; the two can differ only
+                    // in the sign of a zero term, and a sum that starts at +0 never becomes -0)
+                    drho -= f.m[j] * div;
                 }
                 let vol = f.m[j] / f.rho[j];
                 sxx += vol * (two * dvx * gx - two_thirds * div);
@@ -326,8 +333,14 @@ impl<R: Real> Ctx<'_, R> {
 
     /// Momentum (Eq. 13 with the viscous term, body force and wall model), the optional energy
     /// equation (Eq. 14) and the XSPH correction, for fluid particles; walls get zeros.
+    ///
+    /// With `with_continuity` it also sums the continuity rate (Eq. 12) over the same pairs, in
+    /// the same order as [`Ctx::continuity`] (which also meets i itself, whose term is +0 and
+    /// leaves the sum unchanged): one pass over the pairs instead of two, same bits. This is
+    /// possible where the continuity rate does not feed the forces (the pressures come from the
+    /// predicted density, not from this step's rate).
     #[inline]
-    pub(crate) fn forces<K: Kernel>(&self, i: usize) -> (ForceOut<R>, PairStats) {
+    pub(crate) fn forces<K: Kernel>(&self, i: usize, with_continuity: bool) -> (ForceOut<R>, PairStats) {
         let c = self.c;
         let f = &self.f;
         let mut stats = PairStats::default();
@@ -351,6 +364,7 @@ impl<R: Real> Ctx<'_, R> {
         let (mut wx, mut wy) = (R::ZERO, R::ZERO);
         let (mut xsx, mut xsy) = (R::ZERO, R::ZERO);
         let (mut bx, mut by) = (R::ZERO, R::ZERO);
+        let mut drho = R::ZERO;
         let (mlo, mhi) = c.measured;
         let mut neighbours = 0u32;
         for_each_near(
@@ -425,6 +439,9 @@ impl<R: Real> Ctx<'_, R> {
                 }
                 ax += mj * fx;
                 ay += mj * fy;
+                if with_continuity {
+                    drho += mj * (vxij * gx + vyij * gy);
+                }
                 if measured {
                     bx += mj * fx;
                     by += mj * fy;
@@ -447,12 +464,14 @@ impl<R: Real> Ctx<'_, R> {
             }
         }
         stats.max_neighbours = neighbours;
+        stats.pairs = neighbours as u64;
         let out = ForceOut {
             ax: ax + wx + c.body[0],
             ay: ay + wy + c.body[1],
             du,
             xsx: c.xsph * xsx,
             xsy: c.xsph * xsy,
+            drho,
             bx,
             by,
         };

@@ -6,7 +6,7 @@
 //! one particle from read-only inputs and writes only that particle's outputs, so the result does
 //! not depend on the order in which particles are visited or on how a caller splits them.
 
-use crate::exec::{self, Executor, Optional, Serial};
+use crate::exec::{self, Executor, Optional, Serial, Stage};
 use crate::grid::{self, Bins, Grid, NO_CELL};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, Quintic, WendlandC2};
 use crate::params::{Aabb, DensityMethod, ParamError, Params};
@@ -735,7 +735,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
     }
 
     /// [`World::step`] with the per-particle loops run by `exec` (e.g. over threads). The result
-    /// is bit-identical to the serial step whatever the executor does.
+    /// is bit-identical to the serial step whatever the executor does. `exec` is told as each
+    /// stage begins ([`Executor::stage`]), so a host can time the stages with the same numerics.
     pub fn step_with<E: Executor>(&mut self, exec: &E) -> Result<StepReport, WorldError> {
         if !self.configured {
             return Err(WorldError::NotConfigured);
@@ -745,6 +746,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
         let continuity = matches!(self.params.density, DensityMethod::Continuity);
 
         // predict: values at the full step, from the half-step state and the last rates
+        exec.stage(Stage::Predict);
         for i in 0..n {
             if self.kind[i] != Kind::Fluid {
                 continue;
@@ -771,6 +773,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
         let eval = self.evaluate(exec);
 
         // integrate
+        exec.stage(Stage::Integrate);
         let first = self.step == 0;
         let kdt = if first { c.half_dt } else { c.dt };
         for i in 0..n {
@@ -796,12 +799,16 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
         }
         self.step += 1;
 
-        Ok(self.diagnose(&eval))
+        exec.stage(Stage::Diagnose);
+        let report = self.diagnose(&eval);
+        exec.stage(Stage::Done);
+        Ok(report)
     }
 
     /// Bins the particles and evaluates every rate at the current (predicted) state.
     fn evaluate<E: Executor>(&mut self, exec: &E) -> EvalSummary<R> {
         let n = self.n;
+        exec.stage(Stage::Bin);
         grid::bin(
             &self.grid,
             &self.x[..n],
@@ -829,6 +836,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
         let none: &[R] = &[];
 
         // density: continuity (fused with the strain rate below when that runs too) or summation
+        exec.stage(Stage::Density);
         if let DensityMethod::Summation { normalise } = self.params.density {
             let ctx = Ctx {
                 c,
@@ -857,7 +865,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
                     self.rhoe[i] = self.drho[i];
                 }
             }
-        } else if !c.stress {
+        } else if !c.stress && !FUSE_CONTINUITY {
             let ctx = Ctx {
                 c,
                 grid,
@@ -881,12 +889,14 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             });
         }
         // EOS (fluid; walls keep EOS(ρ0))
+        exec.stage(Stage::Eos);
         for i in 0..n {
             if self.kind[i] == Kind::Fluid {
                 self.p[i] = c.pressure(self.rhoe[i]);
             }
         }
         // strain rate (and the continuity rate from the same pairs)
+        exec.stage(Stage::Strain);
         if c.stress {
             let ctx = Ctx {
                 c,
@@ -920,6 +930,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             });
         }
         // forces
+        exec.stage(Stage::Forces);
         let ctx = Ctx {
             c,
             grid,
@@ -939,8 +950,13 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             },
         };
         let na = if self.aux() { n } else { 0 };
+        // the continuity rate from the force loop's pairs (see `Ctx::forces`)
+        let fused = continuity && !c.stress && FUSE_CONTINUITY;
         let out = (
-            (&mut self.ax[..n], &mut self.ay[..n]),
+            (
+                (&mut self.ax[..n], &mut self.ay[..n]),
+                Optional(if fused { &mut self.drho[..n] } else { &mut [] }),
+            ),
             (
                 (
                     (Optional(&mut self.du[..na]), Optional(&mut self.xsx[..na])),
@@ -950,10 +966,11 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             ),
         );
         let pairs: PairStats = exec::fill(exec, 0, out, n, &|i| {
-            let (o, st) = ctx.forces::<K>(i);
-            (((o.ax, o.ay), (((o.du, o.xsx), o.xsy), (o.bx, o.by))), st)
+            let (o, st) = ctx.forces::<K>(i, fused);
+            ((((o.ax, o.ay), o.drho), (((o.du, o.xsx), o.xsy), (o.bx, o.by))), st)
         });
         // force on the measured walls, summed serially in index order (deterministic)
+        exec.stage(Stage::Reduce);
         let mut body = [R::ZERO; 2];
         if self.params.measured_walls.is_some() {
             for i in 0..na {
@@ -979,6 +996,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             amax: amax2.sqrt(),
             max_neighbours: pairs.max_neighbours,
             coincident: pairs.coincident,
+            pairs: pairs.pairs,
         }
     }
 
@@ -991,6 +1009,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             time: self.time(),
             max_neighbours: eval.max_neighbours,
             coincident_pairs: eval.coincident,
+            pairs: eval.pairs,
             body_force: eval.body_force,
             limits: self.limits(eval.vmax, eval.amax),
             rho_min: f64::INFINITY,
@@ -1072,10 +1091,15 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Default for World<
     }
 }
 
+/// Sum the continuity rate in the force loop when no strain-rate pass carries it (same bits as
+/// the separate pass, one traversal of the pairs fewer).
+const FUSE_CONTINUITY: bool = true;
+
 struct EvalSummary<R> {
     body_force: [f64; 2],
     vmax: R,
     amax: R,
     max_neighbours: u32,
     coincident: u32,
+    pairs: u64,
 }

@@ -41,6 +41,26 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/bench")]
     pub out: PathBuf,
+    /// Throughput instead of accuracy: particle-steps/s, pairs/s, time per stage and thread
+    /// scaling at about 10⁴, 10⁵, 10⁶ particles (`--sizes` then gives target particle counts;
+    /// `--quick`: 10³, 10⁴ in seconds). Writes perf.csv (host/src/perf.rs).
+    #[arg(long)]
+    pub perf: bool,
+    /// With --perf: case files, comma separated (default cases/cavity_paper.toml,cases/dam_break.toml).
+    #[arg(long, value_delimiter = ',')]
+    pub perf_cases: Vec<PathBuf>,
+    /// With --perf: thread counts, comma separated (default 1,2).
+    #[arg(long, value_delimiter = ',')]
+    pub threads: Vec<usize>,
+    /// With --perf: measured rounds after the warm-up (default 5; --quick 3).
+    #[arg(long)]
+    pub repeats: Option<usize>,
+    /// With --perf: particle-steps per run (default 1.5e6; --quick 1e5).
+    #[arg(long)]
+    pub budget: Option<f64>,
+    /// With --perf: cell-order sort every N steps within a run (0: never, as `wcsph run`).
+    #[arg(long, default_value_t = 0)]
+    pub sort_every: u64,
 }
 
 /// One row of bench.csv.
@@ -76,6 +96,28 @@ pub struct BenchRow {
 
 /// Runs `wcsph bench`.
 pub fn run(a: &Args) -> Result<()> {
+    if a.perf {
+        let mut p = crate::perf::PerfArgs::new(a.quick, a.out.clone());
+        if !a.perf_cases.is_empty() {
+            p.cases = a.perf_cases.clone();
+        }
+        if !a.sizes.is_empty() {
+            p.targets = a.sizes.clone();
+        }
+        if !a.threads.is_empty() {
+            p.threads = a.threads.clone();
+        }
+        if let Some(r) = a.repeats {
+            p.repeats = r;
+        }
+        if let Some(b) = a.budget {
+            anyhow::ensure!(b > 0.0, "--budget must be > 0");
+            p.budget = b;
+        }
+        p.sort_every = a.sort_every;
+        crate::perf::run(&p)?;
+        return Ok(());
+    }
     fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let sizes = if !a.sizes.is_empty() {
         a.sizes.clone()

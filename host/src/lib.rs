@@ -12,6 +12,7 @@ pub mod dambreak;
 pub mod info;
 pub mod output;
 pub mod paper;
+pub mod perf;
 pub mod probe;
 pub mod reference;
 pub mod refine;

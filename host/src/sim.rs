@@ -12,8 +12,14 @@ use wcsph_core::{DtLimits, Kind as CoreKind, ParticleInit, Real, StepReport, Wor
 use crate::scene::{Kind, Scene};
 
 /// Particle and cell capacities compiled into the host, smallest first.
-pub const PRESETS: [(usize, usize); 5] =
-    [(2_048, 4_096), (8_192, 16_384), (32_768, 65_536), (131_072, 262_144), (524_288, 1_048_576)];
+pub const PRESETS: [(usize, usize); 6] = [
+    (2_048, 4_096),
+    (8_192, 16_384),
+    (32_768, 65_536),
+    (131_072, 262_144),
+    (524_288, 1_048_576),
+    (1_310_720, 2_097_152),
+];
 
 /// The particle data of a world, in `f64`, for output.
 #[derive(Clone, Debug, Default)]
@@ -137,12 +143,88 @@ impl wcsph_core::Executor for Join {
     }
 }
 
+/// Seconds spent in each stage of the step ([`wcsph_core::Stage`]), accumulated over the steps
+/// run with [`Engine::step_timed`], and in the host's cell-order sort.
+///
+/// The core announces each stage to its executor; [`Timed`] reads the clock there. Only the
+/// stepping thread calls the hook, so the lock is never contended. Timing does not touch the
+/// numerics: a timed step gives the same digest as a plain one (tested).
+#[derive(Debug, Default)]
+pub struct StageClock {
+    inner: std::sync::Mutex<ClockState>,
+}
+
+#[derive(Debug, Default)]
+struct ClockState {
+    seconds: [f64; wcsph_core::Stage::COUNT],
+    current: Option<(wcsph_core::Stage, std::time::Instant)>,
+}
+
+impl StageClock {
+    /// Marks the start of `stage` (ending the one before it).
+    pub fn mark(&self, stage: wcsph_core::Stage) {
+        let now = std::time::Instant::now();
+        let mut g = self.inner.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((s, t0)) = g.current.take() {
+            g.seconds[s as usize] += (now - t0).as_secs_f64();
+        }
+        if stage != wcsph_core::Stage::Done {
+            g.current = Some((stage, now));
+        }
+    }
+
+    /// Accumulated seconds per stage, indexed by `Stage as usize` (`Done` holds the sort).
+    pub fn seconds(&self) -> [f64; wcsph_core::Stage::COUNT] {
+        self.inner.lock().unwrap_or_else(|e| e.into_inner()).seconds
+    }
+
+    /// Adds time spent outside the step (the cell-order sort) under [`wcsph_core::Stage::Done`].
+    pub fn add_sort(&self, s: f64) {
+        self.inner.lock().unwrap_or_else(|e| e.into_inner()).seconds[wcsph_core::Stage::Done as usize] += s;
+    }
+
+    /// Clears the totals.
+    pub fn reset(&self) {
+        *self.inner.lock().unwrap_or_else(|e| e.into_inner()) = ClockState::default();
+    }
+}
+
+/// An executor that reports each stage to a [`StageClock`] and otherwise does what `inner` does.
+pub struct Timed<'a, E> {
+    /// The executor that runs the loops.
+    pub inner: &'a E,
+    /// Where the stage times go.
+    pub clock: &'a StageClock,
+}
+
+impl<E: wcsph_core::Executor> wcsph_core::Executor for Timed<'_, E> {
+    #[inline]
+    fn join<A, B, RA, RB>(&self, a: A, b: B) -> (RA, RB)
+    where
+        A: FnOnce() -> RA + Send,
+        B: FnOnce() -> RB + Send,
+        RA: Send,
+        RB: Send,
+    {
+        self.inner.join(a, b)
+    }
+    fn grain(&self) -> usize {
+        self.inner.grain()
+    }
+    fn stage(&self, stage: wcsph_core::Stage) {
+        self.clock.mark(stage);
+    }
+}
+
 /// A world of any capacity and scalar type.
 pub trait Engine: Send {
     /// One step, serial.
     fn step(&mut self) -> Result<StepReport, WorldError>;
     /// One step on `threads`.
     fn step_on(&mut self, threads: &Threads) -> Result<StepReport, WorldError>;
+    /// One step on `threads`, adding each stage's time to `clock` (same result as
+    /// [`Engine::step_on`]).
+    fn step_timed(&mut self, threads: &Threads, clock: &StageClock) -> Result<StepReport, WorldError>;
     /// State digest.
     fn digest(&self) -> u64;
     /// The state as exact bit patterns (see [`crate::checkpoint`]).
@@ -177,6 +259,15 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R
             Some(pool) => {
                 let grain = (self.len() / (4 * threads.threads)).max(64);
                 pool.install(|| self.step_with(&Join { grain }))
+            }
+        }
+    }
+    fn step_timed(&mut self, threads: &Threads, clock: &StageClock) -> Result<StepReport, WorldError> {
+        match &threads.pool {
+            None => self.step_with(&Timed { inner: &wcsph_core::Serial, clock }),
+            Some(pool) => {
+                let join = Join { grain: (self.len() / (4 * threads.threads)).max(64) };
+                pool.install(|| self.step_with(&Timed { inner: &join, clock }))
             }
         }
     }
@@ -328,6 +419,7 @@ where
         (8_192, _) => run_on::<R, 8_192, 16_384, T, F>(scene, f),
         (32_768, _) => run_on::<R, 32_768, 65_536, T, F>(scene, f),
         (131_072, _) => run_on::<R, 131_072, 262_144, T, F>(scene, f),
-        _ => run_on::<R, 524_288, 1_048_576, T, F>(scene, f),
+        (524_288, _) => run_on::<R, 524_288, 1_048_576, T, F>(scene, f),
+        _ => run_on::<R, 1_310_720, 2_097_152, T, F>(scene, f),
     }
 }
