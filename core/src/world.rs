@@ -1103,3 +1103,70 @@ struct EvalSummary<R> {
     coincident: u32,
     pairs: u64,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{Eos, Viscosity};
+    use crate::scenes::{paper_cavity, paper_cavity_particles};
+    use crate::wall::WallModel;
+
+    /// The continuity rate summed in the force loop has the bits of the separate continuity
+    /// pass (`Ctx::continuity`), particle by particle, as the state evolves; walls as sources
+    /// and not.
+    #[test]
+    fn continuity_in_the_force_loop_has_the_bits_of_the_separate_pass() {
+        for sources in [true, false] {
+            let mut p = paper_cavity(12, WallModel::None);
+            p.viscosity = Viscosity::Artificial { alpha: 0.1, beta: 0.0 };
+            p.eos = Eos::Tait { gamma: 7 };
+            p.walls_are_sources = sources;
+            p.body_force = [0.0, -1e-2];
+            let mut w = World::<f32, 256, 1024>::new();
+            w.configure(&p).expect("configure");
+            let mut err = None;
+            paper_cavity_particles(12, |k, mut init| {
+                // a compressing, non-uniform start, so the fluid-fluid rates are not zero
+                if k == Kind::Fluid {
+                    init.v = [-3.0 * (init.x[0] - 1.5e-4), 2.0 * (init.x[1] - 1.5e-4)];
+                }
+                let r = if k == Kind::Fluid { w.push_fluid(&init) } else { w.push_wall(&init) };
+                err = err.or(r.err());
+            });
+            assert_eq!(err, None);
+            let mut compared = 0;
+            for _ in 0..30 {
+                let r = w.step().expect("step");
+                assert!(r.pairs > 0 && r.non_finite == 0, "{r:?}");
+                let _ = w.evaluate(&Serial);
+                let n = w.n;
+                let cells = w.grid.cells();
+                let none: &[f32] = &[];
+                let ctx = Ctx {
+                    c: &w.consts,
+                    grid: &w.grid,
+                    bins: Bins { start: &w.start[..cells + 1], sorted: &w.sorted[..n] },
+                    f: Fields {
+                        kind: &w.kind[..n],
+                        x: &w.x[..n],
+                        y: &w.y[..n],
+                        vx: &w.vpx[..n],
+                        vy: &w.vpy[..n],
+                        rho: &w.rhoe[..n],
+                        p: none,
+                        m: &w.m[..n],
+                        exx: none,
+                        exy: none,
+                        eyy: none,
+                    },
+                };
+                for i in 0..n {
+                    let separate = ctx.continuity::<Quintic>(i);
+                    assert_eq!(separate.to_bits(), w.drho[i].to_bits(), "particle {i}");
+                    compared += usize::from(separate != 0.0);
+                }
+            }
+            assert!(compared > 1000, "only {compared} non-zero rates compared");
+        }
+    }
+}
