@@ -1105,6 +1105,7 @@ struct EvalSummary<R> {
 }
 
 #[cfg(test)]
+#[allow(clippy::expect_used)]
 mod tests {
     use super::*;
     use crate::params::{Eos, Viscosity};
