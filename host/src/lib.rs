@@ -13,6 +13,7 @@ pub mod envelope;
 pub mod info;
 pub mod output;
 pub mod paper;
+pub mod perf;
 pub mod probe;
 pub mod reference;
 pub mod refine;
