@@ -34,6 +34,10 @@ pub struct Args {
     /// Grid reference resolution for cavity cases.
     #[arg(long, default_value_t = 64)]
     pub grid: usize,
+    /// Run combinations whose time step exceeds a stability limit of the initial state
+    /// (otherwise they are recorded as refused).
+    #[arg(long)]
+    pub allow_unstable: bool,
 }
 
 /// Sets one parameter on a scene.
@@ -141,8 +145,13 @@ pub fn run(a: &Args) -> Result<()> {
         let (err, pen, status) = match setup {
             Err(e) => (f64::NAN, 0, format!("invalid: {e:#}")),
             Ok(()) => {
-                let r =
-                    validate::cavity_run(scene.clone(), &[scene.steps], pts.clone(), pts.clone())?;
+                let r = validate::cavity_run_opts(
+                    scene.clone(),
+                    &[scene.steps],
+                    pts.clone(),
+                    pts.clone(),
+                    a.allow_unstable,
+                )?;
                 let o = &r.outcome;
                 let err = match (is_cavity, o.samples.first()) {
                     (true, Some((_, (u, v)))) if o.ok() => {

@@ -786,10 +786,21 @@ pub fn cavity_scale(scene: &Scene) -> (f64, f64) {
 
 /// Runs a cavity scene, sampling both centrelines at `ys`, `xs` (units of L) at the steps `at`.
 pub fn cavity_run(scene: Scene, at: &[u64], ys: Vec<f64>, xs: Vec<f64>) -> Result<CavityRun> {
+    cavity_run_opts(scene, at, ys, xs, false)
+}
+
+/// [`cavity_run`]; `allow_unstable` runs a time step above the initial stability limits.
+pub fn cavity_run_opts(
+    scene: Scene,
+    at: &[u64],
+    ys: Vec<f64>,
+    xs: Vec<f64>,
+    allow_unstable: bool,
+) -> Result<CavityRun> {
     let (l, u) = cavity_scale(&scene);
     let sc = scene.clone();
     let (ys2, xs2) = (ys.clone(), xs.clone());
-    let outcome = drive(&scene, at, move |s: &Snapshot| {
+    let outcome = drive::drive_opts(&scene, at, allow_unstable, move |s: &Snapshot| {
         (
             drive::centreline(s, &sc, l, u, true, &ys2),
             drive::centreline(s, &sc, l, u, false, &xs2),

@@ -47,8 +47,23 @@ impl<T> Outcome<T> {
 
 /// Steps `scene` for `scene.steps` steps, calling `sample` at each step in `at` (0 = initial
 /// state). Stops early on a blow-up. Errors only on what is not physics (a thread that cannot
-/// start).
+/// start). A time step above a stability limit of the initial state is refused (a failed
+/// outcome); [`drive_opts`] can run it anyway.
 pub fn drive<T, F>(scene: &Scene, at: &[u64], sample: F) -> Result<Outcome<T>>
+where
+    T: Send,
+    F: Fn(&Snapshot) -> T + Send + Sync,
+{
+    drive_opts(scene, at, false, sample)
+}
+
+/// [`drive`], with `allow_unstable` running a time step above the initial stability limits.
+pub fn drive_opts<T, F>(
+    scene: &Scene,
+    at: &[u64],
+    allow_unstable: bool,
+    sample: F,
+) -> Result<Outcome<T>>
 where
     T: Send,
     F: Fn(&Snapshot) -> T + Send + Sync,
@@ -71,7 +86,7 @@ where
             last: Snapshot::default(),
         };
         let lim = e.initial_limits().map_err(|err| anyhow!("{err}"))?;
-        if let Err(err) = check_dt(dt, &lim) {
+        if let (Err(err), false) = (check_dt(dt, &lim), allow_unstable) {
             o.failure = Some(format!("refused: {err:#}"));
             o.last = e.snapshot();
             return Ok(o);
