@@ -10,12 +10,23 @@
 //! (Figs. 4-5, `fig4_*.png`, `fig5_*.png`), velocity vectors (Fig. 6, `fig6_*.png`) and the
 //! centrelines against the grid reference (Figs. 7-8, `paper_all_fig7_*.png`, `..._fig8_*.png`).
 //! A run that blows up is reported with the step it stopped at; its figures show the last state.
+//!
+//! With `--cylinder DIR` (repeatable: the output directories of `wcsph cylinder` runs, e.g. one
+//! per wall model) and `--channel-reference DIR` (a `wcsph reference channel` output), it also
+//! prints the square cylinder's Tables 2-3 beside the paper's (§5.2): the log fit
+//! `v/U = a + b ln(x/L - c)` of the recovery along y/L = 2.5 with its adjusted R², mean square
+//! error and residual (Table 2), and the σ of the recovery for x/L > 13 against the grid
+//! reference (Table 3), with St, mean Cd and Cl_rms beside the reference's; `table2.csv` and
+//! `table3.csv`. The paper's fits are of `v/v_τ` (Eqs. 29-30), ours of `v/U`: the coefficients
+//! and σ are on different scales, R² is not. `--skip-cavity` prints only the cylinder tables.
 
 use std::fs;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
+use crate::cylinder::{fit_log, sigma_against, LogFit};
+use crate::reference::channel;
 use crate::scene::Kind;
 use crate::validate::{self, plot, PaperResult, PAPER_TABLE1};
 
@@ -28,11 +39,223 @@ pub struct Args {
     /// Grid reference resolution (cells per side).
     #[arg(long, default_value_t = 128)]
     pub grid: usize,
+    /// Output directory of a `wcsph cylinder` run to tabulate (repeatable).
+    #[arg(long)]
+    pub cylinder: Vec<PathBuf>,
+    /// `wcsph reference channel` output directory the cylinder runs are compared with.
+    #[arg(long, requires = "cylinder")]
+    pub channel_reference: Option<PathBuf>,
+    /// Only the cylinder tables (no cavity runs).
+    #[arg(long, requires = "cylinder")]
+    pub skip_cavity: bool,
 }
+
+/// The paper's Table 2 (adjusted R², mean square error, residual of the fits of Eqs. 29-30)
+/// and Table 3 (σ of the recovery for x/L > 13), by wall model.
+pub const PAPER_TABLES_2_3: [(&str, f64, f64, f64, f64); 2] = [
+    ("collision", 0.93721, 7.1032e-6, 1.06548e-4, 0.000273),
+    ("lennard-jones", 0.85914, 1.86126e-5, 2.60577e-4, 0.000522),
+];
 
 /// Runs `wcsph paper`.
 pub fn run(a: &Args) -> Result<()> {
     fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    if !a.skip_cavity {
+        cavity(a)?;
+    }
+    if !a.cylinder.is_empty() {
+        cylinder_tables(a)?;
+    }
+    Ok(())
+}
+
+/// One cylinder run read back: wall model, St / Cd / Cl_rms, fit, σ (x/L > 13).
+struct CylinderRow {
+    wall: String,
+    forces: [f64; 3],
+    fit: Option<LogFit>,
+    sigma: f64,
+    status: String,
+}
+
+fn cylinder_tables(a: &Args) -> Result<()> {
+    let reference = match &a.channel_reference {
+        Some(d) => Some(channel::read_pairs(&d.join("recovery.csv"))?),
+        None => None,
+    };
+    let ref_forces = a.channel_reference.as_ref().and_then(|d| {
+        let text = fs::read_to_string(d.join("summary.json")).ok()?;
+        let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+        let g = |k: &str| v.get(k).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
+        Some([g("strouhal"), g("cd_mean"), g("cl_rms")])
+    });
+    let mut rows = Vec::new();
+    for dir in &a.cylinder {
+        let path = dir.join("summary.json");
+        let text = fs::read_to_string(&path)
+            .with_context(|| format!("reading {} (a `wcsph cylinder` output?)", path.display()))?;
+        let v: serde_json::Value =
+            serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+        let f = |k: &str| {
+            v.get("forces")
+                .and_then(|x| x.get(k))
+                .and_then(|x| x.as_f64())
+                .unwrap_or(f64::NAN)
+        };
+        let wall = v
+            .get("wall_model")
+            .and_then(|x| x.as_str())
+            .unwrap_or("?")
+            .split_whitespace()
+            .next()
+            .unwrap_or("?")
+            .to_string();
+        let status = v
+            .get("status")
+            .and_then(|x| x.as_str())
+            .unwrap_or("?")
+            .to_string();
+        let rec = read_recovery(&dir.join("recovery.csv"))?;
+        let xs: Vec<f64> = rec.iter().map(|r| r[0]).collect();
+        let ys: Vec<f64> = rec.iter().map(|r| r[1]).collect();
+        let sigma = reference
+            .as_ref()
+            .map_or(f64::NAN, |r| sigma_against(&xs, &ys, r, 13.0));
+        rows.push(CylinderRow {
+            wall,
+            forces: [f("strouhal"), f("cd_mean"), f("cl_rms_filtered")],
+            fit: fit_log(&xs, &ys),
+            sigma,
+            status,
+        });
+    }
+    let e = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.4e}")
+        } else {
+            "-".into()
+        }
+    };
+    println!("\nTable 2 (recovery along y/L = 2.5, log fit v/U = a + b ln(x/L - c); paper: v/v_tau)\n");
+    println!(
+        "{:<14} {:>9} {:>9} {:>9} {:>10} {:>11} {:>11} {:>11} {:>11} {:>11}",
+        "wall", "a", "b", "c", "adj. R2", "paper", "MSE", "paper", "residual", "paper"
+    );
+    let mut t2 = csv::Writer::from_path(a.out.join("table2.csv"))?;
+    t2.write_record([
+        "wall", "a", "b", "c", "adj_r2", "paper_adj_r2", "mse", "paper_mse", "residual",
+        "paper_residual", "points", "status",
+    ])?;
+    let mut t3 = csv::Writer::from_path(a.out.join("table3.csv"))?;
+    t3.write_record([
+        "wall", "sigma_x13", "paper_sigma", "st", "ref_st", "cd", "ref_cd", "cl_rms",
+        "ref_cl_rms", "status",
+    ])?;
+    for r in &rows {
+        let p = PAPER_TABLES_2_3.iter().find(|p| p.0 == r.wall);
+        let pv = |k: usize| {
+            p.map_or(f64::NAN, |p| match k {
+                1 => p.1,
+                2 => p.2,
+                3 => p.3,
+                _ => p.4,
+            })
+        };
+        let (fa, fb, fc, r2, mse, sse, n) = r.fit.map_or(
+            (f64::NAN, f64::NAN, f64::NAN, f64::NAN, f64::NAN, f64::NAN, 0),
+            |f| (f.a, f.b, f.c, f.r2_adj, f.mse, f.sse, f.n),
+        );
+        println!(
+            "{:<14} {:>9.4} {:>9.4} {:>9.4} {:>10.5} {:>11.5} {:>11} {:>11} {:>11} {:>11}",
+            r.wall,
+            fa,
+            fb,
+            fc,
+            r2,
+            pv(1),
+            e(mse),
+            e(pv(2)),
+            e(sse),
+            e(pv(3))
+        );
+        t2.write_record([
+            r.wall.clone(),
+            fa.to_string(),
+            fb.to_string(),
+            fc.to_string(),
+            r2.to_string(),
+            pv(1).to_string(),
+            mse.to_string(),
+            pv(2).to_string(),
+            sse.to_string(),
+            pv(3).to_string(),
+            n.to_string(),
+            r.status.clone(),
+        ])?;
+    }
+    println!("\nTable 3 (sigma of the recovery for x/L > 13 against the grid reference) and forces\n");
+    println!(
+        "{:<14} {:>11} {:>11} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}  status",
+        "wall", "sigma", "paper", "St", "grid", "Cd", "grid", "Cl_rms", "grid"
+    );
+    let rf = ref_forces.unwrap_or([f64::NAN; 3]);
+    for r in &rows {
+        let p = PAPER_TABLES_2_3.iter().find(|p| p.0 == r.wall);
+        let ps = p.map_or(f64::NAN, |p| p.4);
+        println!(
+            "{:<14} {:>11} {:>11} {:>8.4} {:>8.4} {:>8.3} {:>8.3} {:>8.3} {:>8.3}  {}",
+            r.wall,
+            e(r.sigma),
+            e(ps),
+            r.forces[0],
+            rf[0],
+            r.forces[1],
+            rf[1],
+            r.forces[2],
+            rf[2],
+            r.status
+        );
+        t3.write_record([
+            r.wall.clone(),
+            r.sigma.to_string(),
+            ps.to_string(),
+            r.forces[0].to_string(),
+            rf[0].to_string(),
+            r.forces[1].to_string(),
+            rf[1].to_string(),
+            r.forces[2].to_string(),
+            rf[2].to_string(),
+            r.status.clone(),
+        ])?;
+    }
+    t2.flush()?;
+    t3.flush()?;
+    if a.channel_reference.is_none() {
+        println!("(no --channel-reference: sigma and the grid columns are empty)");
+    }
+    println!("\ntable2.csv and table3.csv in {}", a.out.display());
+    Ok(())
+}
+
+/// `(x, u/U)` rows of a cylinder run's recovery.csv (its first two columns).
+fn read_recovery(path: &std::path::Path) -> Result<Vec<[f64; 2]>> {
+    let mut r =
+        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut out = Vec::new();
+    for rec in r.records() {
+        let rec = rec.with_context(|| format!("reading {}", path.display()))?;
+        let num = |k: usize| -> Result<f64> {
+            rec.get(k)
+                .and_then(|v| v.trim().parse::<f64>().ok())
+                .with_context(|| format!("{}: column {k} is not a number", path.display()))
+        };
+        out.push([num(0)?, num(1)?]);
+    }
+    Ok(out)
+}
+
+/// The cavity part: Table 1 and Figs. 4-8.
+fn cavity(a: &Args) -> Result<()> {
     let reference = validate::grid_reference(1.0, 0.15, a.grid)?;
     let mut results: Vec<PaperResult> = Vec::new();
     for which in ["literal", "3layer", "liu"] {

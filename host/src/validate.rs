@@ -61,6 +61,10 @@ pub struct Args {
     /// directory and exit.
     #[arg(long, value_name = "DIR")]
     pub write_cases: Option<PathBuf>,
+    /// `validation` (the cases above, default) or `stability` (the hard cases of
+    /// `wcsph stability`, with `--quick` and `--out` passed on).
+    #[arg(long, default_value = "validation")]
+    pub suite: String,
 }
 
 fn every_20th(mut c: gen::Cavity) -> gen::Cavity {
@@ -194,8 +198,142 @@ pub const CASES: [(&str, bool, CaseFn); 8] = [
     ("cavity-re100", false, cavity_re100),
 ];
 
-/// Also selectable by name, not run by default (tens of minutes).
-pub const SLOW_CASES: [(&str, CaseFn); 1] = [("cavity-re100-100", cavity_re100_100)];
+/// Also run by the full `validate` (not `--quick`): tens of minutes each.
+pub const SLOW_CASES: [(&str, CaseFn); 3] = [
+    ("cavity-re100-100", cavity_re100_100),
+    ("dam-break", dam_break),
+    ("cylinder", cylinder),
+];
+
+// ---------------------------------------------------------------- dam break, cylinder
+
+/// `cases/dam_break.toml` with both wall models (`wcsph dambreak`): the surge front against
+/// Martin & Moyce up to T = 2.5 (largest relative error, target 5 %) and penetrations (0).
+fn dam_break(ctx: &Ctx) -> Result<Vec<Row>> {
+    let case = ctx.out.join("dam_break.toml");
+    fs::write(&case, include_str!("../../cases/dam_break.toml"))
+        .with_context(|| format!("writing {}", case.display()))?;
+    let walls = ["collision".to_string(), "lennard-jones".to_string()];
+    let (runs, errs) =
+        crate::dambreak::run_case(&case, &walls, &ctx.out.join("dam_break"), None, 0)?;
+    let mut rows = Vec::new();
+    for run in &runs {
+        let e = errs
+            .iter()
+            .find(|e| e.wall == run.wall && e.reference == "Martin & Moyce front");
+        let note = run.failure.clone().unwrap_or_else(|| {
+            e.map_or(String::new(), |e| {
+                format!("RMS {:.4} over {} points up to T = {:.2}", e.rms_rel, e.points, e.up_to)
+            })
+        });
+        rows.push(Row {
+            case: "dam-break".into(),
+            wall: run.wall.clone(),
+            resolution: format!("a/{:.0}", run.geo.a / run.geo.dx),
+            metric: "surge front, largest rel. error up to T = 2.5".into(),
+            value: if run.failure.is_none() {
+                e.map_or(f64::NAN, |e| e.max_rel)
+            } else {
+                f64::NAN
+            },
+            reference: "Martin & Moyce (1952)".into(),
+            target: Target::AtMost(0.05),
+            note,
+        });
+        rows.push(Row {
+            case: "dam-break".into(),
+            wall: run.wall.clone(),
+            resolution: format!("a/{:.0}", run.geo.a / run.geo.dx),
+            metric: "penetrations (most at any step)".into(),
+            value: f64::from(run.max_penetrations),
+            reference: "floor and walls".into(),
+            target: Target::Equal(0.0),
+            note: String::new(),
+        });
+    }
+    Ok(rows)
+}
+
+/// `cases/square_cylinder_paper.toml` (dx = L/8, Re = 150) with both wall models for the
+/// case's 27 500 steps (t = 55 L/U, `wcsph cylinder`) against the lattice-Boltzmann channel
+/// (`wcsph reference channel`, n = 20, t = 55): St, mean Cd, Cl_rms and the recovery σ for
+/// x/L > 13 as information (no target: the issue sets none and the runs are too short for a
+/// converged St), penetrations (target 0).
+fn cylinder(ctx: &Ctx) -> Result<Vec<Row>> {
+    use crate::reference::channel;
+    let case = ctx.out.join("square_cylinder_paper.toml");
+    fs::write(&case, include_str!("../../cases/square_cylinder_paper.toml"))
+        .with_context(|| format!("writing {}", case.display()))?;
+    let base = case::load(&case)?;
+    let t_end = base.steps as f64 * base.params.dt * base.u_ref;
+    let mut cfg = channel::ChannelConfig::paper(1.0 / base.params.nu, 20);
+    cfg.t_end = t_end;
+    cfg.t_avg = 0.5 * t_end;
+    let ref_dir = ctx.out.join("cylinder_reference");
+    let sol = channel::solve(&cfg)?;
+    channel::write(&sol, &ref_dir)?;
+    let mut rows = Vec::new();
+    for wall in ["collision", "lennard-jones"] {
+        let mut scene = base.clone();
+        scene.set_wall(wall).map_err(anyhow::Error::msg)?;
+        let args = crate::cylinder::Args {
+            case: case.clone(),
+            wall: Some(wall.into()),
+            out: None,
+            steps: None,
+            t_avg: None,
+            ramp: 5.0,
+            control_tau: 1.0,
+            u: None,
+            sample: 0.1,
+            reference: Some(ref_dir.clone()),
+            threads: 0,
+            f64: false,
+            allow_unstable: false,
+            json: false,
+        };
+        let s = crate::cylinder::simulate(&scene, &args, &ctx.out.join(format!("cylinder_{wall}")))?;
+        let note = if s.status == "completed" {
+            format!("t = {:.0} L/U, {:.1} shedding periods in the window", s.t_end, s.forces.periods)
+        } else {
+            s.status.clone()
+        };
+        let rf = s.reference_forces.unwrap_or([f64::NAN; 3]);
+        let info = |metric: &str, value: f64, reference: String| Row {
+            case: "cylinder".into(),
+            wall: wall.into(),
+            resolution: "dx = L/8".into(),
+            metric: metric.into(),
+            value,
+            reference,
+            target: Target::None,
+            note: note.clone(),
+        };
+        rows.push(info("Strouhal number", s.forces.strouhal, format!("grid {:.4}", rf[0])));
+        rows.push(info("mean Cd", s.forces.cd_mean, format!("grid {:.3}", rf[1])));
+        rows.push(info(
+            "Cl_rms (block means)",
+            s.forces.cl_rms_filtered,
+            format!("grid {:.3}", rf[2]),
+        ));
+        rows.push(info(
+            "recovery sigma, x/L > 13",
+            s.recovery_sigma_x13.unwrap_or(f64::NAN),
+            "grid".into(),
+        ));
+        rows.push(Row {
+            case: "cylinder".into(),
+            wall: wall.into(),
+            resolution: "dx = L/8".into(),
+            metric: "penetrations (most at any step)".into(),
+            value: f64::from(s.penetrations[0]),
+            reference: "cylinder and channel walls".into(),
+            target: Target::Equal(0.0),
+            note: note.clone(),
+        });
+    }
+    Ok(rows)
+}
 
 fn parse_case(text: &str, origin: &str) -> Result<Scene> {
     Ok(case::parse(text, origin)?)
@@ -203,6 +341,17 @@ fn parse_case(text: &str, origin: &str) -> Result<Scene> {
 
 /// Runs `wcsph validate`.
 pub fn run(a: &Args) -> Result<()> {
+    match a.suite.as_str() {
+        "validation" => {}
+        "stability" => {
+            return crate::stability::run(&crate::stability::Args {
+                quick: a.quick,
+                out: a.out.clone(),
+                cases: a.cases.clone(),
+            })
+        }
+        other => bail!("unknown suite `{other}`: validation or stability"),
+    }
     if let Some(dir) = &a.write_cases {
         fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         for (name, text) in generated_cases() {
@@ -217,7 +366,7 @@ pub fn run(a: &Args) -> Result<()> {
             println!("{name}{}", if quick { " (quick)" } else { "" });
         }
         for (name, _) in SLOW_CASES {
-            println!("{name} (only when named)");
+            println!("{name} (full run only)");
         }
         return Ok(());
     }
