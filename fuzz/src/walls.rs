@@ -14,7 +14,7 @@ use crate::num::{lin, log, signed};
 #[derive(Arbitrary, Clone, Debug)]
 pub struct WallInput {
     /// Geometry.
-    pub geometry: GeometryIn,
+    pub geometry: Geometry,
     /// Wall spacing `s/h` in `0.25..=2` (u8, linear).
     pub spacing: u8,
     /// Wall model.
@@ -44,42 +44,6 @@ pub struct WallInput {
     pub double: bool,
     /// Fluid particles (first 8 used; at least one).
     pub fluid: Vec<FluidIn>,
-}
-
-/// Wall geometry (the fuzzer's copy of [`Geometry`], field for field, so that inputs decode as before).
-#[derive(Arbitrary, Clone, Copy, Debug)]
-pub enum GeometryIn {
-    /// Infinite straight wall with `1 + layers % 3` rows.
-    Straight {
-        /// Extra rows.
-        layers: u8,
-    },
-    /// A box, fluid near its concave corner.
-    Corner {
-        /// Extra rings.
-        layers: u8,
-    },
-    /// A box, fluid anywhere inside.
-    Box {
-        /// Extra rings.
-        layers: u8,
-    },
-    /// A filled square of wall particles.
-    Solid {
-        /// Side `2h + size/255 · 2h`.
-        size: u8,
-    },
-}
-
-impl From<GeometryIn> for Geometry {
-    fn from(g: GeometryIn) -> Geometry {
-        match g {
-            GeometryIn::Straight { layers } => Geometry::Straight { layers },
-            GeometryIn::Corner { layers } => Geometry::Corner { layers },
-            GeometryIn::Box { layers } => Geometry::Box { layers },
-            GeometryIn::Solid { size } => Geometry::Solid { size },
-        }
-    }
 }
 
 /// Wall model, dimensionless.
@@ -164,16 +128,16 @@ impl WallInput {
             .take(8)
             .map(|f| {
                 let pos = match self.geometry {
-                    GeometryIn::Straight { .. } => [lin(f.a, 0.0, 1.0), lin(f.b, 0.0, 3.0)],
-                    GeometryIn::Corner { .. } => [lin(f.a, 0.0, 3.0), lin(f.b, 0.0, 3.0)],
-                    GeometryIn::Box { .. } => [lin(f.a, 0.0, 1.0), lin(f.b, 0.0, 1.0)],
-                    GeometryIn::Solid { .. } => [lin(f.a, 0.0, 4.0), lin(f.b, 0.0, 3.0)],
+                    Geometry::Straight { .. } => [lin(f.a, 0.0, 1.0), lin(f.b, 0.0, 3.0)],
+                    Geometry::Corner { .. } => [lin(f.a, 0.0, 3.0), lin(f.b, 0.0, 3.0)],
+                    Geometry::Box { .. } => [lin(f.a, 0.0, 1.0), lin(f.b, 0.0, 1.0)],
+                    Geometry::Solid { .. } => [lin(f.a, 0.0, 4.0), lin(f.b, 0.0, 3.0)],
                 };
                 (pos, [signed(f.vx) * vmax, signed(f.vy) * vmax])
             })
             .collect();
         let mut spec = Spec {
-            geometry: self.geometry.into(),
+            geometry: self.geometry,
             s: lin(self.spacing as u16 * 257, 0.25, 2.0),
             model,
             sources: self.sources,

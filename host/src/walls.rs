@@ -21,6 +21,7 @@ use wcsph_core::{
 
 /// Wall geometry.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
 pub enum Geometry {
     /// Infinite straight wall with `1 + layers % 3` rows.
     Straight {
