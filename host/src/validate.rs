@@ -255,8 +255,8 @@ fn dam_break(ctx: &Ctx) -> Result<Vec<Row>> {
 }
 
 /// `cases/square_cylinder_paper.toml` (dx = L/8, Re = 150) with both wall models for the
-/// case's 27 500 steps (t = 55 L/U, `wcsph cylinder`) against the lattice-Boltzmann channel
-/// (`wcsph reference channel`, n = 20, t = 55): St, mean Cd, Cl_rms and the recovery σ for
+/// case's steps (60 000, t = 120 L/U, `wcsph cylinder`) against the lattice-Boltzmann channel
+/// (`wcsph reference channel`, n = 20, same end time): St, mean Cd, Cl_rms and the recovery σ for
 /// x/L > 13 as information (no target: the issue sets none and the runs are too short for a
 /// converged St), penetrations (target 0).
 fn cylinder(ctx: &Ctx) -> Result<Vec<Row>> {
