@@ -16,7 +16,7 @@ pub enum Stage {
     Predict = 0,
     /// Counting sort of the particles into grid cells.
     Bin = 1,
-    /// Density: summation, or the continuity rate when it does not run with the strain rate.
+    /// Density by summation (the continuity rate is summed in the strain or force loop).
     Density = 2,
     /// Equation of state.
     Eos = 3,

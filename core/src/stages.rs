@@ -258,8 +258,9 @@ impl<R: Real> Ctx<'_, R> {
         );
     }
 
-    /// Continuity (Eq. 12): `dρ_i/dt = Σ m_j v_ij · ∇_i W_ij` for fluid; 0 for walls.
-    #[inline]
+    /// Continuity (Eq. 12): `dρ_i/dt = Σ m_j v_ij · ∇_i W_ij` for fluid; 0 for walls. The step
+    /// sums it inside the strain-rate or force loop; this separate pass is their test oracle.
+    #[cfg(test)]
     pub(crate) fn continuity<K: Kernel>(&self, i: usize) -> R {
         let f = &self.f;
         let mut sum = R::ZERO;

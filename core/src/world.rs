@@ -835,7 +835,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
         let continuity = matches!(self.params.density, DensityMethod::Continuity);
         let none: &[R] = &[];
 
-        // density: continuity (fused with the strain rate below when that runs too) or summation
+        // density: summation here; the continuity rate is summed in the strain-rate pass when it
+        // runs, else in the force loop, over the same pairs (one traversal fewer, same bits)
         exec.stage(Stage::Density);
         if let DensityMethod::Summation { normalise } = self.params.density {
             let ctx = Ctx {
@@ -865,28 +866,6 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
                     self.rhoe[i] = self.drho[i];
                 }
             }
-        } else if !c.stress && !FUSE_CONTINUITY {
-            let ctx = Ctx {
-                c,
-                grid,
-                bins: bins(),
-                f: Fields {
-                    kind: &self.kind[..n],
-                    x: &self.x[..n],
-                    y: &self.y[..n],
-                    vx: &self.vpx[..n],
-                    vy: &self.vpy[..n],
-                    rho: &self.rhoe[..n],
-                    p: none,
-                    m: &self.m[..n],
-                    exx: none,
-                    exy: none,
-                    eyy: none,
-                },
-            };
-            exec::fill(exec, 0, &mut self.drho[..n], n, &|i| {
-                (ctx.continuity::<K>(i), ())
-            });
         }
         // EOS (fluid; walls keep EOS(ρ0))
         exec.stage(Stage::Eos);
@@ -951,7 +930,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
         };
         let na = if self.aux() { n } else { 0 };
         // the continuity rate from the force loop's pairs (see `Ctx::forces`)
-        let fused = continuity && !c.stress && FUSE_CONTINUITY;
+        let fused = continuity && !c.stress;
         let out = (
             (
                 (&mut self.ax[..n], &mut self.ay[..n]),
@@ -1090,10 +1069,6 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Default for World<
         Self::new()
     }
 }
-
-/// Sum the continuity rate in the force loop when no strain-rate pass carries it (same bits as
-/// the separate pass, one traversal of the pairs fewer).
-const FUSE_CONTINUITY: bool = true;
 
 struct EvalSummary<R> {
     body_force: [f64; 2],
