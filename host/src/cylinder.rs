@@ -69,6 +69,7 @@ use crate::reference::channel;
 use crate::run::{check_dt, Precision};
 use crate::scene::{Kind, Scene};
 use crate::sim::{self, Engine, Snapshot};
+use crate::validate::plot::sequential;
 
 // ---------------------------------------------------------------------------------------------
 // Controller
@@ -441,27 +442,6 @@ pub fn read_forces(path: &Path) -> Result<Vec<[f64; 5]>> {
         out.push(row);
     }
     Ok(out)
-}
-
-fn sequential(t: f64) -> RGBColor {
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let stops = [
-        (68.0, 1.0, 84.0),
-        (59.0, 82.0, 139.0),
-        (33.0, 145.0, 140.0),
-        (94.0, 201.0, 98.0),
-        (253.0, 231.0, 37.0),
-    ];
-    let g = t * (stops.len() - 1) as f64;
-    let i = (g.floor() as usize).min(stops.len() - 2);
-    let s = g - i as f64;
-    let (a, b) = (stops[i], stops[i + 1]);
-    let m = |x: f64, y: f64| (x + s * (y - x)) as u8;
-    RGBColor(m(a.0, b.0), m(a.1, b.1), m(a.2, b.2))
 }
 
 fn draw_text(img: &mut [u8], w: usize, h: usize, s: &str, x: usize, y: usize, scale: usize) {
@@ -1300,12 +1280,7 @@ fn drive(scene: &Scene, a: &Args, out: &Path, e: &mut dyn Engine) -> Result<Summ
             .map(|y| (y - g.channel[0]) / l)
             .collect();
         sig_tau = Some(sigma_against(&ys, &tau, &rt, -1.0));
-        if let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) {
-            if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) {
-                let gf = |k: &str| v.get(k).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
-                ref_forces = Some([gf("strouhal"), gf("cd_mean"), gf("cl_rms")]);
-            }
-        }
+        ref_forces = channel::read_forces_summary(dir);
         ref_rec = Some(rr);
         ref_tau = Some(rt);
     }

@@ -83,12 +83,10 @@ fn cylinder_tables(a: &Args) -> Result<()> {
         Some(d) => Some(channel::read_pairs(&d.join("recovery.csv"))?),
         None => None,
     };
-    let ref_forces = a.channel_reference.as_ref().and_then(|d| {
-        let text = fs::read_to_string(d.join("summary.json")).ok()?;
-        let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-        let g = |k: &str| v.get(k).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
-        Some([g("strouhal"), g("cd_mean"), g("cl_rms")])
-    });
+    let ref_forces = a
+        .channel_reference
+        .as_deref()
+        .and_then(channel::read_forces_summary);
     let mut rows = Vec::new();
     for dir in &a.cylinder {
         let path = dir.join("summary.json");
@@ -115,7 +113,7 @@ fn cylinder_tables(a: &Args) -> Result<()> {
             .and_then(|x| x.as_str())
             .unwrap_or("?")
             .to_string();
-        let rec = read_recovery(&dir.join("recovery.csv"))?;
+        let rec = channel::read_pairs(&dir.join("recovery.csv"))?; // (x, u/U), first two columns
         let xs: Vec<f64> = rec.iter().map(|r| r[0]).collect();
         let ys: Vec<f64> = rec.iter().map(|r| r[1]).collect();
         let sigma = reference
@@ -235,23 +233,6 @@ fn cylinder_tables(a: &Args) -> Result<()> {
     }
     println!("\ntable2.csv and table3.csv in {}", a.out.display());
     Ok(())
-}
-
-/// `(x, u/U)` rows of a cylinder run's recovery.csv (its first two columns).
-fn read_recovery(path: &std::path::Path) -> Result<Vec<[f64; 2]>> {
-    let mut r =
-        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut out = Vec::new();
-    for rec in r.records() {
-        let rec = rec.with_context(|| format!("reading {}", path.display()))?;
-        let num = |k: usize| -> Result<f64> {
-            rec.get(k)
-                .and_then(|v| v.trim().parse::<f64>().ok())
-                .with_context(|| format!("{}: column {k} is not a number", path.display()))
-        };
-        out.push([num(0)?, num(1)?]);
-    }
-    Ok(out)
 }
 
 /// The cavity part: Table 1 and Figs. 4-8.

@@ -276,22 +276,21 @@ fn cylinder(ctx: &Ctx) -> Result<Vec<Row>> {
     for wall in ["collision", "lennard-jones"] {
         let mut scene = base.clone();
         scene.set_wall(wall).map_err(anyhow::Error::msg)?;
-        let args = crate::cylinder::Args {
-            case: case.clone(),
-            wall: Some(wall.into()),
-            out: None,
-            steps: None,
-            t_avg: None,
-            ramp: 5.0,
-            control_tau: 1.0,
-            u: None,
-            sample: 0.1,
-            reference: Some(ref_dir.clone()),
-            threads: 0,
-            f64: false,
-            allow_unstable: false,
-            json: false,
-        };
+        // the command line's defaults for everything else (`wcsph cylinder CASE --wall W --reference R`)
+        #[derive(clap::Parser)]
+        struct Cmd {
+            #[command(flatten)]
+            args: crate::cylinder::Args,
+        }
+        let args = <Cmd as clap::Parser>::try_parse_from([
+            "cylinder".as_ref(),
+            case.as_os_str(),
+            "--wall".as_ref(),
+            wall.as_ref(),
+            "--reference".as_ref(),
+            ref_dir.as_os_str(),
+        ])?
+        .args;
         let s = crate::cylinder::simulate(&scene, &args, &ctx.out.join(format!("cylinder_{wall}")))?;
         let note = if s.status == "completed" {
             format!("t = {:.0} L/U, {:.1} shedding periods in the window", s.t_end, s.forces.periods)

@@ -797,7 +797,16 @@ pub fn write_pairs(path: &Path, header: [&str; 2], rows: &[[f64; 2]]) -> Result<
     })
 }
 
-/// Reads two-column CSV written by [`write_pairs`].
+/// St, mean Cd and Cl_rms from the `summary.json` of a `wcsph reference channel` output
+/// directory (NaN for a missing field); `None` when the file is missing or not JSON.
+pub fn read_forces_summary(dir: &Path) -> Option<[f64; 3]> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let g = |k: &str| v.get(k).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
+    Some([g("strouhal"), g("cd_mean"), g("cl_rms")])
+}
+
+/// Reads the first two columns of a CSV with a header (as [`write_pairs`] writes it) as numbers.
 pub fn read_pairs(path: &Path) -> Result<Vec<[f64; 2]>> {
     let mut r =
         csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
