@@ -41,29 +41,26 @@ impl Kernel for Quintic {
         let one = R::ONE;
         let two = R::from_f64(2.0);
         let three = R::from_f64(3.0);
-        if q >= three {
-            return (R::ZERO, R::ZERO);
-        }
+        // branch-free: a term whose factor would be negative is a select of +0, and adding or
+        // subtracting +0 leaves a non-zero value's bits unchanged (the partial sums here are
+        // never zero for q < 3), so this has the bits of the three-piece form with branches
         let a = three - q;
-        let a2 = a * a;
-        let a4 = a2 * a2;
+        let b = if q < two { two - q } else { R::ZERO };
+        let c = if q < one { one - q } else { R::ZERO };
+        let (a2, b2, c2) = (a * a, b * b, c * c);
+        let (a4, b4, c4) = (a2 * a2, b2 * b2, c2 * c2);
         let mut w = a4 * a;
         let mut dw = R::from_f64(-5.0) * a4;
-        if q < two {
-            let b = two - q;
-            let b2 = b * b;
-            let b4 = b2 * b2;
-            w -= R::from_f64(6.0) * b4 * b;
-            dw += R::from_f64(30.0) * b4;
-            if q < one {
-                let c = one - q;
-                let c2 = c * c;
-                let c4 = c2 * c2;
-                w += R::from_f64(15.0) * c4 * c;
-                dw -= R::from_f64(75.0) * c4;
-            }
+        w -= R::from_f64(6.0) * b4 * b;
+        dw += R::from_f64(30.0) * b4;
+        w += R::from_f64(15.0) * c4 * c;
+        dw -= R::from_f64(75.0) * c4;
+        // `q >= 3` (not `q < 3`) so that a NaN distance stays NaN
+        if q >= three {
+            (R::ZERO, R::ZERO)
+        } else {
+            (w, dw)
         }
-        (w, dw)
     }
 }
 
@@ -80,17 +77,19 @@ impl Kernel for CubicSpline {
     fn shape<R: Real>(q: R) -> (R, R) {
         let two = R::from_f64(2.0);
         let half = R::from_f64(0.5);
+        // both pieces, then selects (no branch in a pair loop)
+        let b = two - q;
+        let outer = (b * b * b * R::from_f64(1.0 / 6.0), -(b * b) * half);
+        let q2 = q * q;
+        let inner = (
+            R::from_f64(2.0 / 3.0) - q2 + half * q2 * q,
+            R::from_f64(-2.0) * q + R::from_f64(1.5) * q2,
+        );
+        let piece = if q >= R::ONE { outer } else { inner };
         if q >= two {
             (R::ZERO, R::ZERO)
-        } else if q >= R::ONE {
-            let b = two - q;
-            (b * b * b * R::from_f64(1.0 / 6.0), -(b * b) * half)
         } else {
-            let q2 = q * q;
-            (
-                R::from_f64(2.0 / 3.0) - q2 + half * q2 * q,
-                R::from_f64(-2.0) * q + R::from_f64(1.5) * q2,
-            )
+            piece
         }
     }
 }
@@ -106,12 +105,14 @@ impl Kernel for WendlandC2 {
     #[inline(always)]
     fn shape<R: Real>(q: R) -> (R, R) {
         let two = R::from_f64(2.0);
-        if q >= two {
-            return (R::ZERO, R::ZERO);
-        }
         let a = R::ONE - R::from_f64(0.5) * q;
         let a3 = a * a * a;
-        (a3 * a * (two * q + R::ONE), R::from_f64(-5.0) * q * a3)
+        let v = (a3 * a * (two * q + R::ONE), R::from_f64(-5.0) * q * a3);
+        if q >= two {
+            (R::ZERO, R::ZERO)
+        } else {
+            v
+        }
     }
 }
 
@@ -272,5 +273,80 @@ mod tests {
             let (w64, _) = k64.eval::<Quintic>(r);
             assert!(((w32 as f64) - w64).abs() <= 1e-5 * k64.eval::<Quintic>(0.0).0);
         }
+    }
+
+    /// The kernels' branch-free forms have the bits of the piecewise forms with branches.
+    #[test]
+    fn branch_free_shapes_have_the_bits_of_the_piecewise_forms() {
+        fn quintic<R: Real>(q: R) -> (R, R) {
+            let (one, two, three) = (R::ONE, R::from_f64(2.0), R::from_f64(3.0));
+            if q >= three {
+                return (R::ZERO, R::ZERO);
+            }
+            let a = three - q;
+            let a4 = (a * a) * (a * a);
+            let mut w = a4 * a;
+            let mut dw = R::from_f64(-5.0) * a4;
+            if q < two {
+                let b = two - q;
+                let b4 = (b * b) * (b * b);
+                w -= R::from_f64(6.0) * b4 * b;
+                dw += R::from_f64(30.0) * b4;
+                if q < one {
+                    let c = one - q;
+                    let c4 = (c * c) * (c * c);
+                    w += R::from_f64(15.0) * c4 * c;
+                    dw -= R::from_f64(75.0) * c4;
+                }
+            }
+            (w, dw)
+        }
+        fn cubic<R: Real>(q: R) -> (R, R) {
+            let (two, half) = (R::from_f64(2.0), R::from_f64(0.5));
+            if q >= two {
+                (R::ZERO, R::ZERO)
+            } else if q >= R::ONE {
+                let b = two - q;
+                (b * b * b * R::from_f64(1.0 / 6.0), -(b * b) * half)
+            } else {
+                let q2 = q * q;
+                (R::from_f64(2.0 / 3.0) - q2 + half * q2 * q, R::from_f64(-2.0) * q + R::from_f64(1.5) * q2)
+            }
+        }
+        fn wendland<R: Real>(q: R) -> (R, R) {
+            let two = R::from_f64(2.0);
+            if q >= two {
+                return (R::ZERO, R::ZERO);
+            }
+            let a = R::ONE - R::from_f64(0.5) * q;
+            let a3 = a * a * a;
+            (a3 * a * (two * q + R::ONE), R::from_f64(-5.0) * q * a3)
+        }
+        fn same<R: Real>(q: R) {
+            let b = |(w, d): (R, R)| (w.to_bits64(), d.to_bits64());
+            assert_eq!(b(Quintic::shape(q)), b(quintic(q)), "quintic at {q:?}");
+            assert_eq!(b(CubicSpline::shape(q)), b(cubic(q)), "cubic at {q:?}");
+            assert_eq!(b(WendlandC2::shape(q)), b(wendland(q)), "wendland at {q:?}");
+        }
+        // every f32 from 0 to 3.25 in steps of 2^-20 (the breaks 1, 2, 3 are on this grid),
+        // and the f32 neighbours of each break
+        let mut q = 0.0f32;
+        while q < 3.25 {
+            same(q);
+            same(q as f64);
+            q += 1.0 / 1048576.0;
+        }
+        for brk in [1.0f32, 2.0, 3.0] {
+            let mut lo = brk;
+            let mut hi = brk;
+            for _ in 0..64 {
+                lo = f32::from_bits(lo.to_bits() - 1);
+                hi = f32::from_bits(hi.to_bits() + 1);
+                same(lo);
+                same(hi);
+            }
+        }
+        same(f32::INFINITY);
+        same(0.0f64);
     }
 }

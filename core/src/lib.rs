@@ -24,10 +24,11 @@
 //! Same scene, same build ⇒ the same bits after every step: particles are binned in index order,
 //! cells scanned in a fixed stencil order, every sum is accumulated in that order, no fused
 //! multiply-add is used, square roots come from libm, and integer powers are written out.
-#![no_std]
+#![cfg_attr(not(feature = "std"), no_std)]
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+mod batch;
 pub mod digest;
 pub mod exec;
 pub mod grid;

@@ -6,7 +6,8 @@
 //! bit-identical results. Pair quantities follow PySPH's names: `x_ij = x_i - x_j`,
 //! `v_ij = v_i - v_j`, `∇_i W_ij = (x_ij / r_ij) dW/dr`.
 
-use crate::grid::{for_each_near, Bins, Grid};
+use crate::batch::{grad_select, lane, Lane, Pairs, BATCH};
+use crate::grid::{for_each_near, scan_near, Bins, Grid};
 use crate::kernel::{CubicSpline, Kernel, KernelConsts, KernelKind, Quintic, WendlandC2};
 use crate::params::{Eos, Params, Viscosity};
 use crate::real::{powi, Real};
@@ -194,6 +195,9 @@ pub(crate) struct Ctx<'a, R> {
     pub c: &'a Consts<R>,
     pub grid: &'a Grid<R>,
     pub bins: Bins<'a>,
+    /// Positions in cell order ([`crate::grid::cell_order_positions`]).
+    pub xs: &'a [R],
+    pub ys: &'a [R],
     pub f: Fields<'a, R>,
 }
 
@@ -301,8 +305,8 @@ impl<R: Real> Ctx<'_, R> {
     /// `ε^ab = Σ (m_j/ρ_j) [v_ji^a ∂_b W + v_ji^b ∂_a W] - (2/3) δ_ab Σ (m_j/ρ_j) v_ji·∇W`,
     /// and with `with_continuity` the continuity rate from the same pairs (one pass instead of
     /// two; each sum is accumulated in the same order either way).
-    #[inline]
-    pub(crate) fn strain_rate<K: Kernel>(&self, i: usize, with_continuity: bool) -> ((R, R, R), R) {
+    #[cfg(test)]
+    pub(crate) fn strain_rate_scalar<K: Kernel>(&self, i: usize, with_continuity: bool) -> ((R, R, R), R) {
         let f = &self.f;
         let c = self.c;
         let two = R::from_f64(2.0);
@@ -340,8 +344,8 @@ impl<R: Real> Ctx<'_, R> {
     /// leaves the sum unchanged): one pass over the pairs instead of two, same bits. This is
     /// possible where the continuity rate does not feed the forces (the pressures come from the
     /// predicted density, not from this step's rate).
-    #[inline]
-    pub(crate) fn forces<K: Kernel>(&self, i: usize, with_continuity: bool) -> (ForceOut<R>, PairStats) {
+    #[cfg(test)]
+    pub(crate) fn forces_scalar<K: Kernel>(&self, i: usize, with_continuity: bool) -> (ForceOut<R>, PairStats) {
         let c = self.c;
         let f = &self.f;
         let mut stats = PairStats::default();
@@ -480,7 +484,432 @@ impl<R: Real> Ctx<'_, R> {
     }
 }
 
+/// Neighbour fields of a batch's pairs, gathered into lanes.
+struct Gathered<R> {
+    vx: Lane<R>,
+    vy: Lane<R>,
+    m: Lane<R>,
+    rho: Lane<R>,
+    p: Lane<R>,
+    exx: Lane<R>,
+    exy: Lane<R>,
+    eyy: Lane<R>,
+}
+
+impl<R: Real> Gathered<R> {
+    #[inline(always)]
+    fn new() -> Self {
+        Self {
+            vx: lane(),
+            vy: lane(),
+            m: lane(),
+            rho: lane(),
+            p: lane(),
+            exx: lane(),
+            exy: lane(),
+            eyy: lane(),
+        }
+    }
+}
+
+/// Per-pair terms of the force stage, summed in pair order.
+struct ForceTerms<R> {
+    /// `m_j f_x`, `m_j f_y` (0 for a pair that is not a source).
+    ax: Lane<R>,
+    ay: Lane<R>,
+    /// `m_j v_ij · ∇W` (continuity).
+    cont: Lane<R>,
+    /// Energy and XSPH terms.
+    du: Lane<R>,
+    xs: Lane<R>,
+    ys: Lane<R>,
+    /// Measured pairs: the wall model's kick, and whether the pair's source term counts.
+    kick_x: Lane<R>,
+    kick_y: Lane<R>,
+    measured: [bool; BATCH],
+}
+
+/// The `i` side of a force pair.
+#[derive(Clone, Copy)]
+struct ForceI<R> {
+    vx: R,
+    vy: R,
+    rho: R,
+    pr: R,
+    txx: R,
+    txy: R,
+    tyy: R,
+}
+
+impl<R: Real> Ctx<'_, R> {
+    /// Strain rate (Eq. 11, Liu & Liu's `int_force`), for every particle:
+    /// `ε^ab = Σ (m_j/ρ_j) [v_ji^a ∂_b W + v_ji^b ∂_a W] - (2/3) δ_ab Σ (m_j/ρ_j) v_ji·∇W`,
+    /// and with `with_continuity` the continuity rate from the same pairs (one pass instead of
+    /// two; each sum is accumulated in the same order either way). Evaluated in pair batches
+    /// ([`crate::batch`]), with the bits of the one-pair-at-a-time loop.
+    #[inline]
+    pub(crate) fn strain_rate<K: Kernel>(&self, i: usize, with_continuity: bool) -> ((R, R, R), R) {
+        let f = &self.f;
+        let c = self.c;
+        let fluid = f.kind[i] == Kind::Fluid;
+        let mut sums = [R::ZERO; 4];
+        if !(fluid || c.sources) {
+            return ((R::ZERO, R::ZERO, R::ZERO), R::ZERO);
+        }
+        let cont = with_continuity && fluid;
+        let (vxi, vyi) = (f.vx[i], f.vy[i]);
+        let sources = c.sources;
+        let mut b = Pairs::new();
+        let mut g = Gathered::new();
+        let mut t = [lane(), lane(), lane(), lane()];
+        let sorted = self.bins.sorted;
+        scan_near(self.grid, &self.bins, self.xs, self.ys, f.x[i], f.y[i], c.kernel.support2, |k, xij, yij, r2| {
+            let j = sorted.get(k).copied().unwrap_or(0);
+            if !sources && f.kind.get(j as usize) == Some(&Kind::Wall) {
+                return;
+            }
+            if b.push(j, xij, yij, r2) {
+                self.strain_batch::<K>(&mut b, &mut g, &mut t, vxi, vyi, cont, &mut sums);
+            }
+        });
+        self.strain_batch::<K>(&mut b, &mut g, &mut t, vxi, vyi, cont, &mut sums);
+        ((sums[0], sums[1], sums[2]), sums[3])
+    }
+
+    /// Evaluates and sums one strain-rate batch, then empties it.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn strain_batch<K: Kernel>(
+        &self,
+        b: &mut Pairs<R>,
+        g: &mut Gathered<R>,
+        t: &mut [Lane<R>; 4],
+        vxi: R,
+        vyi: R,
+        cont: bool,
+        sums: &mut [R; 4],
+    ) {
+        let f = &self.f;
+        let c = self.c;
+        let n = b.len();
+        for k in 0..n {
+            let j = b.j[k] as usize;
+            g.vx[k] = f.vx[j];
+            g.vy[k] = f.vy[j];
+            g.m[k] = f.m[j];
+            g.rho[k] = f.rho[j];
+        }
+        let two = R::from_f64(2.0);
+        let two_thirds = R::from_f64(2.0 / 3.0);
+        let [tm, txx, txy, tyy] = t;
+        for k in 0..b.lanes() {
+            let r = b.r2[k].sqrt();
+            let (_w, dw) = c.kernel.eval::<K>(r);
+            let (gx, gy) = grad_select(b.xij[k], b.yij[k], r, dw);
+            let (dvx, dvy) = (g.vx[k] - vxi, g.vy[k] - vyi);
+            let div = dvx * gx + dvy * gy;
+            tm[k] = g.m[k] * div;
+            let vol = g.m[k] / g.rho[k];
+            txx[k] = vol * (two * dvx * gx - two_thirds * div);
+            txy[k] = vol * (dvx * gy + dvy * gx);
+            tyy[k] = vol * (two * dvy * gy - two_thirds * div);
+        }
+        let [sxx, sxy, syy, drho] = sums;
+        for k in 0..n {
+            // v_ij · ∇W = -(v_ji · ∇W), so the term is -m_j div: subtracting it gives the bits
+            // of adding m_j (v_ij · ∇W) (negation is exact; the two can differ only in the sign
+            // of a zero term, and a sum that starts at +0 never becomes -0)
+            if cont {
+                *drho -= tm[k];
+            }
+            *sxx += txx[k];
+            *sxy += txy[k];
+            *syy += tyy[k];
+        }
+        b.n = 0;
+    }
+
+    /// Momentum (Eq. 13 with the viscous term, body force and wall model), the optional energy
+    /// equation (Eq. 14) and the XSPH correction, for fluid particles; walls get zeros.
+    ///
+    /// With `with_continuity` it also sums the continuity rate (Eq. 12) over the same pairs, in
+    /// the same order as [`Ctx::continuity`] (which also meets i itself, whose term is +0 and
+    /// leaves the sum unchanged): one pass over the pairs instead of two, same bits. This is
+    /// possible where the continuity rate does not feed the forces (the pressures come from the
+    /// predicted density, not from this step's rate).
+    ///
+    /// The wall model's kicks are summed as the scan meets the wall particles; the pair terms
+    /// are evaluated in batches ([`crate::batch`]), with the bits of the one-pair-at-a-time loop.
+    #[inline]
+    pub(crate) fn forces<K: Kernel>(&self, i: usize, with_continuity: bool) -> (ForceOut<R>, PairStats) {
+        let c = self.c;
+        let f = &self.f;
+        let mut stats = PairStats::default();
+        if f.kind[i] != Kind::Fluid {
+            return (ForceOut::default(), stats);
+        }
+        let half = R::from_f64(0.5);
+        let wall_on = !c.wall.is_none();
+        let sources = c.sources;
+        let rhoi = f.rho[i];
+        let (txx, txy, tyy) = match c.visc {
+            Visc::Stress { mu } => {
+                let s = mu / (rhoi * rhoi);
+                (s * f.exx[i], s * f.exy[i], s * f.eyy[i])
+            }
+            _ => (R::ZERO, R::ZERO, R::ZERO),
+        };
+        let fi = ForceI {
+            vx: f.vx[i],
+            vy: f.vy[i],
+            rho: rhoi,
+            pr: f.p[i] / (rhoi * rhoi),
+            txx,
+            txy,
+            tyy,
+        };
+        // ax, ay, du, xsx, xsy, drho, bx, by
+        let mut sums = [R::ZERO; 8];
+        let (mut wx, mut wy) = (R::ZERO, R::ZERO);
+        let (mlo, mhi) = c.measured;
+        let measuring = mhi > mlo;
+        let mut b = Pairs::new();
+        let mut g = Gathered::new();
+        let mut t = ForceTerms {
+            ax: lane(),
+            ay: lane(),
+            cont: lane(),
+            du: lane(),
+            xs: lane(),
+            ys: lane(),
+            kick_x: lane(),
+            kick_y: lane(),
+            measured: [false; BATCH],
+        };
+        let mut neighbours = 0u32;
+        let sorted = self.bins.sorted;
+        scan_near(self.grid, &self.bins, self.xs, self.ys, f.x[i], f.y[i], c.kernel.support2, |k, xij, yij, r2| {
+            let j = sorted.get(k).copied().unwrap_or(0);
+            let ju = j as usize;
+            if ju == i {
+                return;
+            }
+            let wall = f.kind[ju] == Kind::Wall;
+            let measured = wall && j >= mlo && j < mhi;
+            let mut kick = (R::ZERO, R::ZERO);
+            // wall model: every wall particle inside its range, whether or not walls are sources
+            if wall && wall_on && r2 < c.wall_r2 {
+                let k = c.wall.acceleration(xij, yij, r2, fi.vx - f.vx[ju], fi.vy - f.vy[ju]);
+                wx += k.ax;
+                wy += k.ay;
+                if k.coincident {
+                    stats.coincident += 1;
+                }
+                if measured {
+                    kick = (k.ax, k.ay);
+                }
+            }
+            if wall && !sources {
+                if measured {
+                    // the measured force meets this kick after the batch's pairs
+                    self.force_batch::<K>(&mut b, &mut g, &mut t, &fi, with_continuity, &mut sums);
+                    sums[6] += kick.0;
+                    sums[7] += kick.1;
+                }
+                return;
+            }
+            neighbours += 1;
+            if measuring {
+                let k = b.n;
+                if k < BATCH {
+                    t.kick_x[k] = kick.0;
+                    t.kick_y[k] = kick.1;
+                    t.measured[k] = measured;
+                }
+            }
+            if b.push(j, xij, yij, r2) {
+                self.force_batch::<K>(&mut b, &mut g, &mut t, &fi, with_continuity, &mut sums);
+            }
+        });
+        self.force_batch::<K>(&mut b, &mut g, &mut t, &fi, with_continuity, &mut sums);
+        let [ax, ay, mut du, xsx, xsy, drho, bx, by] = sums;
+        if c.energy {
+            if let Visc::Stress { mu } = c.visc {
+                let (exx, exy, eyy) = (f.exx[i], f.exy[i], f.eyy[i]);
+                let ee = exx * exx + R::from_f64(2.0) * exy * exy + eyy * eyy;
+                du += half * mu / rhoi * ee;
+            }
+        }
+        stats.max_neighbours = neighbours;
+        stats.pairs = neighbours as u64;
+        let out = ForceOut {
+            ax: ax + wx + c.body[0],
+            ay: ay + wy + c.body[1],
+            du,
+            xsx: c.xsph * xsx,
+            xsy: c.xsph * xsy,
+            drho,
+            bx,
+            by,
+        };
+        (out, stats)
+    }
+
+    /// Evaluates and sums one force batch, then empties it.
+    #[inline(always)]
+    fn force_batch<K: Kernel>(
+        &self,
+        b: &mut Pairs<R>,
+        g: &mut Gathered<R>,
+        t: &mut ForceTerms<R>,
+        fi: &ForceI<R>,
+        with_continuity: bool,
+        sums: &mut [R; 8],
+    ) {
+        let c = self.c;
+        let f = &self.f;
+        let n = b.len();
+        if n == 0 {
+            return;
+        }
+        let stress = c.stress;
+        for k in 0..n {
+            let j = b.j[k] as usize;
+            g.vx[k] = f.vx[j];
+            g.vy[k] = f.vy[j];
+            g.m[k] = f.m[j];
+            g.rho[k] = f.rho[j];
+            g.p[k] = f.p[j];
+            if stress {
+                g.exx[k] = f.exx[j];
+                g.exy[k] = f.exy[j];
+                g.eyy[k] = f.eyy[j];
+            }
+        }
+        if c.energy || c.xsph_on {
+            self.force_visc::<K, true>(b, g, t, fi);
+        } else {
+            self.force_visc::<K, false>(b, g, t, fi);
+        }
+        let [ax, ay, du, xsx, xsy, drho, bx, by] = sums;
+        let (energy, xsph) = (c.energy, c.xsph_on);
+        let measuring = c.measured.1 > c.measured.0;
+        for k in 0..n {
+            *ax += t.ax[k];
+            *ay += t.ay[k];
+            if with_continuity {
+                *drho += t.cont[k];
+            }
+            if measuring {
+                *bx += t.kick_x[k];
+                *by += t.kick_y[k];
+                if t.measured[k] {
+                    *bx += t.ax[k];
+                    *by += t.ay[k];
+                }
+            }
+            if energy {
+                *du += t.du[k];
+            }
+            if xsph {
+                *xsx -= t.xs[k];
+                *xsy -= t.ys[k];
+            }
+        }
+        b.n = 0;
+    }
+
+    /// The pair terms of a force batch, for the scene's viscosity; `AUX`: with the energy and
+    /// XSPH terms.
+    #[inline(always)]
+    fn force_visc<K: Kernel, const AUX: bool>(
+        &self,
+        b: &Pairs<R>,
+        g: &Gathered<R>,
+        t: &mut ForceTerms<R>,
+        fi: &ForceI<R>,
+    ) {
+        let c = self.c;
+        let half = R::from_f64(0.5);
+        match c.visc {
+            Visc::None => self.force_lanes::<K, AUX, _>(b, g, t, fi, |_, _, fx, fy| (fx, fy)),
+            Visc::Stress { mu } => self.force_lanes::<K, AUX, _>(b, g, t, fi, |k, p, fx, fy| {
+                let s = mu / (p.rhoj * p.rhoj);
+                let (txx, txy, tyy) = (fi.txx + s * g.exx[k], fi.txy + s * g.exy[k], fi.tyy + s * g.eyy[k]);
+                (fx + (txx * p.gx + txy * p.gy), fy + (txy * p.gx + tyy * p.gy))
+            }),
+            Visc::Morris { two_mu } => self.force_lanes::<K, AUX, _>(b, g, t, fi, |_, p, fx, fy| {
+                let s = two_mu * (p.xij * p.gx + p.yij * p.gy) / (fi.rho * p.rhoj * (p.r2 + c.eta2));
+                (fx + s * p.vxij, fy + s * p.vyij)
+            }),
+            Visc::Artificial { alpha_c, beta, h } => {
+                self.force_lanes::<K, AUX, _>(b, g, t, fi, |_, p, fx, fy| {
+                    let vr = p.vxij * p.xij + p.vyij * p.yij;
+                    let mu_ij = h * vr / (p.r2 + c.eta2);
+                    let pi = (-alpha_c * mu_ij + beta * mu_ij * mu_ij) / (half * (fi.rho + p.rhoj));
+                    // only approaching pairs, as a select of `pi` (computed either way): a
+                    // separating pair subtracts `0 · ∇W`, which changes `f` at most in the sign
+                    // of a zero, and a zero term leaves the sums (which start at +0) unchanged
+                    let pi = if vr < R::ZERO { pi } else { R::ZERO };
+                    (fx - pi * p.gx, fy - pi * p.gy)
+                })
+            }
+        }
+    }
+
+    /// The pair terms of a force batch over its lanes; `visc` adds the viscous force of lane k
+    /// to the pressure force.
+    #[inline(always)]
+    fn force_lanes<K: Kernel, const AUX: bool, V: Fn(usize, &PairIn<R>, R, R) -> (R, R)>(
+        &self,
+        b: &Pairs<R>,
+        g: &Gathered<R>,
+        t: &mut ForceTerms<R>,
+        fi: &ForceI<R>,
+        visc: V,
+    ) {
+        let c = self.c;
+        let half = R::from_f64(0.5);
+        for k in 0..b.lanes() {
+            let (xij, yij, r2) = (b.xij[k], b.yij[k], b.r2[k]);
+            let r = r2.sqrt();
+            let (w, dw) = c.kernel.eval::<K>(r);
+            let (gx, gy) = grad_select(xij, yij, r, dw);
+            let mj = g.m[k];
+            let rhoj = g.rho[k];
+            let prj = g.p[k] / (rhoj * rhoj);
+            let pp = fi.pr + prj;
+            let (vxij, vyij) = (fi.vx - g.vx[k], fi.vy - g.vy[k]);
+            let p = PairIn { xij, yij, r2, gx, gy, vxij, vyij, rhoj };
+            let (fx, fy) = visc(k, &p, -pp * gx, -pp * gy);
+            t.ax[k] = mj * fx;
+            t.ay[k] = mj * fy;
+            let dot = vxij * gx + vyij * gy;
+            t.cont[k] = mj * dot;
+            if AUX {
+                t.du[k] = half * mj * pp * dot;
+                let s = mj * w / (half * (fi.rho + rhoj));
+                t.xs[k] = s * vxij;
+                t.ys[k] = s * vyij;
+            }
+        }
+    }
+}
+
+/// What a force lane's viscous term reads.
+struct PairIn<R> {
+    xij: R,
+    yij: R,
+    r2: R,
+    gx: R,
+    gy: R,
+    vxij: R,
+    vyij: R,
+    rhoj: R,
+}
+
 /// `(∂W/∂x, ∂W/∂y)` from `dW/dr`, 0 at r = 0.
+#[cfg(test)]
 #[inline(always)]
 fn grad<R: Real>(xij: R, yij: R, r: R, dw: R) -> (R, R) {
     if r > R::ZERO {

@@ -210,6 +210,9 @@ pub struct World<R: Real, const N: usize, const C: usize, const A: usize = 0> {
     fby: [R; A],
     start: [u32; C],
     sorted: [u32; N],
+    /// Positions in cell order (`xs[k] = x[sorted[k]]`), for the pair scans.
+    xs: [R; N],
+    ys: [R; N],
 }
 
 impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> {
@@ -248,6 +251,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             fby: [R::ZERO; A],
             start: [0; C],
             sorted: [0; N],
+            xs: [R::ZERO; N],
+            ys: [R::ZERO; N],
         }
     }
 
@@ -816,6 +821,14 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             &mut self.start,
             &mut self.sorted[..n],
         );
+        let cells = self.grid.cells();
+        grid::cell_order_positions(
+            &Bins { start: &self.start[..cells + 1], sorted: &self.sorted[..n] },
+            &self.x[..n],
+            &self.y[..n],
+            &mut self.xs[..n],
+            &mut self.ys[..n],
+        );
         match self.params.kernel {
             KernelKind::Quintic => self.evaluate_with::<Quintic, E>(exec),
             KernelKind::CubicSpline => self.evaluate_with::<CubicSpline, E>(exec),
@@ -843,6 +856,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
                 c,
                 grid,
                 bins: bins(),
+                xs: &self.xs[..n],
+                ys: &self.ys[..n],
                 f: Fields {
                     kind: &self.kind[..n],
                     x: &self.x[..n],
@@ -881,6 +896,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
                 c,
                 grid,
                 bins: bins(),
+                xs: &self.xs[..n],
+                ys: &self.ys[..n],
                 f: Fields {
                     kind: &self.kind[..n],
                     x: &self.x[..n],
@@ -914,6 +931,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             c,
             grid,
             bins: bins(),
+            xs: &self.xs[..n],
+            ys: &self.ys[..n],
             f: Fields {
                 kind: &self.kind[..n],
                 x: &self.x[..n],
@@ -1086,6 +1105,7 @@ mod tests {
     use crate::params::{Eos, Viscosity};
     use crate::scenes::{paper_cavity, paper_cavity_particles};
     use crate::wall::WallModel;
+    use crate::stages::ForceOut;
 
     /// The continuity rate summed in the force loop has the bits of the separate continuity
     /// pass (`Ctx::continuity`), particle by particle, as the state evolves; walls as sources
@@ -1122,6 +1142,8 @@ mod tests {
                     c: &w.consts,
                     grid: &w.grid,
                     bins: Bins { start: &w.start[..cells + 1], sorted: &w.sorted[..n] },
+                    xs: &w.xs[..n],
+                    ys: &w.ys[..n],
                     f: Fields {
                         kind: &w.kind[..n],
                         x: &w.x[..n],
@@ -1144,5 +1166,119 @@ mod tests {
             }
             assert!(compared > 1000, "only {compared} non-zero rates compared");
         }
+    }
+
+    /// Runs a compressing, sheared paper cavity and, after every step, compares the batched
+    /// strain-rate and force loops with the one-pair-at-a-time loops, bit for bit, for every
+    /// particle.
+    fn batched_loops_match_the_scalar_ones<R: Real, K: Kernel>(p: &Params, steps: usize) -> usize {
+        let mut w = World::<R, 256, 1024, 256>::new();
+        w.configure(p).expect("configure");
+        let mut err = None;
+        paper_cavity_particles(12, |k, mut init| {
+            if k == Kind::Fluid {
+                init.v = [-3.0 * (init.x[0] - 1.5e-4), 2.0 * (init.x[1] - 1.5e-4) + 0.5 * init.x[0]];
+            }
+            let r = if k == Kind::Fluid { w.push_fluid(&init) } else { w.push_wall(&init) };
+            err = err.or(r.err());
+        });
+        assert_eq!(err, None);
+        let mut compared = 0;
+        for _ in 0..steps {
+            let r = w.step().expect("step");
+            if r.out_of_domain > 0 || r.non_finite > 0 {
+                // a scene without viscosity or walls comes apart; what was compared counts
+                break;
+            }
+            let _ = w.evaluate(&Serial);
+            let n = w.n;
+            let cells = w.grid.cells();
+            let ctx = Ctx {
+                c: &w.consts,
+                grid: &w.grid,
+                bins: Bins { start: &w.start[..cells + 1], sorted: &w.sorted[..n] },
+                xs: &w.xs[..n],
+                ys: &w.ys[..n],
+                f: Fields {
+                    kind: &w.kind[..n],
+                    x: &w.x[..n],
+                    y: &w.y[..n],
+                    vx: &w.vpx[..n],
+                    vy: &w.vpy[..n],
+                    rho: &w.rhoe[..n],
+                    p: &w.p[..n],
+                    m: &w.m[..n],
+                    exx: &w.exx[..n],
+                    exy: &w.exy[..n],
+                    eyy: &w.eyy[..n],
+                },
+            };
+            let bits = |v: R| v.to_bits64();
+            for i in 0..n {
+                for cont in [false, true] {
+                    let (a, da) = ctx.strain_rate::<K>(i, cont);
+                    let (b, db) = ctx.strain_rate_scalar::<K>(i, cont);
+                    assert_eq!(
+                        [bits(a.0), bits(a.1), bits(a.2), bits(da)],
+                        [bits(b.0), bits(b.1), bits(b.2), bits(db)],
+                        "strain rate, particle {i}, {p:?}"
+                    );
+                    let (a, sa) = ctx.forces::<K>(i, cont);
+                    let (b, sb) = ctx.forces_scalar::<K>(i, cont);
+                    let v = |o: ForceOut<R>| {
+                        [o.ax, o.ay, o.du, o.xsx, o.xsy, o.drho, o.bx, o.by].map(bits)
+                    };
+                    assert_eq!(v(a), v(b), "forces, particle {i}, {p:?}");
+                    assert_eq!(
+                        (sa.max_neighbours, sa.coincident, sa.pairs),
+                        (sb.max_neighbours, sb.coincident, sb.pairs)
+                    );
+                    compared += usize::from(a.ax != R::ZERO);
+                }
+            }
+        }
+        compared
+    }
+
+    #[test]
+    fn batched_pair_loops_have_the_bits_of_the_scalar_loops() {
+        let walls = [
+            WallModel::None,
+            WallModel::Collision { r0: 2.5e-5, d_p: 2.5e-5, approach_only: false },
+            WallModel::LennardJones { d: 1e-2, r0: 2.5e-5, n1: 12, n2: 4 },
+        ];
+        let viscs = [
+            Viscosity::None,
+            Viscosity::Stress,
+            Viscosity::Morris,
+            Viscosity::Artificial { alpha: 0.1, beta: 0.05 },
+        ];
+        let mut compared = 0;
+        for (k, wall) in walls.into_iter().enumerate() {
+            for (v, visc) in viscs.into_iter().enumerate() {
+                let mut p = paper_cavity(12, wall);
+                p.viscosity = visc;
+                p.eos = if v % 2 == 0 { Eos::Tait { gamma: 7 } } else { Eos::Linear };
+                p.body_force = [0.0, -1e-2];
+                p.walls_are_sources = (k + v) % 2 == 0;
+                p.energy = v == 1 || v == 3;
+                p.xsph = if k == 1 { 0.3 } else { 0.0 };
+                // the lid's wall particles (stored after the fluid) are measured in two scenes
+                p.measured_walls = if v >= 2 { Some((144, 160)) } else { None };
+                compared += batched_loops_match_the_scalar_ones::<f32, Quintic>(&p, 6);
+                compared += batched_loops_match_the_scalar_ones::<f64, Quintic>(&p, 2);
+            }
+        }
+        for kernel in [KernelKind::CubicSpline, KernelKind::WendlandC2] {
+            let mut p = paper_cavity(12, walls[1]);
+            p.kernel = kernel;
+            p.h = 1.3 * p.h;
+            p.viscosity = Viscosity::Artificial { alpha: 0.1, beta: 0.0 };
+            compared += match kernel {
+                KernelKind::CubicSpline => batched_loops_match_the_scalar_ones::<f32, CubicSpline>(&p, 6),
+                _ => batched_loops_match_the_scalar_ones::<f32, WendlandC2>(&p, 6),
+            };
+        }
+        assert!(compared > 20_000, "only {compared} non-zero forces compared");
     }
 }
