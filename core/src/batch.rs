@@ -21,17 +21,26 @@
 //! Lanes beyond a batch's count hold a previous batch's pairs (or zeros): they are computed and
 //! never summed.
 
+use crate::grid::{Bins, Grid};
 use crate::real::Real;
 
 /// Pairs per batch: the lanes evaluated together, and the stack a batch takes.
-pub(crate) const BATCH: usize = 32;
+#[cfg(target_pointer_width = "64")]
+pub(crate) const BATCH: usize = 64;
+/// Pairs per batch: the lanes evaluated together, and the stack a batch takes.
+#[cfg(not(target_pointer_width = "64"))]
+pub(crate) const BATCH: usize = 16;
+/// Candidates whose distances the scan computes together; a batch is evaluated once fewer than
+/// this many slots are left.
+const CHUNK: usize = BATCH / 4;
 /// The lane block: the number of pairs evaluated is rounded up to a multiple of this.
 const LANES: usize = 8;
 
-/// Pairs of one particle met by the scan, waiting to be evaluated.
+/// Pairs of one particle met by the scan, waiting to be evaluated: `k` is the neighbour's
+/// place in the cell order (`bins.sorted[k]` is its index).
 pub(crate) struct Pairs<R> {
     pub n: usize,
-    pub j: [u32; BATCH],
+    pub k: [u32; BATCH],
     pub xij: [R; BATCH],
     pub yij: [R; BATCH],
     pub r2: [R; BATCH],
@@ -42,25 +51,11 @@ impl<R: Real> Pairs<R> {
     pub(crate) fn new() -> Self {
         Self {
             n: 0,
-            j: [0; BATCH],
+            k: [0; BATCH],
             xij: [R::ZERO; BATCH],
             yij: [R::ZERO; BATCH],
             r2: [R::ZERO; BATCH],
         }
-    }
-
-    /// Adds a pair; `true` when the batch is then full.
-    #[inline(always)]
-    pub(crate) fn push(&mut self, j: u32, xij: R, yij: R, r2: R) -> bool {
-        let k = self.n;
-        if k < BATCH {
-            self.j[k] = j;
-            self.xij[k] = xij;
-            self.yij[k] = yij;
-            self.r2[k] = r2;
-            self.n = k + 1;
-        }
-        self.n >= BATCH
     }
 
     /// Lanes to evaluate: the count rounded up to whole lane blocks.
@@ -83,6 +78,110 @@ impl<R: Real> Pairs<R> {
             self.n
         }
     }
+}
+
+/// Scans the 3×3 cells around `(xi, yi)` in the order of [`crate::grid::for_each_near`] and
+/// collects every particle with `r² < cut²` (i itself included, at r = 0) into `b`, calling
+/// `eval(b)` whenever the batch is nearly full and once at the end; `eval` must empty it.
+///
+/// `xs`, `ys` are the positions in cell order ([`crate::grid::cell_order_positions`]). A row of
+/// the stencil is one contiguous run of the cell order (two where it wraps around a periodic x
+/// axis); each run is read in chunks: the distances of a chunk are computed together, then the
+/// pairs inside the support are kept in order. `x_ij = x_i - (x_j + shift)` and `r²` are the
+/// expressions of [`crate::grid::for_each_near`], so the pairs and their values are the same bits.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn scan<R: Real, F: FnMut(&mut Pairs<R>)>(
+    grid: &Grid<R>,
+    bins: &Bins<'_>,
+    xs: &[R],
+    ys: &[R],
+    xi: R,
+    yi: R,
+    cut2: R,
+    b: &mut Pairs<R>,
+    mut eval: F,
+) {
+    if let Some((cx, cy)) = grid.cell_xy(xi, yi) {
+        let [nx, ny] = grid.dims();
+        let (cx, nx) = (cx as usize, nx as usize);
+        let mut run = |row: usize, lo: usize, hi: usize, sx: R, sy: R| {
+            // cells lo..=hi of the row
+            let (Some(&s), Some(&e)) = (bins.start.get(row + lo), bins.start.get(row + hi + 1)) else {
+                return;
+            };
+            let (s, e) = (s as usize, e as usize);
+            let (Some(xs), Some(ys)) = (xs.get(s..e), ys.get(s..e)) else {
+                return;
+            };
+            let mut at = s;
+            for (xc, yc) in xs.chunks(CHUNK).zip(ys.chunks(CHUNK)) {
+                let mut dx = [R::ZERO; CHUNK];
+                let mut dy = [R::ZERO; CHUNK];
+                let mut d2 = [R::ZERO; CHUNK];
+                for ((((xj, yj), dx), dy), d2) in
+                    xc.iter().zip(yc).zip(dx.iter_mut()).zip(dy.iter_mut()).zip(d2.iter_mut())
+                {
+                    *dx = xi - (*xj + sx);
+                    *dy = yi - (*yj + sy);
+                    *d2 = *dx * *dx + *dy * *dy;
+                }
+                // keep the pairs inside the support, in order, without a branch: every
+                // candidate is written at the next free slot, which advances only for a pair kept
+                // (`b.n <= BATCH - CHUNK` here, so every slot written is inside the batch)
+                let mut n = b.n;
+                for t in 0..xc.len().min(CHUNK) {
+                    let m = n & (BATCH - 1);
+                    b.k[m] = (at + t) as u32;
+                    b.xij[m] = dx[t];
+                    b.yij[m] = dy[t];
+                    b.r2[m] = d2[t];
+                    // not `r2 >= cut2`: the stages' rejection (a NaN distance is kept, as there)
+                    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                    let keep = !(d2[t] >= cut2);
+                    n += usize::from(keep);
+                }
+                b.n = n;
+                at += xc.len();
+                if b.n > BATCH - CHUNK {
+                    eval(b);
+                }
+            }
+        };
+        for dy in -1i32..=1 {
+            let mut ky = cy as i32 + dy;
+            let mut sy = R::ZERO;
+            if ky < 0 || ky >= ny as i32 {
+                if !grid.periodic(1) {
+                    continue;
+                }
+                if ky < 0 {
+                    ky += ny as i32;
+                    sy = -grid.extent(1);
+                } else {
+                    ky -= ny as i32;
+                    sy = grid.extent(1);
+                }
+            }
+            let row = ky as usize * nx;
+            let lo = cx.saturating_sub(1);
+            let hi = if cx + 1 < nx { cx + 1 } else { nx - 1 };
+            if grid.periodic(0) {
+                // the stencil's left cell across the lower bound, the row, its right cell across
+                // the upper bound: in the order dx = -1, 0, 1 (a periodic axis has >= 3 cells)
+                if cx == 0 {
+                    run(row, nx - 1, nx - 1, -grid.extent(0), sy);
+                }
+                run(row, lo, hi, R::ZERO, sy);
+                if cx + 1 >= nx {
+                    run(row, 0, 0, grid.extent(0), sy);
+                }
+            } else {
+                run(row, lo, hi, R::ZERO, sy);
+            }
+        }
+    }
+    eval(b);
 }
 
 /// Lanes of values, one per pair of a batch.

@@ -274,7 +274,7 @@ pub fn for_each_near<R: Real, F: FnMut(u32, R, R, R)>(
 }
 
 /// Copies the binned particles' positions into cell order: `xs[k] = x[sorted[k]]` for the
-/// `start[cells]` binned particles, so that [`scan_near`] reads a cell's positions contiguously.
+/// `start[cells]` binned particles, so that the pair scans read a cell's positions contiguously.
 #[inline]
 pub fn cell_order_positions<R: Real>(bins: &Bins<'_>, x: &[R], y: &[R], xs: &mut [R], ys: &mut [R]) {
     let binned = bins.start.last().map_or(0, |&b| b as usize);
@@ -282,85 +282,5 @@ pub fn cell_order_positions<R: Real>(bins: &Bins<'_>, x: &[R], y: &[R], xs: &mut
     for ((k, xo), yo) in sorted.iter().zip(xs.iter_mut()).zip(ys.iter_mut()) {
         *xo = x[*k as usize];
         *yo = y[*k as usize];
-    }
-}
-
-/// Calls `f(k, x_ij, y_ij, r²)` for every binned particle `bins.sorted[k]` in the 3×3 cells
-/// around `(xi, yi)` with `r² < cut²` (i itself included, at r = 0), in the order of
-/// [`for_each_near`], reading the cell-ordered positions `xs`, `ys` of
-/// [`cell_order_positions`]. `x_ij = x_i - x_j` with the periodic image shift applied, computed
-/// as [`for_each_near`] computes it (the same bits).
-///
-/// A row of the stencil is one contiguous run of the cell order (two where it wraps around a
-/// periodic x axis), so the inner loop is a scan of consecutive positions.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub fn scan_near<R: Real, F: FnMut(usize, R, R, R)>(
-    grid: &Grid<R>,
-    bins: &Bins<'_>,
-    xs: &[R],
-    ys: &[R],
-    xi: R,
-    yi: R,
-    cut2: R,
-    mut f: F,
-) {
-    let Some((cx, cy)) = grid.cell_xy(xi, yi) else {
-        return;
-    };
-    let [nx, ny] = grid.n;
-    let (cx, nx) = (cx as usize, nx as usize);
-    let mut run = |row: usize, lo: usize, hi: usize, sx: R, sy: R| {
-        // cells lo..=hi of the row
-        let (Some(&s), Some(&e)) = (bins.start.get(row + lo), bins.start.get(row + hi + 1)) else {
-            return;
-        };
-        let (s, e) = (s as usize, e as usize);
-        let (Some(xs), Some(ys)) = (xs.get(s..e), ys.get(s..e)) else {
-            return;
-        };
-        for (k, (xj, yj)) in xs.iter().zip(ys).enumerate() {
-            let xij = xi - (*xj + sx);
-            let yij = yi - (*yj + sy);
-            let r2 = xij * xij + yij * yij;
-            // not `r2 >= cut2`: the same test as the stages' `r2 >= support2` rejection (a NaN
-            // distance is kept, as there)
-            #[allow(clippy::neg_cmp_op_on_partial_ord)]
-            if !(r2 >= cut2) {
-                f(s + k, xij, yij, r2);
-            }
-        }
-    };
-    for dy in -1i32..=1 {
-        let mut ky = cy as i32 + dy;
-        let mut sy = R::ZERO;
-        if ky < 0 || ky >= ny as i32 {
-            if !grid.periodic[1] {
-                continue;
-            }
-            if ky < 0 {
-                ky += ny as i32;
-                sy = -grid.extent[1];
-            } else {
-                ky -= ny as i32;
-                sy = grid.extent[1];
-            }
-        }
-        let row = ky as usize * nx;
-        let lo = cx.saturating_sub(1);
-        let hi = if cx + 1 < nx { cx + 1 } else { nx - 1 };
-        if grid.periodic[0] && nx > 1 {
-            // the stencil's left cell across the lower bound, the row, its right cell across the
-            // upper bound: in the order dx = -1, 0, 1
-            if cx == 0 {
-                run(row, nx - 1, nx - 1, -grid.extent[0], sy);
-            }
-            run(row, lo, hi, R::ZERO, sy);
-            if cx + 1 >= nx {
-                run(row, 0, 0, grid.extent[0], sy);
-            }
-        } else {
-            run(row, lo, hi, R::ZERO, sy);
-        }
     }
 }

@@ -6,8 +6,8 @@
 //! bit-identical results. Pair quantities follow PySPH's names: `x_ij = x_i - x_j`,
 //! `v_ij = v_i - v_j`, `∇_i W_ij = (x_ij / r_ij) dW/dr`.
 
-use crate::batch::{grad_select, lane, Lane, Pairs, BATCH};
-use crate::grid::{for_each_near, scan_near, Bins, Grid};
+use crate::batch::{grad_select, lane, scan, Lane, Pairs, BATCH};
+use crate::grid::{for_each_near, Bins, Grid};
 use crate::kernel::{CubicSpline, Kernel, KernelConsts, KernelKind, Quintic, WendlandC2};
 use crate::params::{Eos, Params, Viscosity};
 use crate::real::{powi, Real};
@@ -494,6 +494,8 @@ struct Gathered<R> {
     exx: Lane<R>,
     exy: Lane<R>,
     eyy: Lane<R>,
+    /// The pair is summed (a source neighbour, not i itself).
+    src: [bool; BATCH],
 }
 
 impl<R: Real> Gathered<R> {
@@ -508,13 +510,14 @@ impl<R: Real> Gathered<R> {
             exx: lane(),
             exy: lane(),
             eyy: lane(),
+            src: [false; BATCH],
         }
     }
 }
 
 /// Per-pair terms of the force stage, summed in pair order.
 struct ForceTerms<R> {
-    /// `m_j f_x`, `m_j f_y` (0 for a pair that is not a source).
+    /// `m_j f_x`, `m_j f_y`.
     ax: Lane<R>,
     ay: Lane<R>,
     /// `m_j v_ij · ∇W` (continuity).
@@ -529,9 +532,27 @@ struct ForceTerms<R> {
     measured: [bool; BATCH],
 }
 
+impl<R: Real> ForceTerms<R> {
+    #[inline(always)]
+    fn new() -> Self {
+        Self {
+            ax: lane(),
+            ay: lane(),
+            cont: lane(),
+            du: lane(),
+            xs: lane(),
+            ys: lane(),
+            kick_x: lane(),
+            kick_y: lane(),
+            measured: [false; BATCH],
+        }
+    }
+}
+
 /// The `i` side of a force pair.
 #[derive(Clone, Copy)]
 struct ForceI<R> {
+    i: usize,
     vx: R,
     vy: R,
     rho: R,
@@ -539,6 +560,35 @@ struct ForceI<R> {
     txx: R,
     txy: R,
     tyy: R,
+}
+
+/// The sums of the force stage, in pair order.
+#[derive(Default)]
+struct ForceSums<R> {
+    ax: R,
+    ay: R,
+    du: R,
+    xsx: R,
+    xsy: R,
+    drho: R,
+    /// Measured-wall share.
+    bx: R,
+    by: R,
+    /// Wall-model kicks.
+    wx: R,
+    wy: R,
+    neighbours: u32,
+    coincident: u32,
+}
+
+/// `x` where `keep`, else `+0`.
+#[inline(always)]
+fn keep<R: Real>(keep: bool, x: R) -> R {
+    if keep {
+        x
+    } else {
+        R::ZERO
+    }
 }
 
 impl<R: Real> Ctx<'_, R> {
@@ -558,21 +608,12 @@ impl<R: Real> Ctx<'_, R> {
         }
         let cont = with_continuity && fluid;
         let (vxi, vyi) = (f.vx[i], f.vy[i]);
-        let sources = c.sources;
         let mut b = Pairs::new();
         let mut g = Gathered::new();
         let mut t = [lane(), lane(), lane(), lane()];
-        let sorted = self.bins.sorted;
-        scan_near(self.grid, &self.bins, self.xs, self.ys, f.x[i], f.y[i], c.kernel.support2, |k, xij, yij, r2| {
-            let j = sorted.get(k).copied().unwrap_or(0);
-            if !sources && f.kind.get(j as usize) == Some(&Kind::Wall) {
-                return;
-            }
-            if b.push(j, xij, yij, r2) {
-                self.strain_batch::<K>(&mut b, &mut g, &mut t, vxi, vyi, cont, &mut sums);
-            }
+        scan(self.grid, &self.bins, self.xs, self.ys, f.x[i], f.y[i], c.kernel.support2, &mut b, |b| {
+            self.strain_batch::<K>(b, &mut g, &mut t, vxi, vyi, cont, &mut sums);
         });
-        self.strain_batch::<K>(&mut b, &mut g, &mut t, vxi, vyi, cont, &mut sums);
         ((sums[0], sums[1], sums[2]), sums[3])
     }
 
@@ -592,12 +633,25 @@ impl<R: Real> Ctx<'_, R> {
         let f = &self.f;
         let c = self.c;
         let n = b.len();
+        if n == 0 {
+            return;
+        }
+        // every field has one length, so one bounds check per pair covers them all
+        let len = f.kind.len();
+        let (kind, vx, vy, m, rho) =
+            (&f.kind[..len], &f.vx[..len], &f.vy[..len], &f.m[..len], &f.rho[..len]);
+        let sorted = self.bins.sorted;
+        let sources = c.sources;
         for k in 0..n {
-            let j = b.j[k] as usize;
-            g.vx[k] = f.vx[j];
-            g.vy[k] = f.vy[j];
-            g.m[k] = f.m[j];
-            g.rho[k] = f.rho[j];
+            let j = sorted.get(b.k[k] as usize).map_or(len, |&j| j as usize);
+            g.src[k] = false;
+            if j < len {
+                g.src[k] = sources || kind[j] != Kind::Wall;
+                g.vx[k] = vx[j];
+                g.vy[k] = vy[j];
+                g.m[k] = m[j];
+                g.rho[k] = rho[j];
+            }
         }
         let two = R::from_f64(2.0);
         let two_thirds = R::from_f64(2.0 / 3.0);
@@ -616,6 +670,9 @@ impl<R: Real> Ctx<'_, R> {
         }
         let [sxx, sxy, syy, drho] = sums;
         for k in 0..n {
+            if !g.src[k] {
+                continue;
+            }
             // v_ij · ∇W = -(v_ji · ∇W), so the term is -m_j div: subtracting it gives the bits
             // of adding m_j (v_ij · ∇W) (negation is exact; the two can differ only in the sign
             // of a zero term, and a sum that starts at +0 never becomes -0)
@@ -638,19 +695,17 @@ impl<R: Real> Ctx<'_, R> {
     /// possible where the continuity rate does not feed the forces (the pressures come from the
     /// predicted density, not from this step's rate).
     ///
-    /// The wall model's kicks are summed as the scan meets the wall particles; the pair terms
-    /// are evaluated in batches ([`crate::batch`]), with the bits of the one-pair-at-a-time loop.
+    /// Evaluated in pair batches ([`crate::batch`]), with the bits of the one-pair-at-a-time
+    /// loop: the wall model's kicks are summed as a batch's pairs are read, in pair order, and
+    /// the pair terms over the batch's lanes.
     #[inline]
     pub(crate) fn forces<K: Kernel>(&self, i: usize, with_continuity: bool) -> (ForceOut<R>, PairStats) {
         let c = self.c;
         let f = &self.f;
-        let mut stats = PairStats::default();
         if f.kind[i] != Kind::Fluid {
-            return (ForceOut::default(), stats);
+            return (ForceOut::default(), PairStats::default());
         }
         let half = R::from_f64(0.5);
-        let wall_on = !c.wall.is_none();
-        let sources = c.sources;
         let rhoi = f.rho[i];
         let (txx, txy, tyy) = match c.visc {
             Visc::Stress { mu } => {
@@ -660,6 +715,7 @@ impl<R: Real> Ctx<'_, R> {
             _ => (R::ZERO, R::ZERO, R::ZERO),
         };
         let fi = ForceI {
+            i,
             vx: f.vx[i],
             vy: f.vy[i],
             rho: rhoi,
@@ -668,71 +724,14 @@ impl<R: Real> Ctx<'_, R> {
             txy,
             tyy,
         };
-        // ax, ay, du, xsx, xsy, drho, bx, by
-        let mut sums = [R::ZERO; 8];
-        let (mut wx, mut wy) = (R::ZERO, R::ZERO);
-        let (mlo, mhi) = c.measured;
-        let measuring = mhi > mlo;
+        let mut sums = ForceSums::default();
         let mut b = Pairs::new();
         let mut g = Gathered::new();
-        let mut t = ForceTerms {
-            ax: lane(),
-            ay: lane(),
-            cont: lane(),
-            du: lane(),
-            xs: lane(),
-            ys: lane(),
-            kick_x: lane(),
-            kick_y: lane(),
-            measured: [false; BATCH],
-        };
-        let mut neighbours = 0u32;
-        let sorted = self.bins.sorted;
-        scan_near(self.grid, &self.bins, self.xs, self.ys, f.x[i], f.y[i], c.kernel.support2, |k, xij, yij, r2| {
-            let j = sorted.get(k).copied().unwrap_or(0);
-            let ju = j as usize;
-            if ju == i {
-                return;
-            }
-            let wall = f.kind[ju] == Kind::Wall;
-            let measured = wall && j >= mlo && j < mhi;
-            let mut kick = (R::ZERO, R::ZERO);
-            // wall model: every wall particle inside its range, whether or not walls are sources
-            if wall && wall_on && r2 < c.wall_r2 {
-                let k = c.wall.acceleration(xij, yij, r2, fi.vx - f.vx[ju], fi.vy - f.vy[ju]);
-                wx += k.ax;
-                wy += k.ay;
-                if k.coincident {
-                    stats.coincident += 1;
-                }
-                if measured {
-                    kick = (k.ax, k.ay);
-                }
-            }
-            if wall && !sources {
-                if measured {
-                    // the measured force meets this kick after the batch's pairs
-                    self.force_batch::<K>(&mut b, &mut g, &mut t, &fi, with_continuity, &mut sums);
-                    sums[6] += kick.0;
-                    sums[7] += kick.1;
-                }
-                return;
-            }
-            neighbours += 1;
-            if measuring {
-                let k = b.n;
-                if k < BATCH {
-                    t.kick_x[k] = kick.0;
-                    t.kick_y[k] = kick.1;
-                    t.measured[k] = measured;
-                }
-            }
-            if b.push(j, xij, yij, r2) {
-                self.force_batch::<K>(&mut b, &mut g, &mut t, &fi, with_continuity, &mut sums);
-            }
+        let mut t = ForceTerms::new();
+        scan(self.grid, &self.bins, self.xs, self.ys, f.x[i], f.y[i], c.kernel.support2, &mut b, |b| {
+            self.force_batch::<K>(b, &mut g, &mut t, &fi, with_continuity, &mut sums);
         });
-        self.force_batch::<K>(&mut b, &mut g, &mut t, &fi, with_continuity, &mut sums);
-        let [ax, ay, mut du, xsx, xsy, drho, bx, by] = sums;
+        let mut du = sums.du;
         if c.energy {
             if let Visc::Stress { mu } = c.visc {
                 let (exx, exy, eyy) = (f.exx[i], f.exy[i], f.eyy[i]);
@@ -740,17 +739,20 @@ impl<R: Real> Ctx<'_, R> {
                 du += half * mu / rhoi * ee;
             }
         }
-        stats.max_neighbours = neighbours;
-        stats.pairs = neighbours as u64;
+        let stats = PairStats {
+            max_neighbours: sums.neighbours,
+            coincident: sums.coincident,
+            pairs: sums.neighbours as u64,
+        };
         let out = ForceOut {
-            ax: ax + wx + c.body[0],
-            ay: ay + wy + c.body[1],
+            ax: sums.ax + sums.wx + c.body[0],
+            ay: sums.ay + sums.wy + c.body[1],
             du,
-            xsx: c.xsph * xsx,
-            xsy: c.xsph * xsy,
-            drho,
-            bx,
-            by,
+            xsx: c.xsph * sums.xsx,
+            xsy: c.xsph * sums.xsy,
+            drho: sums.drho,
+            bx: sums.bx,
+            by: sums.by,
         };
         (out, stats)
     }
@@ -764,7 +766,7 @@ impl<R: Real> Ctx<'_, R> {
         t: &mut ForceTerms<R>,
         fi: &ForceI<R>,
         with_continuity: bool,
-        sums: &mut [R; 8],
+        sums: &mut ForceSums<R>,
     ) {
         let c = self.c;
         let f = &self.f;
@@ -772,18 +774,62 @@ impl<R: Real> Ctx<'_, R> {
         if n == 0 {
             return;
         }
-        let stress = c.stress;
+        // every field has one length, so one bounds check per pair covers them all
+        let len = f.kind.len();
+        let (kind, vx, vy, m, rho, p) =
+            (&f.kind[..len], &f.vx[..len], &f.vy[..len], &f.m[..len], &f.rho[..len], &f.p[..len]);
+        let sorted = self.bins.sorted;
+        let wall_on = !c.wall.is_none();
+        let sources = c.sources;
+        let (mlo, mhi) = c.measured;
+        let measuring = mhi > mlo;
         for k in 0..n {
-            let j = b.j[k] as usize;
-            g.vx[k] = f.vx[j];
-            g.vy[k] = f.vy[j];
-            g.m[k] = f.m[j];
-            g.rho[k] = f.rho[j];
-            g.p[k] = f.p[j];
-            if stress {
-                g.exx[k] = f.exx[j];
-                g.exy[k] = f.exy[j];
-                g.eyy[k] = f.eyy[j];
+            let j = sorted.get(b.k[k] as usize).map_or(len, |&j| j as usize);
+            g.src[k] = false;
+            if j >= len || j == fi.i {
+                if measuring {
+                    t.kick_x[k] = R::ZERO;
+                    t.kick_y[k] = R::ZERO;
+                    t.measured[k] = false;
+                }
+                continue;
+            }
+            let wall = kind[j] == Kind::Wall;
+            let src = !wall || sources;
+            g.src[k] = src;
+            sums.neighbours += u32::from(src);
+            g.vx[k] = vx[j];
+            g.vy[k] = vy[j];
+            g.m[k] = m[j];
+            g.rho[k] = rho[j];
+            g.p[k] = p[j];
+            let measured = wall && (j as u32) >= mlo && (j as u32) < mhi;
+            let mut kick = (R::ZERO, R::ZERO);
+            // wall model: every wall particle inside its range, whether or not walls are sources
+            if wall && wall_on && b.r2[k] < c.wall_r2 {
+                let w = c.wall.acceleration(b.xij[k], b.yij[k], b.r2[k], fi.vx - vx[j], fi.vy - vy[j]);
+                sums.wx += w.ax;
+                sums.wy += w.ay;
+                sums.coincident += u32::from(w.coincident);
+                if measured {
+                    kick = (w.ax, w.ay);
+                }
+            }
+            if measuring {
+                t.kick_x[k] = kick.0;
+                t.kick_y[k] = kick.1;
+                t.measured[k] = measured && src;
+            }
+        }
+        if c.stress {
+            let (exx, exy, eyy) = (&f.exx[..len], &f.exy[..len], &f.eyy[..len]);
+            for k in 0..n {
+                let j = sorted.get(b.k[k] as usize).map_or(len, |&j| j as usize);
+                if j < len {
+                    g.exx[k] = exx[j];
+                    g.exy[k] = exy[j];
+                    g.eyy[k] = eyy[j];
+                }
             }
         }
         if c.energy || c.xsph_on {
@@ -791,29 +837,31 @@ impl<R: Real> Ctx<'_, R> {
         } else {
             self.force_visc::<K, false>(b, g, t, fi);
         }
-        let [ax, ay, du, xsx, xsy, drho, bx, by] = sums;
         let (energy, xsph) = (c.energy, c.xsph_on);
-        let measuring = c.measured.1 > c.measured.0;
         for k in 0..n {
-            *ax += t.ax[k];
-            *ay += t.ay[k];
-            if with_continuity {
-                *drho += t.cont[k];
-            }
             if measuring {
-                *bx += t.kick_x[k];
-                *by += t.kick_y[k];
-                if t.measured[k] {
-                    *bx += t.ax[k];
-                    *by += t.ay[k];
-                }
+                // the measured share meets a pair's kick before its source term
+                sums.bx += t.kick_x[k];
+                sums.by += t.kick_y[k];
+            }
+            if !g.src[k] {
+                continue;
+            }
+            sums.ax += t.ax[k];
+            sums.ay += t.ay[k];
+            if with_continuity {
+                sums.drho += t.cont[k];
+            }
+            if measuring && t.measured[k] {
+                sums.bx += t.ax[k];
+                sums.by += t.ay[k];
             }
             if energy {
-                *du += t.du[k];
+                sums.du += t.du[k];
             }
             if xsph {
-                *xsx -= t.xs[k];
-                *xsy -= t.ys[k];
+                sums.xsx -= t.xs[k];
+                sums.xsy -= t.ys[k];
             }
         }
         b.n = 0;
@@ -850,7 +898,7 @@ impl<R: Real> Ctx<'_, R> {
                     // only approaching pairs, as a select of `pi` (computed either way): a
                     // separating pair subtracts `0 · ∇W`, which changes `f` at most in the sign
                     // of a zero, and a zero term leaves the sums (which start at +0) unchanged
-                    let pi = if vr < R::ZERO { pi } else { R::ZERO };
+                    let pi = keep(vr < R::ZERO, pi);
                     (fx - pi * p.gx, fy - pi * p.gy)
                 })
             }
