@@ -173,17 +173,32 @@ impl Stat for () {
 
 /// Fills `out[k] = f(lo + k).0` for every k, splitting the range with `exec`, and merges the
 /// statistics `f(..).1`.
-pub(crate) fn fill<E, O, S, F>(exec: &E, lo: usize, mut out: O, len: usize, f: &F) -> S
+pub(crate) fn fill<E, O, S, F>(exec: &E, lo: usize, out: O, len: usize, f: &F) -> S
 where
     E: Executor,
     O: Chunk,
     S: Stat,
     F: Fn(usize) -> (O::Item, S) + Sync,
 {
+    fill_with(exec, lo, out, len, &|| (), &|_: &mut (), i| f(i))
+}
+
+/// [`fill`] with a scratch value: every undivided range makes one with `scratch()` and hands it
+/// to `f` for each of its particles in turn (buffers set up once per range instead of once per
+/// particle). `f` must not let a particle's result depend on what an earlier one left there.
+pub(crate) fn fill_with<E, O, S, W, N, F>(exec: &E, lo: usize, mut out: O, len: usize, scratch: &N, f: &F) -> S
+where
+    E: Executor,
+    O: Chunk,
+    S: Stat,
+    N: Fn() -> W + Sync,
+    F: Fn(&mut W, usize) -> (O::Item, S) + Sync,
+{
     if len <= exec.grain() || len < 2 {
         let mut s = S::default();
+        let mut w = scratch();
         for k in 0..len {
-            let (v, st) = f(lo + k);
+            let (v, st) = f(&mut w, lo + k);
             out.set(k, v);
             s = s.merge(st);
         }
@@ -192,8 +207,8 @@ where
         let mid = len / 2;
         let (a, b) = out.split(mid);
         let (sa, sb) = exec.join(
-            || fill(exec, lo, a, mid, f),
-            || fill(exec, lo + mid, b, len - mid, f),
+            || fill_with(exec, lo, a, mid, scratch, f),
+            || fill_with(exec, lo + mid, b, len - mid, scratch, f),
         );
         sa.merge(sb)
     }

@@ -549,6 +549,32 @@ impl<R: Real> ForceTerms<R> {
     }
 }
 
+/// Buffers of the strain-rate batches, reused from particle to particle.
+pub(crate) struct StrainScratch<R> {
+    b: Pairs<R>,
+    g: Gathered<R>,
+    t: [Lane<R>; 4],
+}
+
+impl<R: Real> StrainScratch<R> {
+    pub(crate) fn new() -> Self {
+        Self { b: Pairs::new(), g: Gathered::new(), t: [lane(), lane(), lane(), lane()] }
+    }
+}
+
+/// Buffers of the force batches, reused from particle to particle.
+pub(crate) struct ForceScratch<R> {
+    b: Pairs<R>,
+    g: Gathered<R>,
+    t: ForceTerms<R>,
+}
+
+impl<R: Real> ForceScratch<R> {
+    pub(crate) fn new() -> Self {
+        Self { b: Pairs::new(), g: Gathered::new(), t: ForceTerms::new() }
+    }
+}
+
 /// The `i` side of a force pair.
 #[derive(Clone, Copy)]
 struct ForceI<R> {
@@ -598,7 +624,12 @@ impl<R: Real> Ctx<'_, R> {
     /// two; each sum is accumulated in the same order either way). Evaluated in pair batches
     /// ([`crate::batch`]), with the bits of the one-pair-at-a-time loop.
     #[inline]
-    pub(crate) fn strain_rate<K: Kernel>(&self, i: usize, with_continuity: bool) -> ((R, R, R), R) {
+    pub(crate) fn strain_rate<K: Kernel>(
+        &self,
+        w: &mut StrainScratch<R>,
+        i: usize,
+        with_continuity: bool,
+    ) -> ((R, R, R), R) {
         let f = &self.f;
         let c = self.c;
         let fluid = f.kind[i] == Kind::Fluid;
@@ -608,11 +639,10 @@ impl<R: Real> Ctx<'_, R> {
         }
         let cont = with_continuity && fluid;
         let (vxi, vyi) = (f.vx[i], f.vy[i]);
-        let mut b = Pairs::new();
-        let mut g = Gathered::new();
-        let mut t = [lane(), lane(), lane(), lane()];
-        scan(self.grid, &self.bins, self.xs, self.ys, f.x[i], f.y[i], c.kernel.support2, &mut b, |b| {
-            self.strain_batch::<K>(b, &mut g, &mut t, vxi, vyi, cont, &mut sums);
+        let StrainScratch { b, g, t } = w;
+        b.n = 0;
+        scan(self.grid, &self.bins, self.xs, self.ys, f.x[i], f.y[i], c.kernel.support2, b, |b| {
+            self.strain_batch::<K>(b, g, t, vxi, vyi, cont, &mut sums);
         });
         ((sums[0], sums[1], sums[2]), sums[3])
     }
@@ -699,7 +729,12 @@ impl<R: Real> Ctx<'_, R> {
     /// loop: the wall model's kicks are summed as a batch's pairs are read, in pair order, and
     /// the pair terms over the batch's lanes.
     #[inline]
-    pub(crate) fn forces<K: Kernel>(&self, i: usize, with_continuity: bool) -> (ForceOut<R>, PairStats) {
+    pub(crate) fn forces<K: Kernel>(
+        &self,
+        w: &mut ForceScratch<R>,
+        i: usize,
+        with_continuity: bool,
+    ) -> (ForceOut<R>, PairStats) {
         let c = self.c;
         let f = &self.f;
         if f.kind[i] != Kind::Fluid {
@@ -725,11 +760,10 @@ impl<R: Real> Ctx<'_, R> {
             tyy,
         };
         let mut sums = ForceSums::default();
-        let mut b = Pairs::new();
-        let mut g = Gathered::new();
-        let mut t = ForceTerms::new();
-        scan(self.grid, &self.bins, self.xs, self.ys, f.x[i], f.y[i], c.kernel.support2, &mut b, |b| {
-            self.force_batch::<K>(b, &mut g, &mut t, &fi, with_continuity, &mut sums);
+        let ForceScratch { b, g, t } = w;
+        b.n = 0;
+        scan(self.grid, &self.bins, self.xs, self.ys, f.x[i], f.y[i], c.kernel.support2, b, |b| {
+            self.force_batch::<K>(b, g, t, &fi, with_continuity, &mut sums);
         });
         let mut du = sums.du;
         if c.energy {

@@ -12,7 +12,7 @@ use crate::kernel::{CubicSpline, Kernel, KernelKind, Quintic, WendlandC2};
 use crate::params::{Aabb, DensityMethod, ParamError, Params};
 use crate::real::Real;
 use crate::report::{DtLimits, StepReport};
-use crate::stages::{Consts, Ctx, Fields, Kind, PairStats};
+use crate::stages::{Consts, Ctx, Fields, ForceScratch, Kind, PairStats, StrainScratch};
 
 /// What ran out of room.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -920,8 +920,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
                     &mut []
                 }),
             );
-            exec::fill(exec, 0, out, n, &|i| {
-                let ((xx, xy, yy), d) = ctx.strain_rate::<K>(i, continuity);
+            exec::fill_with(exec, 0, out, n, &StrainScratch::new, &|w, i| {
+                let ((xx, xy, yy), d) = ctx.strain_rate::<K>(w, i, continuity);
                 ((((xx, xy), yy), d), ())
             });
         }
@@ -963,8 +963,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
                 (Optional(&mut self.fbx[..na]), Optional(&mut self.fby[..na])),
             ),
         );
-        let pairs: PairStats = exec::fill(exec, 0, out, n, &|i| {
-            let (o, st) = ctx.forces::<K>(i, fused);
+        let pairs: PairStats = exec::fill_with(exec, 0, out, n, &ForceScratch::new, &|w, i| {
+            let (o, st) = ctx.forces::<K>(w, i, fused);
             ((((o.ax, o.ay), o.drho), (((o.du, o.xsx), o.xsy), (o.bx, o.by))), st)
         });
         // force on the measured walls, summed serially in index order (deterministic)
@@ -1214,16 +1214,18 @@ mod tests {
                 },
             };
             let bits = |v: R| v.to_bits64();
+            let mut sw = StrainScratch::new();
+            let mut fw = ForceScratch::new();
             for i in 0..n {
                 for cont in [false, true] {
-                    let (a, da) = ctx.strain_rate::<K>(i, cont);
+                    let (a, da) = ctx.strain_rate::<K>(&mut sw, i, cont);
                     let (b, db) = ctx.strain_rate_scalar::<K>(i, cont);
                     assert_eq!(
                         [bits(a.0), bits(a.1), bits(a.2), bits(da)],
                         [bits(b.0), bits(b.1), bits(b.2), bits(db)],
                         "strain rate, particle {i}, {p:?}"
                     );
-                    let (a, sa) = ctx.forces::<K>(i, cont);
+                    let (a, sa) = ctx.forces::<K>(&mut fw, i, cont);
                     let (b, sb) = ctx.forces_scalar::<K>(i, cont);
                     let v = |o: ForceOut<R>| {
                         [o.ax, o.ay, o.du, o.xsx, o.xsy, o.drho, o.bx, o.by].map(bits)
