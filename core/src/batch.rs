@@ -80,12 +80,21 @@ impl<R: Real> Pairs<R> {
     }
 }
 
+/// The positions a scan reads.
+#[derive(Clone, Copy)]
+pub(crate) enum Near<'a, R> {
+    /// Copies in cell order (`x[k]` is the position of `bins.sorted[k]`): read contiguously.
+    CellOrder { x: &'a [R], y: &'a [R] },
+    /// The positions in index order, read through `bins.sorted`.
+    Indexed { x: &'a [R], y: &'a [R] },
+}
+
 /// Scans the 3×3 cells around `(xi, yi)` in the order of [`crate::grid::for_each_near`] and
 /// collects every particle with `r² < cut²` (i itself included, at r = 0) into `b`, calling
 /// `eval(b)` whenever the batch is nearly full and once at the end; `eval` must empty it.
 ///
-/// `xs`, `ys` are the positions in cell order ([`crate::grid::cell_order_positions`]). A row of
-/// the stencil is one contiguous run of the cell order (two where it wraps around a periodic x
+/// `near` gives the positions (in cell order, [`crate::grid::cell_order_positions`], or through
+/// the index). A row of the stencil is one contiguous run of the cell order (two where it wraps around a periodic x
 /// axis); each run is read in chunks: the distances of a chunk are computed together, then the
 /// pairs inside the support are kept in order. `x_ij = x_i - (x_j + shift)` and `r²` are the
 /// expressions of [`crate::grid::for_each_near`], so the pairs and their values are the same bits.
@@ -94,8 +103,7 @@ impl<R: Real> Pairs<R> {
 pub(crate) fn scan<R: Real, F: FnMut(&mut Pairs<R>)>(
     grid: &Grid<R>,
     bins: &Bins<'_>,
-    xs: &[R],
-    ys: &[R],
+    near: Near<'_, R>,
     xi: R,
     yi: R,
     cut2: R,
@@ -111,26 +119,49 @@ pub(crate) fn scan<R: Real, F: FnMut(&mut Pairs<R>)>(
                 return;
             };
             let (s, e) = (s as usize, e as usize);
-            let (Some(xs), Some(ys)) = (xs.get(s..e), ys.get(s..e)) else {
+            if e <= s {
                 return;
-            };
+            }
             let mut at = s;
-            for (xc, yc) in xs.chunks(CHUNK).zip(ys.chunks(CHUNK)) {
+            while at < e {
+                let len = (e - at).min(CHUNK);
                 let mut dx = [R::ZERO; CHUNK];
                 let mut dy = [R::ZERO; CHUNK];
                 let mut d2 = [R::ZERO; CHUNK];
-                for ((((xj, yj), dx), dy), d2) in
-                    xc.iter().zip(yc).zip(dx.iter_mut()).zip(dy.iter_mut()).zip(d2.iter_mut())
-                {
-                    *dx = xi - (*xj + sx);
-                    *dy = yi - (*yj + sy);
-                    *d2 = *dx * *dx + *dy * *dy;
+                match near {
+                    Near::CellOrder { x, y } => {
+                        let (Some(xc), Some(yc)) = (x.get(at..at + len), y.get(at..at + len)) else {
+                            return;
+                        };
+                        for ((((xj, yj), dx), dy), d2) in
+                            xc.iter().zip(yc).zip(dx.iter_mut()).zip(dy.iter_mut()).zip(d2.iter_mut())
+                        {
+                            *dx = xi - (*xj + sx);
+                            *dy = yi - (*yj + sy);
+                            *d2 = *dx * *dx + *dy * *dy;
+                        }
+                    }
+                    Near::Indexed { x, y } => {
+                        let Some(ids) = bins.sorted.get(at..at + len) else {
+                            return;
+                        };
+                        let n = x.len().min(y.len());
+                        let (x, y) = (&x[..n], &y[..n]);
+                        for (((j, dx), dy), d2) in ids.iter().zip(dx.iter_mut()).zip(dy.iter_mut()).zip(d2.iter_mut()) {
+                            let j = *j as usize;
+                            if j < n {
+                                *dx = xi - (x[j] + sx);
+                                *dy = yi - (y[j] + sy);
+                                *d2 = *dx * *dx + *dy * *dy;
+                            }
+                        }
+                    }
                 }
                 // keep the pairs inside the support, in order, without a branch: every
                 // candidate is written at the next free slot, which advances only for a pair kept
                 // (`b.n <= BATCH - CHUNK` here, so every slot written is inside the batch)
                 let mut n = b.n;
-                for t in 0..xc.len().min(CHUNK) {
+                for t in 0..len {
                     let m = n & (BATCH - 1);
                     b.k[m] = (at + t) as u32;
                     b.xij[m] = dx[t];
@@ -142,7 +173,7 @@ pub(crate) fn scan<R: Real, F: FnMut(&mut Pairs<R>)>(
                     n += usize::from(keep);
                 }
                 b.n = n;
-                at += xc.len();
+                at += len;
                 if b.n > BATCH - CHUNK {
                     eval(b);
                 }

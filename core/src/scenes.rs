@@ -231,8 +231,8 @@ struct WallLine {
 ///
 /// Fails when the parameters are refused or a capacity is too small (size the world with
 /// [`paper_cavity_len`] and [`paper_cavity_cells`]).
-pub fn build_paper_cavity<R: Real, const N: usize, const C: usize, const A: usize>(
-    world: &mut World<R, N, C, A>,
+pub fn build_paper_cavity<R: Real, const N: usize, const C: usize, const A: usize, const S: usize>(
+    world: &mut World<R, N, C, A, S>,
     per_side: u32,
     wall: WallModel,
 ) -> Result<(), WorldError> {
@@ -351,8 +351,8 @@ pub fn paper_cavity_natural(per_side: u32, wall: WallModel) -> Params {
 
 /// [`build_paper_cavity`] in natural units: the scene for fixed point, which cannot hold the SI
 /// values (a particle mass of 6.25e-7 kg is 2684 units of I32F32's last place).
-pub fn build_paper_cavity_natural<R: Real, const N: usize, const C: usize, const A: usize>(
-    world: &mut World<R, N, C, A>,
+pub fn build_paper_cavity_natural<R: Real, const N: usize, const C: usize, const A: usize, const S: usize>(
+    world: &mut World<R, N, C, A, S>,
     per_side: u32,
     wall: WallModel,
 ) -> Result<(), WorldError> {

@@ -6,7 +6,7 @@
 //! bit-identical results. Pair quantities follow PySPH's names: `x_ij = x_i - x_j`,
 //! `v_ij = v_i - v_j`, `∇_i W_ij = (x_ij / r_ij) dW/dr`.
 
-use crate::batch::{grad_select, lane, scan, Lane, Pairs, BATCH};
+use crate::batch::{grad_select, lane, scan, Lane, Near, Pairs, BATCH};
 use crate::grid::{for_each_near, Bins, Grid};
 use crate::kernel::{CubicSpline, Kernel, KernelConsts, KernelKind, Quintic, WendlandC2};
 use crate::params::{Eos, Params, Viscosity};
@@ -195,9 +195,8 @@ pub(crate) struct Ctx<'a, R> {
     pub c: &'a Consts<R>,
     pub grid: &'a Grid<R>,
     pub bins: Bins<'a>,
-    /// Positions in cell order ([`crate::grid::cell_order_positions`]).
-    pub xs: &'a [R],
-    pub ys: &'a [R],
+    /// The positions the pair scans read.
+    pub near: Near<'a, R>,
     pub f: Fields<'a, R>,
 }
 
@@ -641,7 +640,7 @@ impl<R: Real> Ctx<'_, R> {
         let (vxi, vyi) = (f.vx[i], f.vy[i]);
         let StrainScratch { b, g, t } = w;
         b.n = 0;
-        scan(self.grid, &self.bins, self.xs, self.ys, f.x[i], f.y[i], c.kernel.support2, b, |b| {
+        scan(self.grid, &self.bins, self.near, f.x[i], f.y[i], c.kernel.support2, b, |b| {
             self.strain_batch::<K>(b, g, t, vxi, vyi, cont, &mut sums);
         });
         ((sums[0], sums[1], sums[2]), sums[3])
@@ -762,7 +761,7 @@ impl<R: Real> Ctx<'_, R> {
         let mut sums = ForceSums::default();
         let ForceScratch { b, g, t } = w;
         b.n = 0;
-        scan(self.grid, &self.bins, self.xs, self.ys, f.x[i], f.y[i], c.kernel.support2, b, |b| {
+        scan(self.grid, &self.bins, self.near, f.x[i], f.y[i], c.kernel.support2, b, |b| {
             self.force_batch::<K>(b, g, t, &fi, with_continuity, &mut sums);
         });
         let mut du = sums.du;

@@ -12,6 +12,7 @@ use crate::kernel::{CubicSpline, Kernel, KernelKind, Quintic, WendlandC2};
 use crate::params::{Aabb, DensityMethod, ParamError, Params};
 use crate::real::Real;
 use crate::report::{DtLimits, StepReport};
+use crate::batch::Near;
 use crate::stages::{Consts, Ctx, Fields, ForceScratch, Kind, PairStats, StrainScratch};
 
 /// What ran out of room.
@@ -172,8 +173,13 @@ pub struct State<'a, R> {
 /// does not pay for them: with the default `A = 0` they take no memory, and a scene that does
 /// ask needs `A >= ` its particle count.
 ///
+/// `S` is the capacity of a copy of the positions in grid-cell order that the pair scans read
+/// contiguously (two values per particle). The default `S = N` keeps it; `S = 0` saves its
+/// memory (for small targets) and the scans read the positions through the cell index instead:
+/// the same pairs in the same order, the same bits, somewhat slower.
+///
 /// Particles keep the index they were added with. Fluid and wall particles may be interleaved.
-pub struct World<R: Real, const N: usize, const C: usize, const A: usize = 0> {
+pub struct World<R: Real, const N: usize, const C: usize, const A: usize = 0, const S: usize = N> {
     params: Params,
     consts: Consts<R>,
     grid: Grid<R>,
@@ -210,12 +216,12 @@ pub struct World<R: Real, const N: usize, const C: usize, const A: usize = 0> {
     fby: [R; A],
     start: [u32; C],
     sorted: [u32; N],
-    /// Positions in cell order (`xs[k] = x[sorted[k]]`), for the pair scans.
-    xs: [R; N],
-    ys: [R; N],
+    /// Positions in cell order (`xs[k] = x[sorted[k]]`), for the pair scans, when `S >= n`.
+    xs: [R; S],
+    ys: [R; S],
 }
 
-impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> {
+impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> World<R, N, C, A, S> {
     /// An empty, unconfigured world (`const`, so it can be a `static`).
     pub const fn new() -> Self {
         Self {
@@ -251,8 +257,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             fby: [R::ZERO; A],
             start: [0; C],
             sorted: [0; N],
-            xs: [R::ZERO; N],
-            ys: [R::ZERO; N],
+            xs: [R::ZERO; S],
+            ys: [R::ZERO; S],
         }
     }
 
@@ -821,14 +827,16 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             &mut self.start,
             &mut self.sorted[..n],
         );
-        let cells = self.grid.cells();
-        grid::cell_order_positions(
-            &Bins { start: &self.start[..cells + 1], sorted: &self.sorted[..n] },
-            &self.x[..n],
-            &self.y[..n],
-            &mut self.xs[..n],
-            &mut self.ys[..n],
-        );
+        if S >= n {
+            let cells = self.grid.cells();
+            grid::cell_order_positions(
+                &Bins { start: &self.start[..cells + 1], sorted: &self.sorted[..n] },
+                &self.x[..n],
+                &self.y[..n],
+                &mut self.xs[..n],
+                &mut self.ys[..n],
+            );
+        }
         match self.params.kernel {
             KernelKind::Quintic => self.evaluate_with::<Quintic, E>(exec),
             KernelKind::CubicSpline => self.evaluate_with::<CubicSpline, E>(exec),
@@ -847,6 +855,12 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
         };
         let continuity = matches!(self.params.density, DensityMethod::Continuity);
         let none: &[R] = &[];
+        // the positions the pair scans read: the cell-order copy when the world keeps one
+        let near = if S >= n {
+            Near::CellOrder { x: &self.xs[..n], y: &self.ys[..n] }
+        } else {
+            Near::Indexed { x: &self.x[..n], y: &self.y[..n] }
+        };
 
         // density: summation here; the continuity rate is summed in the strain-rate pass when it
         // runs, else in the force loop, over the same pairs (one traversal fewer, same bits)
@@ -856,8 +870,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
                 c,
                 grid,
                 bins: bins(),
-                xs: &self.xs[..n],
-                ys: &self.ys[..n],
+                near,
                 f: Fields {
                     kind: &self.kind[..n],
                     x: &self.x[..n],
@@ -896,8 +909,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
                 c,
                 grid,
                 bins: bins(),
-                xs: &self.xs[..n],
-                ys: &self.ys[..n],
+                near,
                 f: Fields {
                     kind: &self.kind[..n],
                     x: &self.x[..n],
@@ -931,8 +943,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
             c,
             grid,
             bins: bins(),
-            xs: &self.xs[..n],
-            ys: &self.ys[..n],
+            near,
             f: Fields {
                 kind: &self.kind[..n],
                 x: &self.x[..n],
@@ -1083,7 +1094,9 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> World<R, N, C, A> 
     }
 }
 
-impl<R: Real, const N: usize, const C: usize, const A: usize> Default for World<R, N, C, A> {
+impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Default
+    for World<R, N, C, A, S>
+{
     fn default() -> Self {
         Self::new()
     }
@@ -1142,8 +1155,7 @@ mod tests {
                     c: &w.consts,
                     grid: &w.grid,
                     bins: Bins { start: &w.start[..cells + 1], sorted: &w.sorted[..n] },
-                    xs: &w.xs[..n],
-                    ys: &w.ys[..n],
+                    near: Near::CellOrder { x: &w.xs[..n], y: &w.ys[..n] },
                     f: Fields {
                         kind: &w.kind[..n],
                         x: &w.x[..n],
@@ -1171,8 +1183,11 @@ mod tests {
     /// Runs a compressing, sheared paper cavity and, after every step, compares the batched
     /// strain-rate and force loops with the one-pair-at-a-time loops, bit for bit, for every
     /// particle.
-    fn batched_loops_match_the_scalar_ones<R: Real, K: Kernel>(p: &Params, steps: usize) -> usize {
-        let mut w = World::<R, 256, 1024, 256>::new();
+    fn batched_loops_match_the_scalar_ones<R: Real, K: Kernel, const S: usize>(
+        p: &Params,
+        steps: usize,
+    ) -> usize {
+        let mut w = World::<R, 256, 1024, 256, S>::new();
         w.configure(p).expect("configure");
         let mut err = None;
         paper_cavity_particles(12, |k, mut init| {
@@ -1197,8 +1212,11 @@ mod tests {
                 c: &w.consts,
                 grid: &w.grid,
                 bins: Bins { start: &w.start[..cells + 1], sorted: &w.sorted[..n] },
-                xs: &w.xs[..n],
-                ys: &w.ys[..n],
+                near: if S >= n {
+                    Near::CellOrder { x: &w.xs[..n], y: &w.ys[..n] }
+                } else {
+                    Near::Indexed { x: &w.x[..n], y: &w.y[..n] }
+                },
                 f: Fields {
                     kind: &w.kind[..n],
                     x: &w.x[..n],
@@ -1267,9 +1285,22 @@ mod tests {
                 p.xsph = if k == 1 { 0.3 } else { 0.0 };
                 // the lid's wall particles (stored after the fluid) are measured in two scenes
                 p.measured_walls = if v >= 2 { Some((144, 160)) } else { None };
-                compared += batched_loops_match_the_scalar_ones::<f32, Quintic>(&p, 6);
-                compared += batched_loops_match_the_scalar_ones::<f64, Quintic>(&p, 2);
+                compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 256>(&p, 6);
+                compared += batched_loops_match_the_scalar_ones::<f64, Quintic, 256>(&p, 2);
+                // without the cell-order copy of the positions
+                compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 0>(&p, 2);
             }
+        }
+        // periodic axes: the scan's runs across the bounds, with their image shifts
+        for periodic in [[true, false], [false, true], [true, true]] {
+            let mut p = paper_cavity(12, walls[1]);
+            p.viscosity = Viscosity::Artificial { alpha: 0.1, beta: 0.05 };
+            p.domain.periodic = periodic;
+            // the domain half a spacing around the walls, so that pairs cross the periodic bounds
+            let (side, d) = (crate::scenes::paper_cavity_side(12), crate::scenes::PAPER_DX);
+            p.domain.bounds = Aabb::new([-0.5 * d, -0.5 * d], [side + 0.5 * d, side + 0.5 * d]);
+            compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 256>(&p, 6);
+            compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 0>(&p, 3);
         }
         for kernel in [KernelKind::CubicSpline, KernelKind::WendlandC2] {
             let mut p = paper_cavity(12, walls[1]);
@@ -1277,8 +1308,8 @@ mod tests {
             p.h = 1.3 * p.h;
             p.viscosity = Viscosity::Artificial { alpha: 0.1, beta: 0.0 };
             compared += match kernel {
-                KernelKind::CubicSpline => batched_loops_match_the_scalar_ones::<f32, CubicSpline>(&p, 6),
-                _ => batched_loops_match_the_scalar_ones::<f32, WendlandC2>(&p, 6),
+                KernelKind::CubicSpline => batched_loops_match_the_scalar_ones::<f32, CubicSpline, 256>(&p, 6),
+                _ => batched_loops_match_the_scalar_ones::<f32, WendlandC2, 256>(&p, 6),
             };
         }
         assert!(compared > 20_000, "only {compared} non-zero forces compared");

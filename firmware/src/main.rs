@@ -81,7 +81,9 @@ const BACKEND: &str = if cfg!(feature = "fixed") {
     "f32"
 };
 
-type Cavity = World<Scalar, N, C>;
+/// No auxiliary arrays, and no cell-order copy of the positions (`S = 0`): the scans read the
+/// positions through the cell index (the same bits), and the world keeps its RAM.
+type Cavity = World<Scalar, N, C, 0, 0>;
 
 /// Builds the cavity: in SI units for f32 (as `cases/cavity_paper.toml`), in natural units for
 /// fixed point (lengths in h, velocities in U, masses in ρ0 h², as `wcsph backends` runs it).

@@ -47,14 +47,17 @@ pub struct Args {
     pub firmware: Vec<PathBuf>,
 }
 
-/// The layout of `World<R, N, C, A>` as an affine function of its capacities:
-/// `size = round_up(base + particle·N + cell·C + aux·A, align)`.
+/// The layout of `World<R, N, C, A, S>` as an affine function of its capacities:
+/// `size = round_up(base + particle·N + cell·C + aux·A + copy·S, align)`, with `S = N` (the
+/// default world) or `S = 0` (without the cell-order copy of the positions, as the firmware).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct Layout {
     /// Bytes independent of the capacities (parameters, constants, grid geometry, counters).
     pub base: usize,
     /// Bytes per particle slot: 16 scalar arrays, the kind byte and the sorted index.
     pub particle: usize,
+    /// Bytes per slot of the cell-order copy of the positions (2 scalar arrays).
+    pub copy: usize,
     /// Bytes per grid cell slot (the cell start index).
     pub cell: usize,
     /// Bytes per auxiliary slot: 7 scalar arrays (energy, its predictor and rate, the XSPH
@@ -70,21 +73,22 @@ impl Layout {
         const K: usize = 64;
         let padded = World::<R, 0, 0, 0>::static_bytes();
         let align = core::mem::align_of::<World<R, 0, 0, 0>>();
-        let particle = (World::<R, K, 0, 0>::static_bytes() - padded) / K;
+        let particle = (World::<R, K, 0, 0, 0>::static_bytes() - padded) / K;
+        let copy = (World::<R, K, 0, 0>::static_bytes() - padded) / K - particle;
         let cell = (World::<R, 0, K, 0>::static_bytes() - padded) / K;
         let aux = (World::<R, 0, 0, K>::static_bytes() - padded) / K;
         // `padded` is the fixed part rounded up to the alignment; the fixed part itself is the
         // one value that rounds like the worlds of 1 to 8 particles do (the particle slot has
         // an odd size, the kind byte, so these cover every remainder)
         let small = [
-            World::<R, 1, 0, 0>::static_bytes(),
-            World::<R, 2, 0, 0>::static_bytes(),
-            World::<R, 3, 0, 0>::static_bytes(),
-            World::<R, 4, 0, 0>::static_bytes(),
-            World::<R, 5, 0, 0>::static_bytes(),
-            World::<R, 6, 0, 0>::static_bytes(),
-            World::<R, 7, 0, 0>::static_bytes(),
-            World::<R, 8, 0, 0>::static_bytes(),
+            World::<R, 1, 0, 0, 0>::static_bytes(),
+            World::<R, 2, 0, 0, 0>::static_bytes(),
+            World::<R, 3, 0, 0, 0>::static_bytes(),
+            World::<R, 4, 0, 0, 0>::static_bytes(),
+            World::<R, 5, 0, 0, 0>::static_bytes(),
+            World::<R, 6, 0, 0, 0>::static_bytes(),
+            World::<R, 7, 0, 0, 0>::static_bytes(),
+            World::<R, 8, 0, 0, 0>::static_bytes(),
         ];
         let round = |b: usize| b.div_ceil(align) * align;
         let base = (0..align)
@@ -100,15 +104,27 @@ impl Layout {
         Layout {
             base,
             particle,
+            copy,
             cell,
             aux,
             align,
         }
     }
 
-    /// `World::<R, n, cells, aux>::static_bytes()` for run-time capacities.
+    /// `World::<R, n, cells, aux>::static_bytes()` (the default world, with the cell-order copy)
+    /// for run-time capacities.
     pub fn bytes(&self, n: usize, cells: usize, aux: usize) -> usize {
-        let raw = self.base + self.particle * n + self.cell * cells + self.aux * aux;
+        self.bytes_with_copy(n, cells, aux, n)
+    }
+
+    /// `World::<R, n, cells, aux, 0>::static_bytes()`: without the cell-order copy (the
+    /// firmware's world).
+    pub fn lean_bytes(&self, n: usize, cells: usize, aux: usize) -> usize {
+        self.bytes_with_copy(n, cells, aux, 0)
+    }
+
+    fn bytes_with_copy(&self, n: usize, cells: usize, aux: usize, copy: usize) -> usize {
+        let raw = self.base + self.particle * n + self.cell * cells + self.aux * aux + self.copy * copy;
         raw.div_ceil(self.align) * self.align
     }
 }
@@ -129,11 +145,15 @@ pub struct BackendMemory {
     /// The exact-fit world for the scene (`N = particles`, `C = cells`, `A = particles` only if
     /// the scene needs the auxiliary arrays), bytes.
     pub exact_bytes: usize,
-    /// Bytes per particle in the exact fit: the particle slot plus, if needed, the auxiliary slot.
+    /// Bytes per particle in the exact fit: the particle slot, the cell-order copy and, if
+    /// needed, the auxiliary slot.
     pub bytes_per_particle: usize,
     /// The exact fit divided by the particle count (cells and the fixed part included).
     pub exact_bytes_per_particle: f64,
-    /// Does the exact fit fit in [`TARGET_RAM`]?
+    /// The exact fit without the cell-order copy of the positions (`S = 0`, as the firmware),
+    /// bytes.
+    pub lean_bytes: usize,
+    /// Does the lean exact fit fit in [`TARGET_RAM`]?
     pub fits_128k: bool,
 }
 
@@ -227,9 +247,10 @@ fn backend<R: Real>(
         preset_bytes: layout.bytes(preset.0, preset.1, preset.0),
         preset_bytes_without_aux: layout.bytes(preset.0, preset.1, 0),
         exact_bytes: exact,
-        bytes_per_particle: layout.particle + if aux { layout.aux } else { 0 },
+        bytes_per_particle: layout.particle + layout.copy + if aux { layout.aux } else { 0 },
         exact_bytes_per_particle: exact as f64 / n.max(1) as f64,
-        fits_128k: exact <= TARGET_RAM,
+        lean_bytes: layout.lean_bytes(n, cells, a),
+        fits_128k: layout.lean_bytes(n, cells, a) <= TARGET_RAM,
     }
 }
 
@@ -508,25 +529,27 @@ pub fn run(a: &Args) -> Result<()> {
         println!("  auxiliary arrays: not needed (no energy equation, XSPH or measured walls): not stored");
     }
     println!(
-        "  {:<7} {:>6} {:>11} {:>12} {:>13} {:>12} {:>12}  fits 128 KiB",
-        "scalar", "B/val", "B/particle", "exact fit", "B/particle*", "preset", "preset A=0"
+        "  {:<7} {:>6} {:>11} {:>12} {:>13} {:>12} {:>12} {:>12}  lean fits 128 KiB",
+        "scalar", "B/val", "B/particle", "exact fit", "B/particle*", "lean (S=0)", "preset", "preset A=0"
     );
     for b in &mem.backends {
         println!(
-            "  {:<7} {:>6} {:>11} {:>12} {:>13.1} {:>12} {:>12}  {}",
+            "  {:<7} {:>6} {:>11} {:>12} {:>13.1} {:>12} {:>12} {:>12}  {}",
             b.scalar,
             b.value_bytes,
             b.bytes_per_particle,
             b.exact_bytes,
             b.exact_bytes_per_particle,
+            b.lean_bytes,
             b.preset_bytes,
             b.preset_bytes_without_aux,
             if b.fits_128k { "yes" } else { "no" }
         );
     }
     println!(
-        "  (B/particle: particle slot{}; exact fit: World<R, {}, {}, {}>, the scene's own capacities; \
-         B/particle*: exact fit / particles; preset: the host's world, A = N; 64-bit layout, \
+        "  (B/particle: particle slot + cell-order copy{}; exact fit: World<R, {}, {}, {}>, the scene's \
+         own capacities; B/particle*: exact fit / particles; lean: the exact fit without the \
+         cell-order copy of the positions (S = 0, as the firmware); preset: the host's world, A = N; 64-bit layout, \
          up to 16 B less on 32-bit targets. f32 also stands for micromath.)",
         if mem.needs_aux { " + auxiliary slot" } else { "" },
         mem.particles,
@@ -561,6 +584,11 @@ mod tests {
             World::<R, N, C, A>::static_bytes(),
             "{N} {C} {A}"
         );
+        assert_eq!(
+            Layout::of::<R>().lean_bytes(N, C, A),
+            World::<R, N, C, A, 0>::static_bytes(),
+            "{N} {C} {A} without the copy"
+        );
     }
 
     #[test]
@@ -581,8 +609,8 @@ mod tests {
     fn paper_cavity_fits_128k_in_f32() {
         // the firmware's world: 40 × 40 fluid + 160 wall, 325 cell slots, no auxiliary arrays
         let l = Layout::of::<f32>();
-        let b = l.bytes(1760, 325, 0);
-        assert_eq!(b, World::<f32, 1760, 325>::static_bytes());
+        let b = l.lean_bytes(1760, 325, 0);
+        assert_eq!(b, World::<f32, 1760, 325, 0, 0>::static_bytes());
         assert!(b <= TARGET_RAM, "{b}");
     }
 
