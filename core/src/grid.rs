@@ -115,7 +115,8 @@ impl<R: Real> Grid<R> {
         if !inside {
             return None;
         }
-        let c = (rel * self.inv_cell[a]).floor_i32()?;
+        // `rel >= 0` here (and `inv_cell > 0`)
+        let c = (rel * self.inv_cell[a]).floor_nonneg_i32()?;
         // rounding can put a point just below the upper bound into cell n
         let c = if c < 0 { 0 } else { c as u32 };
         Some(if c >= self.n[a] { self.n[a] - 1 } else { c })

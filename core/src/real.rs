@@ -46,6 +46,12 @@ pub trait Real:
     fn digest_bits(self) -> u64;
     /// `floor(self)` as an `i32`, or `None` when not finite or out of `i32` range.
     fn floor_i32(self) -> Option<i32>;
+    /// [`Real::floor_i32`] of a value known to be `>= 0`: there it is the truncation, which
+    /// needs no rounding call.
+    #[inline(always)]
+    fn floor_nonneg_i32(self) -> Option<i32> {
+        self.floor_i32()
+    }
     /// The exact bit pattern (NaN payloads included), for checkpoints.
     fn to_bits64(self) -> u64;
     /// Inverse of [`Real::to_bits64`].
@@ -144,6 +150,15 @@ impl Real for f32 {
             None
         }
     }
+    #[inline(always)]
+    fn floor_nonneg_i32(self) -> Option<i32> {
+        // for 0 <= x < 2^31 the truncation `as` does is the floor (NaN fails the range test)
+        if (0.0..2_147_483_648.0).contains(&self) {
+            Some(self as i32)
+        } else {
+            self.floor_i32()
+        }
+    }
 }
 
 impl Real for f64 {
@@ -192,6 +207,15 @@ impl Real for f64 {
             None
         }
     }
+    #[inline(always)]
+    fn floor_nonneg_i32(self) -> Option<i32> {
+        // for 0 <= x < 2^31 the truncation `as` does is the floor (NaN fails the range test)
+        if (0.0..2_147_483_648.0).contains(&self) {
+            Some(self as i32)
+        } else {
+            self.floor_i32()
+        }
+    }
 }
 
 #[cfg(test)]
@@ -216,6 +240,15 @@ mod tests {
         let a = f32::from_bits(0xffc0_0000);
         let b = f32::from_bits(0x7fc0_0000);
         assert_eq!(a.digest_bits(), b.digest_bits());
+    }
+
+    #[test]
+    fn floor_nonneg_i32_is_floor_i32() {
+        let special = [0.0f64, -0.0, 0.5, 0.999_999_9, 1.0, 7.25, 2_147_483_520.0, 2_147_483_648.0, 3e9, f64::NAN, f64::INFINITY];
+        for x in special.into_iter().chain((0..100_000).map(|k| k as f64 * 0.013_7)) {
+            assert_eq!((x as f32).floor_nonneg_i32(), (x as f32).floor_i32(), "{x}");
+            assert_eq!(x.floor_nonneg_i32(), x.floor_i32(), "{x}");
+        }
     }
 
     #[test]
