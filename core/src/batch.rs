@@ -93,7 +93,7 @@ pub(crate) enum Near<'a, R> {
 /// collects every particle with `r² < cut²` (i itself included, at r = 0) into `b`, calling
 /// `eval(b)` whenever the batch is nearly full and once at the end; `eval` must empty it.
 ///
-/// `near` gives the positions (in cell order, [`crate::grid::cell_order_positions`], or through
+/// `near` gives the positions (the world's copy in cell order, or the positions read through
 /// the index). A row of the stencil is one contiguous run of the cell order (two where it wraps around a periodic x
 /// axis); each run is read in chunks: the distances of a chunk are computed together, then the
 /// pairs inside the support are kept in order. `x_ij = x_i - (x_j + shift)` and `r²` are the

@@ -273,15 +273,3 @@ pub fn for_each_near<R: Real, F: FnMut(u32, R, R, R)>(
         }
     }
 }
-
-/// Copies the binned particles' positions into cell order: `xs[k] = x[sorted[k]]` for the
-/// `start[cells]` binned particles, so that the pair scans read a cell's positions contiguously.
-#[inline]
-pub fn cell_order_positions<R: Real>(bins: &Bins<'_>, x: &[R], y: &[R], xs: &mut [R], ys: &mut [R]) {
-    let binned = bins.start.last().map_or(0, |&b| b as usize);
-    let sorted = &bins.sorted[..binned.min(bins.sorted.len())];
-    for ((k, xo), yo) in sorted.iter().zip(xs.iter_mut()).zip(ys.iter_mut()) {
-        *xo = x[*k as usize];
-        *yo = y[*k as usize];
-    }
-}

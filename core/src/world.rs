@@ -828,14 +828,16 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             &mut self.sorted[..n],
         );
         if S >= n {
-            let cells = self.grid.cells();
-            grid::cell_order_positions(
-                &Bins { start: &self.start[..cells + 1], sorted: &self.sorted[..n] },
-                &self.x[..n],
-                &self.y[..n],
-                &mut self.xs[..n],
-                &mut self.ys[..n],
-            );
+            // the cell-order copy of the positions, `xs[k] = x[sorted[k]]` for the binned
+            // particles, split over the executor: each slot is one read, so any split gives the
+            // same copy
+            let binned = (self.start[self.grid.cells()] as usize).min(n);
+            let (x, y, sorted) = (&self.x[..n], &self.y[..n], &self.sorted[..binned]);
+            let out = (&mut self.xs[..binned], &mut self.ys[..binned]);
+            exec::fill(exec, 0, out, binned, &|k| {
+                let j = sorted[k] as usize;
+                ((x[j], y[j]), ())
+            });
         }
         match self.params.kernel {
             KernelKind::Quintic => self.evaluate_with::<Quintic, E>(exec),
