@@ -46,7 +46,7 @@ for c in "$@"; do
     incl() {
         awk -v pat="$1" 'index($0, pat) { gsub(",", "", $1); if ($1 + 0 > m) m = $1 + 0 } END { printf "%.0f", m }' "$tmp/ann.txt"
     }
-    step=$(incl "World<R,_,_,_>::step_with")
+    step=$(incl "World<R,_,_,_,_>::step_with")
     strain=$(incl "Ctx<R>::strain_rate")
     forces=$(incl "Ctx<R>::forces")
     cont=$(incl "Ctx<R>::continuity")

@@ -23,7 +23,10 @@
 //! ## Determinism
 //! Same scene, same build ⇒ the same bits after every step: particles are binned in index order,
 //! cells scanned in a fixed stencil order, every sum is accumulated in that order, no fused
-//! multiply-add is used, square roots come from libm, and integer powers are written out.
+//! multiply-add is used, square roots are correctly rounded (libm, or with the `std` feature the
+//! compiler's intrinsic: the same values), and integer powers are written out. The pair loops
+//! compute their terms over SIMD-friendly lanes and sum them in pair order
+//! (`batch`), with the bits of a one-pair-at-a-time loop.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(unsafe_code)]
 #![warn(missing_docs)]

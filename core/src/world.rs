@@ -1307,7 +1307,7 @@ mod tests {
         for kernel in [KernelKind::CubicSpline, KernelKind::WendlandC2] {
             let mut p = paper_cavity(12, walls[1]);
             p.kernel = kernel;
-            p.h = 1.3 * p.h;
+            p.h *= 1.3;
             p.viscosity = Viscosity::Artificial { alpha: 0.1, beta: 0.0 };
             compared += match kernel {
                 KernelKind::CubicSpline => batched_loops_match_the_scalar_ones::<f32, CubicSpline, 256>(&p, 6),
