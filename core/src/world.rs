@@ -1151,27 +1151,7 @@ mod tests {
                 assert!(r.pairs > 0 && r.non_finite == 0, "{r:?}");
                 let _ = w.evaluate(&Serial);
                 let n = w.n;
-                let cells = w.grid.cells();
-                let none: &[f32] = &[];
-                let ctx = Ctx {
-                    c: &w.consts,
-                    grid: &w.grid,
-                    bins: Bins { start: &w.start[..cells + 1], sorted: &w.sorted[..n] },
-                    near: Near::CellOrder { x: &w.xs[..n], y: &w.ys[..n] },
-                    f: Fields {
-                        kind: &w.kind[..n],
-                        x: &w.x[..n],
-                        y: &w.y[..n],
-                        vx: &w.vpx[..n],
-                        vy: &w.vpy[..n],
-                        rho: &w.rhoe[..n],
-                        p: none,
-                        m: &w.m[..n],
-                        exx: none,
-                        exy: none,
-                        eyy: none,
-                    },
-                };
+                let ctx = w.evaluated();
                 for i in 0..n {
                     let separate = ctx.continuity::<Quintic>(i);
                     assert_eq!(separate.to_bits(), w.drho[i].to_bits(), "particle {i}");
@@ -1179,6 +1159,37 @@ mod tests {
                 }
             }
             assert!(compared > 1000, "only {compared} non-zero rates compared");
+        }
+    }
+
+    impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> World<R, N, C, A, S> {
+        /// What the stages read after [`World::evaluate`]: every field at the evaluation level.
+        fn evaluated(&self) -> Ctx<'_, R> {
+            let n = self.n;
+            let cells = self.grid.cells();
+            Ctx {
+                c: &self.consts,
+                grid: &self.grid,
+                bins: Bins { start: &self.start[..cells + 1], sorted: &self.sorted[..n] },
+                near: if S >= n {
+                    Near::CellOrder { x: &self.xs[..n], y: &self.ys[..n] }
+                } else {
+                    Near::Indexed { x: &self.x[..n], y: &self.y[..n] }
+                },
+                f: Fields {
+                    kind: &self.kind[..n],
+                    x: &self.x[..n],
+                    y: &self.y[..n],
+                    vx: &self.vpx[..n],
+                    vy: &self.vpy[..n],
+                    rho: &self.rhoe[..n],
+                    p: &self.p[..n],
+                    m: &self.m[..n],
+                    exx: &self.exx[..n],
+                    exy: &self.exy[..n],
+                    eyy: &self.eyy[..n],
+                },
+            }
         }
     }
 
@@ -1209,30 +1220,7 @@ mod tests {
             }
             let _ = w.evaluate(&Serial);
             let n = w.n;
-            let cells = w.grid.cells();
-            let ctx = Ctx {
-                c: &w.consts,
-                grid: &w.grid,
-                bins: Bins { start: &w.start[..cells + 1], sorted: &w.sorted[..n] },
-                near: if S >= n {
-                    Near::CellOrder { x: &w.xs[..n], y: &w.ys[..n] }
-                } else {
-                    Near::Indexed { x: &w.x[..n], y: &w.y[..n] }
-                },
-                f: Fields {
-                    kind: &w.kind[..n],
-                    x: &w.x[..n],
-                    y: &w.y[..n],
-                    vx: &w.vpx[..n],
-                    vy: &w.vpy[..n],
-                    rho: &w.rhoe[..n],
-                    p: &w.p[..n],
-                    m: &w.m[..n],
-                    exx: &w.exx[..n],
-                    exy: &w.exy[..n],
-                    eyy: &w.eyy[..n],
-                },
-            };
+            let ctx = w.evaluated();
             let bits = |v: R| v.to_bits64();
             let mut sw = StrainScratch::new();
             let mut fw = ForceScratch::new();
