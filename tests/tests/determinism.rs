@@ -6,7 +6,10 @@
 //!   middle of a run, into a world of another capacity;
 //! - across capacities (`N`, `C`, `A` of `World`): the unused slots never enter a sum;
 //! - between a debug build (opt-level 0, overflow checks, `core/examples/digest.rs` built by
-//!   `cargo build` into `target/determinism-debug`) and this optimised in-process build.
+//!   `cargo build` into `target/determinism-debug`) and this optimised in-process build;
+//! - on x86-64, between a release build of the example for this machine's widest vectors
+//!   (`-C target-cpu=native`, into `target/determinism-native`) and this baseline build: the
+//!   pair loops' SIMD lanes give the same bits at any width.
 //!
 //! Thread counts are covered by `threads.rs`, other targets by `embedded.rs`.
 
@@ -268,35 +271,37 @@ fn capacity_does_not_change_the_digest() {
 /// `core/examples/digest.rs` built with `cargo build` (the dev profile: opt-level 0, debug
 /// assertions and overflow checks) into its own target directory.
 fn debug_example() -> PathBuf {
+    example("target/determinism-debug", &["--features", "micromath,fixed"], None, "debug")
+}
+
+/// `core/examples/digest.rs` built into `dir` with the extra cargo arguments `args` and, if
+/// given, `RUSTFLAGS`; `profile` names the output folder (`debug` or `release`).
+fn example(dir: &str, args: &[&str], rustflags: Option<&str>, profile: &str) -> PathBuf {
     let root = repo("");
-    let target_dir = root.join("target/determinism-debug");
-    let status = Command::new(env!("CARGO"))
-        .args([
-            "build",
-            "-p",
-            "wcsph-core",
-            "--example",
-            "digest",
-            "--features",
-            "micromath,fixed",
-        ])
+    let target_dir = root.join(dir);
+    let mut cmd = Command::new(env!("CARGO"));
+    cmd.args(["build", "-p", "wcsph-core", "--example", "digest"])
+        .args(args)
         .current_dir(&root)
         .env("CARGO_TARGET_DIR", &target_dir)
-        // the dev profile as written: no flags or profile overrides from the outer build
+        // the profile as written: no flags or profile overrides from the outer build
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
         .env_remove("CARGO_BUILD_RUSTFLAGS")
         .env_remove("CARGO_PROFILE_DEV_OPT_LEVEL")
         .env_remove("CARGO_PROFILE_DEV_DEBUG_ASSERTIONS")
-        .env_remove("CARGO_PROFILE_DEV_OVERFLOW_CHECKS")
-        .status()
-        .expect("cargo runs");
+        .env_remove("CARGO_PROFILE_DEV_OVERFLOW_CHECKS");
+    if let Some(flags) = rustflags {
+        cmd.env("RUSTFLAGS", flags);
+    }
+    let status = cmd.status().expect("cargo runs");
     assert!(
         status.success(),
-        "the digest example does not build in debug"
+        "the digest example does not build ({profile}, {args:?}, {rustflags:?})"
     );
     let exe = target_dir
-        .join("debug/examples")
+        .join(profile)
+        .join("examples")
         .join(format!("digest{}", std::env::consts::EXE_SUFFIX));
     assert!(exe.is_file(), "no example at {}", exe.display());
     exe
@@ -304,6 +309,11 @@ fn debug_example() -> PathBuf {
 
 /// Runs the debug example and returns its `digest=` and `ke_bits=` fields.
 fn debug_digest(exe: &std::path::Path, steps: u64, backend: &str) -> (u64, u64) {
+    example_digest(exe, steps, backend, "debug")
+}
+
+/// Runs a digest example built in `profile` and returns its `digest=` and `ke_bits=` fields.
+fn example_digest(exe: &std::path::Path, steps: u64, backend: &str, profile: &str) -> (u64, u64) {
     let out = Command::new(exe)
         .args([PER_SIDE.to_string(), steps.to_string(), backend.to_string()])
         .output()
@@ -316,8 +326,8 @@ fn debug_digest(exe: &std::path::Path, steps: u64, backend: &str) -> (u64, u64) 
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(
-        stdout.contains("profile=debug"),
-        "not a debug build: {stdout}"
+        stdout.contains(&format!("profile={profile}")),
+        "not a {profile} build: {stdout}"
     );
     let field = |key: &str| {
         let v = stdout
@@ -361,5 +371,30 @@ fn debug_build_gives_the_optimised_builds_digest() {
             debug, release,
             "{backend}: debug build vs optimised build after {steps} steps"
         );
+    }
+}
+
+/// The pair loops compute their terms in SIMD lanes: a release build for this machine's widest
+/// vectors (`-C target-cpu=native`, AVX-512 on the CI machines) with the host's square roots
+/// (`std`) gives the digests of this test binary (baseline x86-64, SSE2) in every backend.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn a_build_for_wider_vectors_gives_the_same_digest() {
+    let exe = example(
+        "target/determinism-native",
+        &["--release", "--features", "micromath,fixed,std"],
+        Some("-C target-cpu=native"),
+        "release",
+    );
+    let steps = 20;
+    for (backend, baseline) in [
+        ("f32", release_digest::<f32>(steps, false)),
+        ("f64", release_digest::<f64>(steps, false)),
+        ("micromath", release_digest::<Approx32>(steps, true)),
+        ("fixed", release_digest::<Fix>(steps, true)),
+    ] {
+        let native = example_digest(&exe, steps, backend, "release");
+        eprintln!("{backend}: native digest {:016x}, baseline {:016x}", native.0, baseline.0);
+        assert_eq!(native, baseline, "{backend}: native build vs baseline after {steps} steps");
     }
 }
