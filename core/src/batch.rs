@@ -1,16 +1,17 @@
 //! Pair batches: the pair loops of one particle in three phases, so that the arithmetic runs
 //! over whole lanes of pairs at once.
 //!
-//! A particle's scan of the 3×3 cells ([`crate::grid::for_each_near`]) collects the pairs inside
-//! the support into a [`Pairs`] batch, in the order it meets them. When the batch is full (and
-//! at the end) it is evaluated:
+//! A particle's scan of the 3×3 cells ([`scan`], in the order of [`crate::grid::for_each_near`])
+//! collects the pairs inside the support into a [`Pairs`] batch, in the order it meets them.
+//! When the batch is nearly full (and at the end) it is evaluated:
 //!
 //! 1. *gather*: the neighbours' fields are copied into contiguous lanes;
 //! 2. *lanes*: every pair term is computed over the lanes with no branch (a condition is a
 //!    select), on contiguous arrays of a fixed capacity, which the compiler turns into SIMD
 //!    instructions where the target has them;
 //! 3. *sum*: the terms are added to the particle's sums one pair after another, in the scan's
-//!    order.
+//!    order, skipping the pairs that are not summed (i itself in the force loop, walls that are
+//!    not sources).
 //!
 //! Each term is the same expression, evaluated in the same order of operations, as in a loop
 //! that handles one pair at a time, and each sum meets its terms in the same order: the results
@@ -94,9 +95,9 @@ pub(crate) enum Near<'a, R> {
 /// `eval(b)` whenever the batch is nearly full and once at the end; `eval` must empty it.
 ///
 /// `near` gives the positions (the world's copy in cell order, or the positions read through
-/// the index). A row of the stencil is one contiguous run of the cell order (two where it wraps around a periodic x
-/// axis); each run is read in chunks: the distances of a chunk are computed together, then the
-/// pairs inside the support are kept in order. `x_ij = x_i - (x_j + shift)` and `r²` are the
+/// the index). A row of the stencil is one contiguous run of the cell order (two where it wraps
+/// around a periodic x axis); each run is read in chunks: the distances of a chunk are computed
+/// together, then the pairs inside the support are kept in order. `x_ij = x_i - (x_j + shift)` and `r²` are the
 /// expressions of [`crate::grid::for_each_near`], so the pairs and their values are the same bits.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]

@@ -493,7 +493,7 @@ struct Gathered<R> {
     exx: Lane<R>,
     exy: Lane<R>,
     eyy: Lane<R>,
-    /// The pair is summed (a source neighbour, not i itself).
+    /// The pair is summed (a source neighbour; in the force loop, not i itself).
     src: [bool; BATCH],
 }
 
@@ -811,6 +811,13 @@ impl<R: Real> Ctx<'_, R> {
         let len = f.kind.len();
         let (kind, vx, vy, m, rho, p) =
             (&f.kind[..len], &f.vx[..len], &f.vy[..len], &f.m[..len], &f.rho[..len], &f.p[..len]);
+        // the strain rates are read only with the stress viscosity (the fields are empty without)
+        let stress = c.stress;
+        let (exx, exy, eyy) = if stress {
+            (&f.exx[..len], &f.exy[..len], &f.eyy[..len])
+        } else {
+            (&[][..], &[][..], &[][..])
+        };
         let sorted = self.bins.sorted;
         let wall_on = !c.wall.is_none();
         let sources = c.sources;
@@ -836,6 +843,11 @@ impl<R: Real> Ctx<'_, R> {
             g.m[k] = m[j];
             g.rho[k] = rho[j];
             g.p[k] = p[j];
+            if stress {
+                g.exx[k] = exx[j];
+                g.exy[k] = exy[j];
+                g.eyy[k] = eyy[j];
+            }
             let measured = wall && (j as u32) >= mlo && (j as u32) < mhi;
             let mut kick = (R::ZERO, R::ZERO);
             // wall model: every wall particle inside its range, whether or not walls are sources
@@ -852,17 +864,6 @@ impl<R: Real> Ctx<'_, R> {
                 t.kick_x[k] = kick.0;
                 t.kick_y[k] = kick.1;
                 t.measured[k] = measured && src;
-            }
-        }
-        if c.stress {
-            let (exx, exy, eyy) = (&f.exx[..len], &f.exy[..len], &f.eyy[..len]);
-            for k in 0..n {
-                let j = sorted.get(b.k[k] as usize).map_or(len, |&j| j as usize);
-                if j < len {
-                    g.exx[k] = exx[j];
-                    g.exy[k] = exy[j];
-                    g.eyy[k] = eyy[j];
-                }
             }
         }
         if c.energy || c.xsph_on {
