@@ -145,17 +145,20 @@ impl<R: Real> Grid<R> {
             return v;
         }
         let lo = self.origin[a];
-        let hi = lo + self.extent[a];
-        let w = if v >= hi {
+        // inside or outside is decided by the binning's predicate (`0 <= v - origin < extent`),
+        // never by `v < origin + extent`: the two round differently, and a particle just below
+        // the rounded upper bound can have `v - origin` equal to the extent (out of domain for
+        // the grid). NaN passes through unchanged (the step report counts it).
+        let rel = v - lo;
+        let w = if rel >= self.extent[a] {
             v - self.extent[a]
-        } else if v < lo {
+        } else if rel < R::ZERO {
             v + self.extent[a]
         } else {
             return v;
         };
         // rounding can land a wrapped value on (or past) the bound it came from: a particle a
-        // fraction of an ulp below the lower bound maps to exactly `hi`, outside the domain
-        // the same predicate the binning uses (`0 <= w - origin < extent`), so the two agree
+        // fraction of an ulp below the lower bound maps to exactly the upper bound, outside
         let rel = w - lo;
         if rel >= R::ZERO && rel < self.extent[a] {
             w

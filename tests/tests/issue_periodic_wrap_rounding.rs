@@ -114,3 +114,41 @@ fn the_wrap_and_the_binning_agree_on_the_upper_bound() {
         "a particle on a periodic axis is out of the domain"
     );
 }
+
+/// Found by `scene_step` in CI (crash input `crash-ae261b40…`, an `f64` scene): a particle that
+/// moved to just below the rounded upper bound `origin + extent` was not wrapped (the wrap
+/// tested `v >= origin + extent`), yet `v - origin` rounds to the extent, so the grid counted it
+/// out of the domain. **Fixed**: the wrap decides inside or outside by the binning's predicate
+/// (`0 <= v - origin < extent`) before it wraps. Origin, extent and the move are the crash's.
+#[test]
+fn a_particle_just_below_the_rounded_upper_bound_is_wrapped() {
+    let lo = -0.000450298280754746;
+    let ext = 0.0005403579369056953;
+    let x0 = 6.754474211321192e-5;
+    let dt = 1e-6;
+    let vx = 2.2514914037737305e-5 / dt;
+    let x1 = x0 + dt * vx;
+    // the premise: the landing point is below `lo + ext` yet `x1 - lo` rounds to the extent
+    assert!(x1 < lo + ext && x1 - lo >= ext, "x1 = {x1:e} does not reproduce the rounding");
+    let mut p = params();
+    p.h = 3e-5;
+    p.dt = dt;
+    p.domain = Domain {
+        bounds: Aabb::new([lo, 0.0], [lo + ext, 1e-3]),
+        periodic: [true, false],
+    };
+    let mut w = World::<f64, 4, 1024>::new();
+    w.configure(&p).expect("configure");
+    w.push_fluid(&ParticleInit {
+        x: [x0, 5e-4],
+        v: [vx, 0.0],
+        rho: 1000.0,
+        mass: 1e-6,
+    })
+    .expect("push");
+    let r = w.step().expect("step");
+    let x = w.x()[0];
+    let rel = x - lo;
+    assert!(rel >= 0.0 && rel < ext, "x = {x:e}: x - origin = {rel:e}, extent {ext:e}");
+    assert_eq!(r.out_of_domain, 0, "a particle on a periodic axis is out of the domain");
+}
