@@ -5,20 +5,29 @@
 #     T_END=0.2 scripts/peers.sh
 #     PEERS_VENV=/tmp/pysph-venv scripts/peers.sh   # reuse an environment that has pysph
 #     WCSPH=path/to/wcsph scripts/peers.sh          # a given binary (default target/release/wcsph)
+#     FRONT=1 scripts/peers.sh            # also the surge-front error of both in the same set-up
 #
 # PySPH is not a dependency of wcsph: without PEERS_VENV the script makes a temporary venv,
 # `pip install cython numpy mako pysph` into it (PyPI must be reachable; PySPH builds C
 # extensions, so a C compiler is needed; several minutes) and removes it at the end.
 #
-# The cases, matched as far as the two codes allow:
-# - wcsph: cases/dam_break.toml (1 x 2 m column in a 4 m tank, dx = h = 0.025 m, quintic
-#   spline with support 3h, Tait gamma = 7, c0 = 62.6 m/s, artificial viscosity alpha = 0.05,
-#   continuity density, collision walls, three wall layers; fixed dt = 0.2 h/c0 = 8.0e-5 s):
-#   5138 particles.
-# - PySPH 1.0b2: pysph.examples.dam_break_2d --scheme wcsph --dx 0.025 (the same column and
-#   tank width, WCSPH of Monaghan with Tait gamma = 7, c0 = 10 sqrt(2 g 2), alpha = 0.1,
-#   Wendland quintic C2 kernel with h = 1.3 dx (support 2h), two boundary layers, PEC
-#   integrator with adaptive dt from 0.125 h/c0): 5293 particles.
+# Two pairs of runs, both codes serial, output off, to the same end time T_END:
+# 1. each code in its own set-up
+#    - wcsph: cases/dam_break.toml (1 x 2 m column in a 4 m tank, dx = h = 0.025 m, quintic
+#      spline with support 3h, Tait gamma = 7, c0 = 62.6 m/s, artificial viscosity alpha = 0.05,
+#      continuity density, collision walls, three wall layers; fixed dt = 0.2 h/c0 = 8.0e-5 s):
+#      5138 particles.
+#    - PySPH 1.0b2: pysph.examples.dam_break_2d --scheme wcsph --dx 0.025 (the same column and
+#      tank width, WCSPH of Monaghan with Tait gamma = 7, c0 = 10 sqrt(2 g 2), alpha = 0.1,
+#      Wendland quintic C2 kernel with support 2h, four boundary layers, PEC integrator with
+#      adaptive dt from 0.125 x 1.3 dx/c0): 5293 particles. The example sets the particles' h
+#      (and mass) from its default spacing 0.03 m whatever --dx is: h = 1.3 x 0.03 = 0.039 m,
+#      so at dx = 0.025 m the support is 2h = 3.12 dx (the "Using h = 0.0325" it prints is
+#      not what its particles carry; read back from its output files).
+# 2. the same set-up: wcsph cases/dam_break_pysph.toml (Wendland C2, h = 0.039 m as PySPH's
+#    particles, alpha = 0.1, fixed dt = 0.125 x 1.3 dx/c0 = 6.49e-5 s, wcsph's three wall
+#    layers) against PySPH with --no-adaptive-timestep --timestep <that dt> --n-damp 0: the
+#    same kernel, support, dt and steps.
 # Both run to the same end time T_END with output off; the rate is particles x steps / the
 # solver's own wall time (PySPH's "Run took", which leaves out its code generation and
 # compilation; wcsph's stepping seconds). PySPH's steps are its acceleration evaluations,
@@ -52,40 +61,101 @@ if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import pysph" 2>/dev/
     fi
 fi
 
+# pysph_run NAME ARGS...: one timed PySPH run of dam_break_2d to T_END; sets pysph_rate,
+# pysph_secs and pysph_note
+pysph_run() {
+    local name=$1
+    shift
+    pysph_rate="failed"
+    pysph_secs=""
+    if "$venv/bin/python" -m pysph.examples.dam_break_2d --dx 0.025 --tf "$T_END" "$@" \
+        --disable-output -d "$work/$name" >"$work/$name.txt" 2>&1; then
+        local np steps
+        pysph_secs=$(sed -n 's/.*Run took: \([0-9.]*\) secs.*/\1/p' "$work/$name.txt" | tail -n 1)
+        np=$(awk '/Total:/ { print $2 }' "$work/$name.txt" | tail -n 1)
+        steps=$(awk -F, '$3 == "acceleration_eval_0" { print $4 }' "$work/$name/profile_info.csv")
+        pysph_rate=$(awk -v n="$np" -v s="$steps" -v t="$pysph_secs" 'BEGIN { printf "%.0f", n * s / t }')
+        pysph_note="$np particles, $steps steps, $pysph_secs s"
+    else
+        pysph_note="the run failed: $(tail -n 3 "$work/$name.txt" | tr '\n' ' ')"
+    fi
+}
+
+# wcsph_run CASE: one timed wcsph run of CASE to T_END at the case's fixed dt; sets w_rate,
+# w_secs, w_note and w_dt
+wcsph_run() {
+    local case=$1 steps np
+    w_dt=$(sed -n 's/^dt = \([0-9.eE+-]*\)$/\1/p' "$case")
+    steps=$(awk -v t="$T_END" -v d="$w_dt" 'BEGIN { printf "%d", t / d + 0.5 }')
+    "$BIN" run "$case" --steps "$steps" --output-every 0 --threads 1 --json \
+        --out "$work/wcsph" >"$work/wcsph.json"
+    w_rate=$(sed -n 's/.*"particle_steps_per_second": \([0-9.eE+-]*\).*/\1/p' "$work/wcsph.json")
+    w_secs=$(sed -n 's/.*"wall_seconds": \([0-9.eE+-]*\).*/\1/p' "$work/wcsph.json")
+    np=$(awk '/"fluid_particles"|"wall_particles"/ { gsub(",", ""); s += $2 } END { print s }' "$work/wcsph.json")
+    w_note="$np particles, $steps steps, $w_secs s"
+}
+
+ratio() {
+    if [ "$2" != "failed" ] && [ -n "$2" ]; then
+        awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f x", a / b }'
+    else
+        echo "-"
+    fi
+}
+
+echo "2-D dam break to t = $T_END s, one thread each; $(lscpu | sed -n 's/^Model name: *//p')"
+printf '%-52s %16s  %s\n' code "particle-steps/s" note
+
+# 1. each code in its own set-up
+wcsph_run cases/dam_break.toml
+printf '%-52s %16.0f  %s\n' "wcsph cases/dam_break.toml" "$w_rate" "$w_note"
 if [ -z "$pysph_note" ]; then
     cd "$work"
     # warm-up: PySPH generates and compiles its extension on the first run of a case
     "$venv/bin/python" -m pysph.examples.dam_break_2d --dx 0.025 --max-steps 2 --tf 1 \
         --disable-output -d "$work/warm" >"$work/warm.txt" 2>&1 || true
-    if "$venv/bin/python" -m pysph.examples.dam_break_2d --dx 0.025 --tf "$T_END" \
-        --disable-output -d "$work/run" >"$work/run.txt" 2>&1; then
-        secs=$(sed -n 's/.*Run took: \([0-9.]*\) secs.*/\1/p' "$work/run.txt" | tail -n 1)
-        np=$(awk '/Total:/ { print $2 }' "$work/run.txt" | tail -n 1)
-        steps=$(awk -F, '$3 == "acceleration_eval_0" { print $4 }' "$work/run/profile_info.csv")
-        pysph_rate=$(awk -v n="$np" -v s="$steps" -v t="$secs" 'BEGIN { printf "%.0f", n * s / t }')
-        pysph_note="$np particles, $steps steps, $secs s"
-    else
-        pysph_note="the run failed: $(tail -n 3 "$work/run.txt" | tr '\n' ' ')"
-    fi
+    pysph_run own
+    cd - >/dev/null
+else
+    pysph_rate="failed"
+fi
+printf '%-52s %16s  %s\n' "PySPH 1.0b2 dam_break_2d (adaptive dt)" "$pysph_rate" "$pysph_note"
+echo "  wcsph / PySPH, particle-steps/s: $(ratio "$w_rate" "$pysph_rate")"
+w_rate_own=$w_rate
+
+# 2. the same set-up: Wendland C2, h = 1.3 dx (support 2h), alpha = 0.1, the same fixed dt
+wcsph_run cases/dam_break_pysph.toml
+printf '%-52s %16.0f  %s\n' "wcsph cases/dam_break_pysph.toml" "$w_rate" "$w_note"
+if [ "$pysph_rate" != "failed" ]; then
+    cd "$work"
+    pysph_run fixed --no-adaptive-timestep --timestep "$w_dt" --n-damp 0
     cd - >/dev/null
 fi
+printf '%-52s %16s  %s\n' "PySPH 1.0b2 dam_break_2d (fixed dt $w_dt)" "$pysph_rate" "$pysph_note"
+echo "  wcsph / PySPH, particle-steps/s: $(ratio "$w_rate" "$pysph_rate"); wall time to t = $T_END, PySPH / wcsph: $(ratio "${pysph_secs:-0}" "$w_secs")"
 
-dt=$(sed -n 's/^dt = \([0-9.eE+-]*\)$/\1/p' cases/dam_break.toml)
-steps=$(awk -v t="$T_END" -v d="$dt" 'BEGIN { printf "%d", t / d + 0.5 }')
-"$BIN" run cases/dam_break.toml --steps "$steps" --output-every 0 --threads 1 --json \
-    --out "$work/wcsph" >"$work/wcsph.json"
-w_rate=$(sed -n 's/.*"particle_steps_per_second": \([0-9.eE+-]*\).*/\1/p' "$work/wcsph.json")
-w_secs=$(sed -n 's/.*"wall_seconds": \([0-9.eE+-]*\).*/\1/p' "$work/wcsph.json")
-w_np=$(awk '/"fluid_particles"|"wall_particles"/ { gsub(",", ""); s += $2 } END { print s }' "$work/wcsph.json")
-
-echo "2-D dam break to t = $T_END s, one thread each; $(lscpu | sed -n 's/^Model name: *//p')"
-printf '%-34s %16s  %s\n' code "particle-steps/s" note
-printf '%-34s %16.0f  %s\n' "wcsph (cases/dam_break.toml)" "$w_rate" "$w_np particles, $steps steps, $w_secs s"
-printf '%-34s %16s  %s\n' "PySPH 1.0b2 dam_break_2d wcsph" "$pysph_rate" "$pysph_note"
-if [ "$pysph_rate" != "failed" ]; then
-    awk -v a="$w_rate" -v b="$pysph_rate" 'BEGIN { printf "wcsph / PySPH: %.2f x\n", a / b }'
+# 3. (FRONT=1) accuracy in the same set-up: the surge front against Martin & Moyce up to
+# T = 2.5, measured the same way for both (wcsph dambreak; scripts/peers_front.py on PySPH's
+# output files, written every 50 steps of a fixed-dt run to t = 0.6 s)
+if [ "${FRONT:-0}" = 1 ]; then
+    echo "surge front vs Martin & Moyce (T <= 2.5), the same set-up:"
+    "$BIN" dambreak cases/dam_break_pysph.toml --threads 1 --out "$work/dambreak" \
+        | awk '$2 == "Martin" && $5 == "front" && NF == 10 { printf "  wcsph %-13s max %s, rms %s, mean %s\n", $1, $8, $9, $10 }'
+    if [ "$pysph_rate" != "failed" ]; then
+        cd "$work"
+        if "$venv/bin/python" -m pysph.examples.dam_break_2d --dx 0.025 --tf 0.6 \
+            --no-adaptive-timestep --timestep "$w_dt" --n-damp 0 --pfreq 50 -d "$work/front" \
+            >"$work/front.txt" 2>&1 || [ -n "$(ls "$work/front"/*.npz 2>/dev/null)" ]; then
+            cd - >/dev/null
+            echo "  PySPH (fixed dt): $("$venv/bin/python" scripts/peers_front.py "$work/front" | tail -n 1)"
+        else
+            cd - >/dev/null
+            echo "  PySPH: the run failed: $(tail -n 3 "$work/front.txt" | tr '\n' ' ')"
+        fi
+    fi
 fi
+
 echo "DualSPHysics 5.4 CPU (quoted, not run here: docs in ../shared/reference/peers.md):"
 echo "  2-D dam break, Wendland, DBC, Verlet, dp 0.02 m: 5501 particles, 1.26 M particle-steps/s on 1 thread"
 echo "  dp 0.01 m: 21001 particles, 1.23 M; dp 0.005 m: 82001 particles, 1.36 M"
-awk -v a="$w_rate" 'BEGIN { printf "wcsph / DualSPHysics (5.5k, 1 thread): %.2f x\n", a / 1.26e6 }'
+awk -v a="$w_rate_own" -v b="$w_rate" 'BEGIN { printf "wcsph / DualSPHysics (5.5k, 1 thread): %.2f x (own set-up), %.2f x (PySPH set-up)\n", a / 1.26e6, b / 1.26e6 }'
