@@ -124,6 +124,12 @@ pub struct Params {
     pub xsph: f64,
     /// Body force (m/s²).
     pub body_force: [f64; 2],
+    /// Density diffusion δ (0 = off; 0.1 is the usual value): Molteni & Colagrossi's term
+    /// `D_i = 2 δ h c Σ_j (ρ_j - ρ_i + ρ0 g·x_ij / c²) (-∂W/∂r / r) m_j/ρ_j` over fluid
+    /// neighbours j, added to the continuity rate; the `ρ0 g·x_ij / c²` (g the body force)
+    /// takes out the hydrostatic density difference of the pair (Fourtakas et al. 2019,
+    /// linearised), so that a column at rest does not diffuse. Needs the continuity density.
+    pub density_diffusion: f64,
     /// Wall reaction-force model.
     pub wall: WallModel,
     /// Wall particles take part as neighbours in the density, pressure, viscous and XSPH sums.
@@ -154,6 +160,7 @@ impl Params {
         energy: false,
         xsph: 0.0,
         body_force: [0.0, 0.0],
+        density_diffusion: 0.0,
         wall: WallModel::None,
         walls_are_sources: true,
         measured_walls: None,
@@ -203,6 +210,12 @@ impl Params {
         positive(self.c, Param::SoundSpeed)?;
         non_negative(self.nu, Param::Nu)?;
         non_negative(self.xsph, Param::Xsph)?;
+        non_negative(self.density_diffusion, Param::DensityDiffusion)?;
+        if self.density_diffusion > 0.0 && !matches!(self.density, DensityMethod::Continuity) {
+            return Err(E::NeedsContinuity {
+                what: Param::DensityDiffusion,
+            });
+        }
         for (k, v) in self.body_force.iter().enumerate() {
             if !v.is_finite() {
                 return Err(E::NotFinite {
@@ -282,6 +295,7 @@ pub enum Param {
     SoundSpeed,
     Nu,
     Xsph,
+    DensityDiffusion,
     BodyForce,
     Gamma,
     Alpha,
@@ -302,6 +316,7 @@ impl Param {
             Param::SoundSpeed => "c",
             Param::Nu => "nu",
             Param::Xsph => "xsph",
+            Param::DensityDiffusion => "density_diffusion",
             Param::BodyForce => "body_force",
             Param::Gamma => "gamma",
             Param::Alpha => "alpha",
@@ -364,6 +379,11 @@ pub enum ParamError {
     },
     /// A container or solid box with no extent.
     EmptyBarrier,
+    /// A term that acts on the continuity rate, asked for with another density method.
+    NeedsContinuity {
+        /// Which.
+        what: Param,
+    },
     /// The wall model reaches further than the kernel support (the grid would miss pairs).
     WallRangeTooLarge {
         /// Wall model range r0 (m).
@@ -397,6 +417,11 @@ impl core::fmt::Display for ParamError {
                 axis_name(axis)
             ),
             ParamError::EmptyBarrier => write!(f, "a container or solid box has no extent"),
+            ParamError::NeedsContinuity { what } => write!(
+                f,
+                "`{}` acts on the continuity rate and needs `density = \"continuity\"`",
+                what.name()
+            ),
             ParamError::WallRangeTooLarge { range, support } => write!(
                 f,
                 "`wall.r0` = {range} m reaches beyond the kernel support {support} m"

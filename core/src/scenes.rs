@@ -114,6 +114,7 @@ pub fn paper_cavity(per_side: u32, wall: WallModel) -> Params {
         energy: false,
         xsph: 0.0,
         body_force: [0.0, 0.0],
+        density_diffusion: 0.0,
         wall,
         walls_are_sources: true,
         measured_walls: None,

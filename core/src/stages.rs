@@ -62,6 +62,13 @@ pub(crate) struct Consts<R> {
     pub xsph_on: bool,
     pub energy: bool,
     pub sources: bool,
+    /// `-2 δ h c`, the factor of the density diffusion sum
+    /// `Σ (ρ_j - ρ_i + ρ0 g·x_ij / c²) (∂W/∂r / r) m_j/ρ_j`.
+    pub diffusion: R,
+    pub diffusion_on: bool,
+    /// `ρ0 g / c²`: the hydrostatic density difference `ρ0 g·x_ij / c²` of a pair, which the
+    /// diffusion leaves alone (Fourtakas et al.'s correction, linearised).
+    pub hydro: [R; 2],
     pub wall: WallConsts<R>,
     pub wall_r2: R,
     /// Measured wall particles `lo..hi` (empty when none).
@@ -92,6 +99,9 @@ impl<R: Real> Consts<R> {
         xsph_on: false,
         energy: false,
         sources: true,
+        diffusion: R::ZERO,
+        diffusion_on: false,
+        hydro: [R::ZERO; 2],
         wall: WallConsts::None,
         wall_r2: R::ZERO,
         measured: (0, 0),
@@ -140,6 +150,12 @@ impl<R: Real> Consts<R> {
             xsph_on: p.xsph > 0.0,
             energy: p.energy,
             sources: p.walls_are_sources,
+            diffusion: R::from_f64(-2.0 * p.density_diffusion * p.h * p.c),
+            diffusion_on: p.density_diffusion > 0.0,
+            hydro: [
+                R::from_f64(p.rho0 * p.body_force[0] / (p.c * p.c)),
+                R::from_f64(p.rho0 * p.body_force[1] / (p.c * p.c)),
+            ],
             wall: WallConsts::new(&p.wall, p.dt),
             wall_r2: R::from_f64(r0 * r0),
             measured: p.measured_walls.unwrap_or((0, 0)),
@@ -152,6 +168,7 @@ impl<R: Real> Consts<R> {
         let mut v = [
             k.inv_h, k.norm, k.norm_dr, k.support, k.support2, self.dt, self.half_dt, self.rho0,
             self.c2, self.tait_b, self.eta2, self.body[0], self.body[1], self.xsph, self.wall_r2,
+            self.diffusion, self.hydro[0], self.hydro[1],
         ]
         .iter()
         .all(|x| x.is_finite());
@@ -369,6 +386,8 @@ impl<R: Real> Ctx<'_, R> {
         let (mut xsx, mut xsy) = (R::ZERO, R::ZERO);
         let (mut bx, mut by) = (R::ZERO, R::ZERO);
         let mut drho = R::ZERO;
+        let mut diff = R::ZERO;
+        let diffusion = with_continuity && c.diffusion_on;
         let (mlo, mhi) = c.measured;
         let mut neighbours = 0u32;
         for_each_near(
@@ -446,6 +465,10 @@ impl<R: Real> Ctx<'_, R> {
                 if with_continuity {
                     drho += mj * (vxij * gx + vyij * gy);
                 }
+                if diffusion && f.kind[j] == Kind::Fluid && r > R::ZERO {
+                    let d = (rhoj - rhoi) + (c.hydro[0] * xij + c.hydro[1] * yij);
+                    diff += d * (dw / r) * (mj / rhoj);
+                }
                 if measured {
                     bx += mj * fx;
                     by += mj * fy;
@@ -475,7 +498,7 @@ impl<R: Real> Ctx<'_, R> {
             du,
             xsx: c.xsph * xsx,
             xsy: c.xsph * xsy,
-            drho,
+            drho: if c.diffusion_on { drho + c.diffusion * diff } else { drho },
             bx,
             by,
         };
@@ -495,6 +518,8 @@ struct Gathered<R> {
     eyy: Lane<R>,
     /// The pair is summed (a source neighbour; in the force loop, not i itself).
     src: [bool; BATCH],
+    /// The neighbour is fluid (the density diffusion's pairs).
+    fluid: [bool; BATCH],
 }
 
 impl<R: Real> Gathered<R> {
@@ -510,6 +535,7 @@ impl<R: Real> Gathered<R> {
             exy: lane(),
             eyy: lane(),
             src: [false; BATCH],
+            fluid: [false; BATCH],
         }
     }
 }
@@ -521,6 +547,8 @@ struct ForceTerms<R> {
     ay: Lane<R>,
     /// `m_j v_ij · ∇W` (continuity).
     cont: Lane<R>,
+    /// `(ρ_j - ρ_i) (∂W/∂r / r) (m_j/ρ_j)` (density diffusion).
+    diff: Lane<R>,
     /// Energy and XSPH terms.
     du: Lane<R>,
     xs: Lane<R>,
@@ -538,6 +566,7 @@ impl<R: Real> ForceTerms<R> {
             ax: lane(),
             ay: lane(),
             cont: lane(),
+            diff: lane(),
             du: lane(),
             xs: lane(),
             ys: lane(),
@@ -596,6 +625,8 @@ struct ForceSums<R> {
     xsx: R,
     xsy: R,
     drho: R,
+    /// Density diffusion sum (fluid pairs).
+    diff: R,
     /// Measured-wall share.
     bx: R,
     by: R,
@@ -783,7 +814,7 @@ impl<R: Real> Ctx<'_, R> {
             du,
             xsx: c.xsph * sums.xsx,
             xsy: c.xsph * sums.xsy,
-            drho: sums.drho,
+            drho: if c.diffusion_on { sums.drho + c.diffusion * sums.diff } else { sums.drho },
             bx: sums.bx,
             by: sums.by,
         };
@@ -837,6 +868,7 @@ impl<R: Real> Ctx<'_, R> {
             let wall = kind[j] == Kind::Wall;
             let src = !wall || sources;
             g.src[k] = src;
+            g.fluid[k] = kind[j] == Kind::Fluid;
             sums.neighbours += u32::from(src);
             g.vx[k] = vx[j];
             g.vy[k] = vy[j];
@@ -866,10 +898,12 @@ impl<R: Real> Ctx<'_, R> {
                 t.measured[k] = measured && src;
             }
         }
-        if c.energy || c.xsph_on {
-            self.force_visc::<K, true>(b, g, t, fi);
-        } else {
-            self.force_visc::<K, false>(b, g, t, fi);
+        let diffusion = with_continuity && c.diffusion_on;
+        match (c.energy || c.xsph_on, diffusion) {
+            (true, true) => self.force_visc::<K, true, true>(b, g, t, fi),
+            (true, false) => self.force_visc::<K, true, false>(b, g, t, fi),
+            (false, true) => self.force_visc::<K, false, true>(b, g, t, fi),
+            (false, false) => self.force_visc::<K, false, false>(b, g, t, fi),
         }
         let (energy, xsph) = (c.energy, c.xsph_on);
         for k in 0..n {
@@ -885,6 +919,9 @@ impl<R: Real> Ctx<'_, R> {
             sums.ay += t.ay[k];
             if with_continuity {
                 sums.drho += t.cont[k];
+            }
+            if diffusion && g.fluid[k] {
+                sums.diff += t.diff[k];
             }
             if measuring && t.measured[k] {
                 sums.bx += t.ax[k];
@@ -902,9 +939,9 @@ impl<R: Real> Ctx<'_, R> {
     }
 
     /// The pair terms of a force batch, for the scene's viscosity; `AUX`: with the energy and
-    /// XSPH terms.
+    /// XSPH terms; `DIFF`: with the density diffusion term.
     #[inline(always)]
-    fn force_visc<K: Kernel, const AUX: bool>(
+    fn force_visc<K: Kernel, const AUX: bool, const DIFF: bool>(
         &self,
         b: &Pairs<R>,
         g: &Gathered<R>,
@@ -914,18 +951,18 @@ impl<R: Real> Ctx<'_, R> {
         let c = self.c;
         let half = R::from_f64(0.5);
         match c.visc {
-            Visc::None => self.force_lanes::<K, AUX, _>(b, g, t, fi, |_, _, fx, fy| (fx, fy)),
-            Visc::Stress { mu } => self.force_lanes::<K, AUX, _>(b, g, t, fi, |k, p, fx, fy| {
+            Visc::None => self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |_, _, fx, fy| (fx, fy)),
+            Visc::Stress { mu } => self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |k, p, fx, fy| {
                 let s = mu / (p.rhoj * p.rhoj);
                 let (txx, txy, tyy) = (fi.txx + s * g.exx[k], fi.txy + s * g.exy[k], fi.tyy + s * g.eyy[k]);
                 (fx + (txx * p.gx + txy * p.gy), fy + (txy * p.gx + tyy * p.gy))
             }),
-            Visc::Morris { two_mu } => self.force_lanes::<K, AUX, _>(b, g, t, fi, |_, p, fx, fy| {
+            Visc::Morris { two_mu } => self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |_, p, fx, fy| {
                 let s = two_mu * (p.xij * p.gx + p.yij * p.gy) / (fi.rho * p.rhoj * (p.r2 + c.eta2));
                 (fx + s * p.vxij, fy + s * p.vyij)
             }),
             Visc::Artificial { alpha_c, beta, h } => {
-                self.force_lanes::<K, AUX, _>(b, g, t, fi, |_, p, fx, fy| {
+                self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |_, p, fx, fy| {
                     let vr = p.vxij * p.xij + p.vyij * p.yij;
                     let mu_ij = h * vr / (p.r2 + c.eta2);
                     let pi = (-alpha_c * mu_ij + beta * mu_ij * mu_ij) / (half * (fi.rho + p.rhoj));
@@ -942,7 +979,7 @@ impl<R: Real> Ctx<'_, R> {
     /// The pair terms of a force batch over its lanes; `visc` adds the viscous force of lane k
     /// to the pressure force.
     #[inline(always)]
-    fn force_lanes<K: Kernel, const AUX: bool, V: Fn(usize, &PairIn<R>, R, R) -> (R, R)>(
+    fn force_lanes<K: Kernel, const AUX: bool, const DIFF: bool, V: Fn(usize, &PairIn<R>, R, R) -> (R, R)>(
         &self,
         b: &Pairs<R>,
         g: &Gathered<R>,
@@ -968,6 +1005,11 @@ impl<R: Real> Ctx<'_, R> {
             t.ay[k] = mj * fy;
             let dot = vxij * gx + vyij * gy;
             t.cont[k] = mj * dot;
+            if DIFF {
+                // i itself and coincident pairs (r = 0) have no direction: +0, as in the gradient
+                let d = (rhoj - fi.rho) + (c.hydro[0] * xij + c.hydro[1] * yij);
+                t.diff[k] = keep(r > R::ZERO, d * (dw / r) * (mj / rhoj));
+            }
             if AUX {
                 t.du[k] = half * mj * pp * dot;
                 let s = mj * w / (half * (fi.rho + rhoj));

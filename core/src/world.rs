@@ -906,6 +906,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         }
         // strain rate (and the continuity rate from the same pairs)
         exec.stage(Stage::Strain);
+        // the continuity rate is summed here only when the force loop does not sum it
+        let strain_continuity = continuity && c.stress && !c.diffusion_on;
         if c.stress {
             let ctx = Ctx {
                 c,
@@ -928,14 +930,14 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             };
             let out = (
                 ((&mut self.exx[..n], &mut self.exy[..n]), &mut self.eyy[..n]),
-                Optional(if continuity {
+                Optional(if strain_continuity {
                     &mut self.drho[..n]
                 } else {
                     &mut []
                 }),
             );
             exec::fill_with(exec, 0, out, n, &StrainScratch::new, &|w, i| {
-                let ((xx, xy, yy), d) = ctx.strain_rate::<K>(w, i, continuity);
+                let ((xx, xy, yy), d) = ctx.strain_rate::<K>(w, i, strain_continuity);
                 ((((xx, xy), yy), d), ())
             });
         }
@@ -961,8 +963,9 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             },
         };
         let na = if self.aux() { n } else { 0 };
-        // the continuity rate from the force loop's pairs (see `Ctx::forces`)
-        let fused = continuity && !c.stress;
+        // the continuity rate from the force loop's pairs (see `Ctx::forces`); with density
+        // diffusion always there (the term is summed with the force loop's pairs)
+        let fused = continuity && (!c.stress || c.diffusion_on);
         let out = (
             (
                 (&mut self.ax[..n], &mut self.ay[..n]),
@@ -1291,6 +1294,20 @@ mod tests {
             p.domain.bounds = Aabb::new([-0.5 * d, -0.5 * d], [side + 0.5 * d, side + 0.5 * d]);
             compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 256>(&p, 6);
             compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 0>(&p, 3);
+        }
+        // density diffusion (summed in the force loop whatever the viscosity)
+        for (v, visc) in viscs.into_iter().enumerate() {
+            let mut p = paper_cavity(12, walls[v % 3]);
+            p.viscosity = visc;
+            p.eos = Eos::Tait { gamma: 7 };
+            p.density_diffusion = 0.1;
+            // the hydrostatic correction of the diffusion, along both axes
+            p.body_force = [3e-3, -1e-2];
+            p.walls_are_sources = v % 2 == 0;
+            p.xsph = if v == 1 { 0.3 } else { 0.0 };
+            compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 256>(&p, 6);
+            compared += batched_loops_match_the_scalar_ones::<f64, Quintic, 256>(&p, 2);
+            compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 0>(&p, 2);
         }
         for kernel in [KernelKind::CubicSpline, KernelKind::WendlandC2] {
             let mut p = paper_cavity(12, walls[1]);

@@ -46,6 +46,8 @@
 //! beta = 0.0                        # artificial only: default 0, an error otherwise
 //! energy = false                    # integrate the internal energy, default false
 //! xsph = 0.0                        # XSPH ε, default 0
+//! density_diffusion = 0.0           # δ of Molteni & Colagrossi's density diffusion (0.1 usual),
+//!                                   # default 0 (off); needs density = "continuity"
 //! body_force = [0.0, 0.0]           # m/s², default 0
 //!
 //! [time]                            # required
@@ -600,6 +602,8 @@ struct RawSph {
     #[serde(default)]
     xsph: f64,
     #[serde(default)]
+    density_diffusion: f64,
+    #[serde(default)]
     body_force: V2,
 }
 
@@ -845,6 +849,7 @@ impl Builder<'_, '_> {
             ParamError::EmptyDomain { .. } => "domain.max".to_string(),
             ParamError::PeriodTooShort { .. } => "domain.periodic".to_string(),
             ParamError::WallRangeTooLarge { .. } => format!("wall.{wall_block}.r0"),
+            ParamError::NeedsContinuity { what } => param_key(what.name(), wall_block),
             // boxes are checked before, with their keys; anything newer names no key
             _ => return CaseError::new(self.doc.origin, None, e.to_string()),
         };
@@ -995,6 +1000,7 @@ impl Builder<'_, '_> {
             viscosity,
             energy: raw.sph.energy,
             xsph: raw.sph.xsph,
+            density_diffusion: raw.sph.density_diffusion,
             body_force: raw.sph.body_force.0,
             wall,
             walls_are_sources: raw.wall.sources,
@@ -1494,7 +1500,7 @@ fn source_of(sources: &[Source], i: usize) -> (String, usize) {
 /// The case-file key of a core parameter (by its [`wcsph_core::Param::name`]).
 fn param_key(name: &str, wall_block: &str) -> String {
     match name {
-        "h" | "xsph" | "body_force" | "alpha" | "beta" => format!("sph.{name}"),
+        "h" | "xsph" | "density_diffusion" | "body_force" | "alpha" | "beta" => format!("sph.{name}"),
         "dt" => "time.dt".to_string(),
         "rho0" | "c" | "nu" | "gamma" => format!("fluid.{name}"),
         "wall.d" => "wall.lennard_jones.d".to_string(),
