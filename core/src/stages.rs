@@ -547,7 +547,7 @@ struct ForceTerms<R> {
     ay: Lane<R>,
     /// `m_j v_ij · ∇W` (continuity).
     cont: Lane<R>,
-    /// `(ρ_j - ρ_i) (∂W/∂r / r) (m_j/ρ_j)` (density diffusion).
+    /// `(ρ_j - ρ_i + ρ0 g·x_ij / c²) (∂W/∂r / r) (m_j/ρ_j)` (density diffusion).
     diff: Lane<R>,
     /// Energy and XSPH terms.
     du: Lane<R>,
