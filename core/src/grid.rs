@@ -107,12 +107,18 @@ impl<R: Real> Grid<R> {
         self.periodic[axis]
     }
 
+    /// Is a coordinate relative to the origin, `rel = v - origin`, inside the domain along an
+    /// axis: the one test of "inside" that the binning and the periodic wrap share.
+    #[inline(always)]
+    fn inside_rel(&self, rel: R, a: usize) -> bool {
+        rel >= R::ZERO && rel < self.extent[a]
+    }
+
     /// Cell coordinate of a point along one axis, or `None` outside the domain.
     #[inline(always)]
     fn axis_cell(&self, v: R, a: usize) -> Option<u32> {
         let rel = v - self.origin[a];
-        let inside = rel >= R::ZERO && rel < self.extent[a];
-        if !inside {
+        if !self.inside_rel(rel, a) {
             return None;
         }
         // `rel >= 0` here (and `inv_cell > 0`)
@@ -145,8 +151,8 @@ impl<R: Real> Grid<R> {
             return v;
         }
         let lo = self.origin[a];
-        // inside or outside is decided by the binning's predicate (`0 <= v - origin < extent`),
-        // never by `v < origin + extent`: the two round differently, and a particle just below
+        // inside or outside is decided by the binning's predicate ([`Self::inside_rel`]), never
+        // by `v < origin + extent`: the two round differently, and a particle just below
         // the rounded upper bound can have `v - origin` equal to the extent (out of domain for
         // the grid). NaN passes through unchanged (the step report counts it).
         let rel = v - lo;
@@ -159,8 +165,7 @@ impl<R: Real> Grid<R> {
         };
         // rounding can land a wrapped value on (or past) the bound it came from: a particle a
         // fraction of an ulp below the lower bound maps to exactly the upper bound, outside
-        let rel = w - lo;
-        if rel >= R::ZERO && rel < self.extent[a] {
+        if self.inside_rel(w - lo, a) {
             w
         } else {
             lo

@@ -904,10 +904,13 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                 self.p[i] = c.pressure(self.rhoe[i]);
             }
         }
+        // the continuity rate is summed with the force loop's pairs (see `Ctx::forces`), except
+        // with the stress viscosity, whose strain-rate pass sums it instead; density diffusion
+        // (summed with the force loop's pairs) keeps it in the force loop
+        let fused = continuity && (!c.stress || c.diffusion_on);
         // strain rate (and the continuity rate from the same pairs)
         exec.stage(Stage::Strain);
-        // the continuity rate is summed here only when the force loop does not sum it
-        let strain_continuity = continuity && c.stress && !c.diffusion_on;
+        let strain_continuity = continuity && !fused;
         if c.stress {
             let ctx = Ctx {
                 c,
@@ -963,9 +966,6 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             },
         };
         let na = if self.aux() { n } else { 0 };
-        // the continuity rate from the force loop's pairs (see `Ctx::forces`); with density
-        // diffusion always there (the term is summed with the force loop's pairs)
-        let fused = continuity && (!c.stress || c.diffusion_on);
         let out = (
             (
                 (&mut self.ax[..n], &mut self.ay[..n]),
