@@ -52,5 +52,5 @@ pub use params::{
 pub use real::Real;
 pub use report::{DtLimits, StepReport};
 pub use stages::Kind;
-pub use wall::WallModel;
+pub use wall::{CollisionForm, WallModel};
 pub use world::{CapacityError, ParticleInit, Resource, State, World, WorldError};

@@ -30,7 +30,7 @@ use crate::kernel::KernelKind;
 use crate::params::{Aabb, Barriers, DensityMethod, Domain, Eos, Params, Viscosity, MAX_SOLIDS};
 use crate::real::Real;
 use crate::stages::Kind;
-use crate::wall::WallModel;
+use crate::wall::{CollisionForm, WallModel};
 use crate::world::{ParticleInit, World, WorldError};
 
 /// Particle spacing and smoothing length of the paper cavity, `dx = h` (m).
@@ -52,12 +52,22 @@ pub const PAPER_MARGIN_H: u32 = 8;
 /// Fluid particles per side of the paper's own cavity.
 pub const PAPER_PER_SIDE: u32 = 40;
 
-/// The paper's particle-collision wall (`r0 = dx`, `d_p = h`, every pair inside r0), as in
-/// `cases/cavity_paper.toml`.
+/// The paper's particle-collision wall (`r0 = dx`, `d_p = h`) in the default impulse form
+/// (approaching pairs, capped, tangential wall velocity), as in `cases/cavity_paper.toml`.
 pub const PAPER_COLLISION: WallModel = WallModel::Collision {
     r0: PAPER_DX,
     d_p: PAPER_DX,
+    approach_only: true,
+    form: CollisionForm::Impulse,
+};
+
+/// The paper's particle-collision wall read literally: an acceleration in the predicted state
+/// from every pair inside r0 (blows up at step 1285 of the paper cavity).
+pub const PAPER_COLLISION_LITERAL: WallModel = WallModel::Collision {
+    r0: PAPER_DX,
+    d_p: PAPER_DX,
     approach_only: false,
+    form: CollisionForm::Literal,
 };
 
 /// Lennard-Jones with Liu & Liu's constants (`D = 1e-2`, `r0 = dx/2`, 12-4), as in
@@ -299,10 +309,12 @@ pub fn scale_wall(w: WallModel, u: Units) -> WallModel {
             r0,
             d_p,
             approach_only,
+            form,
         } => WallModel::Collision {
             r0: r0 / l,
             d_p: d_p / l,
             approach_only,
+            form,
         },
     }
 }

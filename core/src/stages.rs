@@ -369,7 +369,7 @@ impl<R: Real> Ctx<'_, R> {
             return (ForceOut::default(), stats);
         }
         let half = R::from_f64(0.5);
-        let wall_on = !c.wall.is_none();
+        let wall_on = c.wall.in_force_loop();
         let sources = c.sources;
         let (vxi, vyi) = (f.vx[i], f.vy[i]);
         let rhoi = f.rho[i];
@@ -850,7 +850,7 @@ impl<R: Real> Ctx<'_, R> {
             (&[][..], &[][..], &[][..])
         };
         let sorted = self.bins.sorted;
-        let wall_on = !c.wall.is_none();
+        let wall_on = c.wall.in_force_loop();
         let sources = c.sources;
         let (mlo, mhi) = c.measured;
         let measuring = mhi > mlo;

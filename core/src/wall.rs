@@ -4,9 +4,42 @@
 //! prescribed velocity. On top of their part in the SPH sums, a wall model adds an acceleration
 //! to fluid particle i from every wall particle j closer than the model's range `r0`.
 //! Adding a model means adding a variant here and its arm in [`WallConsts::acceleration`].
+//!
+//! # The collision wall as an impulse, and why it is stable
+//!
+//! The paper gives the collision's momentum change per time step, `ΔK_ij = -m_i (v_i - v_j) w_ij`
+//! with `w_ij = 1/(1 + 5 r_ij²/d_p²)` (Eq. 25), but not where in the leapfrog it enters. As an
+//! acceleration `a = ΔK/(m dt)` in the predicted state ([`CollisionForm::Literal`]) it is lagged:
+//! with `F = Σ_j w_ij` the damper `a = -F v/dt` inside the predictor has the recurrence
+//! `v' = (1 - F) v + (F²/2) v_prev`, whose second root is negative for every `F > 0` (-0.24 at
+//! `F = 0.57`, the value along a straight wall of the paper's spacing; -0.54 at 0.86 in a corner)
+//! and leaves the unit circle at `F ≈ 1.24`: the velocity flips sign every step and grows.
+//!
+//! [`CollisionForm::Impulse`] (the default) applies the momentum change as what it is, a jump of
+//! the velocity that moves the particle: after the kick (and the XSPH correction), before the
+//! drift, on `v*`. With `F_i = Σ_j w_ij` and `S_i = Σ_j w_ij ṽ_j` over the wall particles in
+//! contact,
+//!
+//! `v_i ← v*_i - (F_i v*_i - S_i) / max(1, F_i)`.
+//!
+//! For `F ≤ 1` this is exactly the sum of the paper's impulses; it can be written
+//! `v_i = (1 - F) v*_i + F v̄` with `v̄ = S/F` the contacts' mean wall velocity, so
+//! `v_i - v̄ = (1 - F)(v*_i - v̄)`: a contraction toward the wall's velocity, with no
+//! sign-flipping mode and no lag. Where contacts pile up (`F > 1`, a corner, a particle pressed
+//! between wall particles) the cap gives `v_i = v̄`: the summed impulses would overshoot, the
+//! capped one stops the particle relative to the wall. The new speed is a convex combination of
+//! `|v*|` and the wall speeds, so the impulse never adds energy, at any `F`, `dt` or `d_p`.
+//!
+//! A dummy particle never moves along the line of centres (β = 0 in Eq. 24: it is fixed), so a
+//! moving wall exchanges only its surface (tangential) velocity:
+//! `ṽ_j = v_j - (v_j·e_ij) e_ij`, `e_ij = x_ij/r_ij` (identical to `v_j` for a stationary wall).
+//! With `approach_only` (the default of the impulse form) a pair collides only when
+//! `(v*_i - ṽ_j)·x_ij < 0`.
 
+use crate::grid::{for_each_near, Bins, Grid};
 use crate::params::{Param, ParamError};
 use crate::real::{powi, Real};
+use crate::stages::Kind;
 
 /// The wall model of a scene.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -35,9 +68,11 @@ pub enum WallModel {
     /// (β = 0), α = r_ij, `I_c = m d_p²/10` and no particle spin,
     /// `ΔK_ij = -m_i (v_i - v_j) / (1 + 5 r_ij²/d_p²)` and `a_i += ΔK_ij / (m_i dt)`.
     ///
-    /// The paper does not say whether separating pairs collide; the literal form (default)
-    /// applies to every pair inside r0, `approach_only` only to pairs with
-    /// `(v_i - v_j)·x_ij < 0`.
+    /// Where the impulse enters the step is `form` (see the module documentation): a capped
+    /// velocity impulse before the drift (default), or the literal acceleration.
+    ///
+    /// The paper does not say whether separating pairs collide: `approach_only = false` applies
+    /// to every pair inside r0, `approach_only = true` only to pairs with `(v_i - v_j)·x_ij < 0`.
     Collision {
         /// Range r0 (m); the paper: "about the initial particle distance".
         r0: f64,
@@ -45,7 +80,36 @@ pub enum WallModel {
         d_p: f64,
         /// Collide only approaching pairs.
         approach_only: bool,
+        /// Where the collision acts in the step.
+        form: CollisionForm,
     },
+}
+
+/// Where the collision wall's momentum change enters the leapfrog step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum CollisionForm {
+    /// A velocity impulse after the kick, before the drift, capped where contacts pile up, with
+    /// the wall's tangential velocity: monotone and unlagged; with the drift guard, which keeps
+    /// the drift from crossing the wall line ([`Contacts`]) (the default).
+    #[default]
+    Impulse,
+    /// The impulse without the drift guard (to study the collision alone).
+    ImpulseUnguarded,
+    /// The paper read literally: `a_i += ΔK_ij/(m_i dt)` summed into the acceleration of the
+    /// predicted state, with the full wall velocity. Unstable where `Σ w_ij` exceeds about 1.2;
+    /// kept to reproduce the paper's set-up.
+    Literal,
+}
+
+impl CollisionForm {
+    /// Name, as in case files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            CollisionForm::Impulse => "impulse",
+            CollisionForm::ImpulseUnguarded => "impulse-unguarded",
+            CollisionForm::Literal => "literal",
+        }
+    }
 }
 
 impl WallModel {
@@ -112,7 +176,18 @@ pub(crate) enum WallConsts<R> {
         five_over_dp2: R,
         inv_dt: R,
         approach_only: bool,
+        impulse: bool,
+        guard: bool,
     },
+}
+
+/// The impulse form's constants.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ImpulseConsts<R> {
+    pub r0sq: R,
+    pub five_over_dp2: R,
+    pub approach_only: bool,
+    pub guard: bool,
 }
 
 /// What one wall pair contributes.
@@ -137,11 +212,14 @@ impl<R: Real> WallConsts<R> {
                 r0,
                 d_p,
                 approach_only,
+                form,
             } => WallConsts::Collision {
                 r0sq: R::from_f64(r0 * r0),
                 five_over_dp2: R::from_f64(5.0 / (d_p * d_p)),
                 inv_dt: R::from_f64(1.0 / dt),
                 approach_only,
+                impulse: form != CollisionForm::Literal,
+                guard: form == CollisionForm::Impulse,
             },
         }
     }
@@ -156,8 +234,29 @@ impl<R: Real> WallConsts<R> {
         }
     }
 
-    pub(crate) fn is_none(&self) -> bool {
-        matches!(self, WallConsts::None)
+    /// Does the model add an acceleration in the force loop? (Not the impulse form, which acts
+    /// at the kick: [`WallConsts::impulse`].)
+    pub(crate) fn in_force_loop(&self) -> bool {
+        match *self {
+            WallConsts::None => false,
+            WallConsts::LennardJones { .. } => true,
+            WallConsts::Collision { impulse, .. } => !impulse,
+        }
+    }
+
+    /// The impulse form's constants, if that is the model.
+    pub(crate) fn impulse(&self) -> Option<ImpulseConsts<R>> {
+        match *self {
+            WallConsts::Collision {
+                r0sq,
+                five_over_dp2,
+                approach_only,
+                impulse: true,
+                guard,
+                ..
+            } => Some(ImpulseConsts { r0sq, five_over_dp2, approach_only, guard }),
+            _ => None,
+        }
     }
 
     /// Acceleration of fluid particle i from wall particle j, given `x_ij`, `r²` and
@@ -200,8 +299,10 @@ impl<R: Real> WallConsts<R> {
                 five_over_dp2,
                 inv_dt,
                 approach_only,
+                impulse,
+                ..
             } => {
-                if r2 >= r0sq {
+                if impulse || r2 >= r0sq {
                     return zero;
                 }
                 if approach_only && vxij * xij + vyij * yij >= R::ZERO {
@@ -214,6 +315,211 @@ impl<R: Real> WallConsts<R> {
                     coincident: false,
                 }
             }
+        }
+    }
+}
+
+/// What the impulse form reads: the wall's constants, the binned positions (unchanged since the
+/// rates were evaluated), the kinds and the velocities after the kick (walls: prescribed).
+pub(crate) struct Contacts<'a, R> {
+    pub r0sq: R,
+    pub five_over_dp2: R,
+    pub approach_only: bool,
+    /// Apply the drift guard.
+    pub guard: bool,
+    /// `min(2 r0, support)²`: where the drift guard looks for the wall line.
+    pub guard_r2: R,
+    pub inv_dt: R,
+    /// Measured wall particles `lo..hi`.
+    pub measured: (u32, u32),
+    pub grid: &'a Grid<R>,
+    pub bins: Bins<'a>,
+    pub kind: &'a [Kind],
+    pub x: &'a [R],
+    pub y: &'a [R],
+    pub vx: &'a [R],
+    pub vy: &'a [R],
+}
+
+/// The impulse of fluid particle i: its new velocity, and the share of the velocity change
+/// due to the measured wall particles.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Impulse<R> {
+    pub vx: R,
+    pub vy: R,
+    pub mx: R,
+    pub my: R,
+}
+
+impl<R: Real> Contacts<'_, R> {
+    /// `v_i ← v*_i - (F v*_i - S)/max(1, F)` over i's wall contacts (module documentation),
+    /// summed in the grid's fixed pair order. Wall particles keep their velocity.
+    #[inline]
+    pub(crate) fn impulse(&self, i: usize) -> Impulse<R> {
+        let (vxi, vyi) = (self.vx[i], self.vy[i]);
+        let mut out = Impulse {
+            vx: vxi,
+            vy: vyi,
+            mx: R::ZERO,
+            my: R::ZERO,
+        };
+        if self.kind[i] != Kind::Fluid {
+            return out;
+        }
+        let (mut f, mut sx, mut sy) = (R::ZERO, R::ZERO, R::ZERO);
+        let (mut fm, mut smx, mut smy) = (R::ZERO, R::ZERO, R::ZERO);
+        let (mlo, mhi) = self.measured;
+        let mut near = NearWalls::<R>::new();
+        for_each_near(self.grid, &self.bins, self.x, self.y, self.x[i], self.y[i], |j, xij, yij, r2| {
+            let j = j as usize;
+            if self.kind.get(j) != Some(&Kind::Wall) {
+                return;
+            }
+            if self.guard && r2 < self.guard_r2 {
+                near.push(j as u32, xij, yij, r2);
+            }
+            if r2 >= self.r0sq {
+                return;
+            }
+            // the wall's surface velocity: its part along the line of centres taken out
+            let (wx, wy) = (self.vx[j], self.vy[j]);
+            let (tx, ty) = if r2 > R::ZERO {
+                let s = (wx * xij + wy * yij) / r2;
+                (wx - s * xij, wy - s * yij)
+            } else {
+                (wx, wy)
+            };
+            if self.approach_only && (vxi - tx) * xij + (vyi - ty) * yij >= R::ZERO {
+                return;
+            }
+            let w = R::ONE / (R::ONE + self.five_over_dp2 * r2);
+            f += w;
+            sx += w * tx;
+            sy += w * ty;
+            if (j as u32) >= mlo && (j as u32) < mhi {
+                fm += w;
+                smx += w * tx;
+                smy += w * ty;
+            }
+        });
+        if f > R::ZERO {
+            let d = f.max(R::ONE);
+            out.vx = vxi - (f * vxi - sx) / d;
+            out.vy = vyi - (f * vyi - sy) / d;
+            out.mx = -(fm * vxi - smx) / d;
+            out.my = -(fm * vyi - smy) / d;
+        }
+        if self.guard {
+            self.guard(&near, &mut out);
+        }
+        out
+    }
+
+    /// The drift guard ([`CollisionForm::Impulse`]): the wall line near i is taken through its
+    /// nearest wall particle `k1` (if in contact, `r < r0`) and each wall particle adjacent to
+    /// it (not farther from it than 1.1 × the distance `s` of its nearest wall neighbour, so a
+    /// straight wall's two neighbours, a corner's two, never a diagonal). Where i projects onto
+    /// such a segment, at distance d from it with unit normal n toward i, the drift may bring it
+    /// no closer than `d_min = s/4`: the normal velocity relative to the wall (the larger of the
+    /// segment ends' normal speeds) must be at least `(d_min - d)/dt`, or 0 once `d ≤ d_min`.
+    /// A velocity below that is reflected half-way back inside the bound (restitution ½), so
+    /// particles do not stack on the line `d = d_min` exactly. The velocity change counts in
+    /// the measured-wall force when `k1` is measured.
+    fn guard(&self, near: &NearWalls<R>, out: &mut Impulse<R>) {
+        let n = near.n;
+        if n == 0 {
+            return;
+        }
+        // the nearest wall particle (the first in pair order among equals), if in contact
+        let mut k1 = 0;
+        for k in 1..n {
+            if near.r2[k] < near.r2[k1] {
+                k1 = k;
+            }
+        }
+        if near.r2[k1] >= self.r0sq {
+            return;
+        }
+        // wall positions relative to i
+        let (p1x, p1y) = (-near.xij[k1], -near.yij[k1]);
+        let rel = |k: usize| (-near.xij[k] - p1x, -near.yij[k] - p1y);
+        // the local wall spacing: k1's distance to its nearest wall neighbour
+        let mut s2 = R::ZERO;
+        for k in 0..n {
+            let (ex, ey) = rel(k);
+            let d2 = ex * ex + ey * ey;
+            if k != k1 && d2 > R::ZERO && (s2 == R::ZERO || d2 < s2) {
+                s2 = d2;
+            }
+        }
+        if s2 == R::ZERO {
+            return;
+        }
+        let adjacent = R::from_f64(1.21) * s2;
+        let dmin = R::from_f64(0.25) * s2.sqrt();
+        let j1 = near.j[k1] as usize;
+        let (mlo, mhi) = self.measured;
+        let measured = (j1 as u32) >= mlo && (j1 as u32) < mhi;
+        for k in 0..n {
+            let (ex, ey) = rel(k);
+            let l2 = ex * ex + ey * ey;
+            if k == k1 || !(l2 > R::ZERO && l2 <= adjacent) {
+                continue;
+            }
+            // i projected onto the segment from k1 to k
+            let t = -(p1x * ex + p1y * ey) / l2;
+            if t < R::ZERO || t > R::ONE {
+                continue;
+            }
+            let (fx, fy) = (p1x + t * ex, p1y + t * ey);
+            let d2 = fx * fx + fy * fy;
+            if d2 <= R::ZERO {
+                // on the line: no side to keep
+                continue;
+            }
+            let d = d2.sqrt();
+            let (nx, ny) = (-fx / d, -fy / d);
+            // the segment's normal speed: the larger of its ends' (a moving lid's corner
+            // particle slides along the side wall, it does not move the side wall)
+            let j = near.j[k] as usize;
+            let wn = (self.vx[j1] * nx + self.vy[j1] * ny).max(self.vx[j] * nx + self.vy[j] * ny);
+            let vn = out.vx * nx + out.vy * ny - wn;
+            let lim = if d > dmin { (dmin - d) * self.inv_dt } else { R::ZERO };
+            if vn < lim {
+                let dv = R::from_f64(1.5) * (lim - vn);
+                out.vx += dv * nx;
+                out.vy += dv * ny;
+                if measured {
+                    out.mx += dv * nx;
+                    out.my += dv * ny;
+                }
+            }
+        }
+    }
+}
+
+/// Wall particles near a fluid particle, for the drift guard.
+const NEAR_WALLS: usize = 32;
+
+struct NearWalls<R> {
+    n: usize,
+    j: [u32; NEAR_WALLS],
+    xij: [R; NEAR_WALLS],
+    yij: [R; NEAR_WALLS],
+    r2: [R; NEAR_WALLS],
+}
+
+impl<R: Real> NearWalls<R> {
+    fn new() -> Self {
+        Self { n: 0, j: [0; NEAR_WALLS], xij: [R::ZERO; NEAR_WALLS], yij: [R::ZERO; NEAR_WALLS], r2: [R::ZERO; NEAR_WALLS] }
+    }
+    fn push(&mut self, j: u32, xij: R, yij: R, r2: R) {
+        if self.n < NEAR_WALLS {
+            self.j[self.n] = j;
+            self.xij[self.n] = xij;
+            self.yij[self.n] = yij;
+            self.r2[self.n] = r2;
+            self.n += 1;
         }
     }
 }
@@ -231,6 +537,7 @@ mod tests {
                 r0: 2.5e-5,
                 d_p: dp,
                 approach_only: false,
+                form: CollisionForm::Literal,
             },
             dt,
         );
@@ -253,6 +560,7 @@ mod tests {
                 r0: 1.0,
                 d_p: 1.0,
                 approach_only: true,
+                form: CollisionForm::Literal,
             },
             0.1,
         );
@@ -280,3 +588,4 @@ mod tests {
         assert!(z.coincident && z.ax == 0.0);
     }
 }
+

@@ -12,6 +12,7 @@ use crate::kernel::{CubicSpline, Kernel, KernelKind, Quintic, WendlandC2};
 use crate::params::{Aabb, DensityMethod, ParamError, Params};
 use crate::real::Real;
 use crate::report::{DtLimits, StepReport};
+use crate::wall::{Contacts, ImpulseConsts};
 use crate::batch::Near;
 use crate::stages::{Consts, Ctx, Fields, ForceScratch, Kind, PairStats, StrainScratch};
 
@@ -781,12 +782,14 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             }
         }
 
-        let eval = self.evaluate(exec);
+        let mut eval = self.evaluate(exec);
 
         // integrate
         exec.stage(Stage::Integrate);
         let first = self.step == 0;
         let kdt = if first { c.half_dt } else { c.dt };
+        // the collision wall's impulse acts between the kick and the drift
+        let impulse = c.wall.impulse();
         for i in 0..n {
             if self.kind[i] != Kind::Fluid {
                 continue;
@@ -805,8 +808,24 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                 self.vx[i] += self.xsx[i];
                 self.vy[i] += self.xsy[i];
             }
-            self.x[i] = self.grid.wrap(self.x[i] + c.dt * self.vx[i], 0);
-            self.y[i] = self.grid.wrap(self.y[i] + c.dt * self.vy[i], 1);
+            if impulse.is_none() {
+                self.x[i] = self.grid.wrap(self.x[i] + c.dt * self.vx[i], 0);
+                self.y[i] = self.grid.wrap(self.y[i] + c.dt * self.vy[i], 1);
+            }
+        }
+        if let Some(k) = impulse {
+            let f = self.collide(exec, k);
+            eval.body_force[0] += f[0];
+            eval.body_force[1] += f[1];
+            for i in 0..n {
+                if self.kind[i] != Kind::Fluid {
+                    continue;
+                }
+                self.vx[i] = self.vpx[i];
+                self.vy[i] = self.vpy[i];
+                self.x[i] = self.grid.wrap(self.x[i] + c.dt * self.vx[i], 0);
+                self.y[i] = self.grid.wrap(self.y[i] + c.dt * self.vy[i], 1);
+            }
         }
         self.step += 1;
 
@@ -814,6 +833,56 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         let report = self.diagnose(&eval);
         exec.stage(Stage::Done);
         Ok(report)
+    }
+
+    /// The collision wall's impulse ([`crate::wall`]): the new velocities of the fluid
+    /// particles from their velocities after the kick, into `vpx, vpy` (free once the rates are
+    /// evaluated); the positions and their binning are still those of the evaluation. Returns the
+    /// force of the impulse on the measured wall particles, `-Σ m_i Δv_i / dt` of their share.
+    fn collide<E: Executor>(&mut self, exec: &E, k: ImpulseConsts<R>) -> [f64; 2] {
+        let n = self.n;
+        let cells = self.grid.cells();
+        let na = self.na();
+        let reach = (2.0 * self.params.wall.range()).min(self.params.support());
+        let contacts = Contacts {
+            r0sq: k.r0sq,
+            five_over_dp2: k.five_over_dp2,
+            approach_only: k.approach_only,
+            guard: k.guard,
+            guard_r2: R::from_f64(reach * reach),
+            inv_dt: R::from_f64(1.0 / self.params.dt),
+            measured: self.consts.measured,
+            grid: &self.grid,
+            bins: Bins {
+                start: &self.start[..cells + 1],
+                sorted: &self.sorted[..n],
+            },
+            kind: &self.kind[..n],
+            x: &self.x[..n],
+            y: &self.y[..n],
+            vx: &self.vx[..n],
+            vy: &self.vy[..n],
+        };
+        let out = (
+            (&mut self.vpx[..n], &mut self.vpy[..n]),
+            (Optional(&mut self.fbx[..na]), Optional(&mut self.fby[..na])),
+        );
+        exec::fill(exec, 0, out, n, &|i| {
+            let k = contacts.impulse(i);
+            (((k.vx, k.vy), (k.mx, k.my)), ())
+        });
+        // the measured share, summed serially in index order (deterministic)
+        let mut body = [R::ZERO; 2];
+        if self.params.measured_walls.is_some() {
+            let inv_dt = R::from_f64(1.0 / self.params.dt);
+            for i in 0..na {
+                if self.kind[i] == Kind::Fluid {
+                    body[0] -= self.m[i] * self.fbx[i] * inv_dt;
+                    body[1] -= self.m[i] * self.fby[i] * inv_dt;
+                }
+            }
+        }
+        [body[0].to_f64(), body[1].to_f64()]
     }
 
     /// Bins the particles and evaluates every rate at the current (predicted) state.
@@ -1257,7 +1326,7 @@ mod tests {
     fn batched_pair_loops_have_the_bits_of_the_scalar_loops() {
         let walls = [
             WallModel::None,
-            WallModel::Collision { r0: 2.5e-5, d_p: 2.5e-5, approach_only: false },
+            WallModel::Collision { r0: 2.5e-5, d_p: 2.5e-5, approach_only: false, form: crate::CollisionForm::Literal },
             WallModel::LennardJones { d: 1e-2, r0: 2.5e-5, n1: 12, n2: 4 },
         ];
         let viscs = [

@@ -119,6 +119,7 @@ fn stress(n: usize, seed: u64) {
                     "approach" => true,
                     _ => rng.next() < 0.5,
                 },
+                form: scan_form(),
             }
         } else {
             let (n1, n2) = if rng.next() < 0.7 {
@@ -303,6 +304,7 @@ fn main() {
                                     r0,
                                     dp,
                                     approach_only: ao,
+                                    form: scan_form(),
                                 };
                                 // x as a fraction of the period: wall particle i sits at i s
                                 let u = critical(|u| {
@@ -384,6 +386,7 @@ fn main() {
                                 r0,
                                 dp,
                                 approach_only: false,
+                                form: scan_form(),
                             };
                             let sp = spec(
                                 m,
@@ -460,6 +463,7 @@ fn main() {
                                 r0,
                                 dp,
                                 approach_only: false,
+                                form: scan_form(),
                             };
                             let pos = match g {
                                 Geometry::Corner { .. } => [t, t],
@@ -532,5 +536,15 @@ pub fn trace(sp: &Spec) {
         if r.penetrations > 0 {
             break;
         }
+    }
+}
+
+/// The collision form the scan measures: `COLLISION_FORM` = `literal` (default: the constants of
+/// the stated envelope were measured for it), `impulse` or `impulse-unguarded`.
+fn scan_form() -> wcsph_core::CollisionForm {
+    match std::env::var("COLLISION_FORM").as_deref() {
+        Ok("impulse") => wcsph_core::CollisionForm::Impulse,
+        Ok("impulse-unguarded") => wcsph_core::CollisionForm::ImpulseUnguarded,
+        _ => wcsph_core::CollisionForm::Literal,
     }
 }

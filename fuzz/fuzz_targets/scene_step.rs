@@ -32,6 +32,7 @@ enum WallSel {
         r0: Num,
         dp: Num,
         approach_only: bool,
+        form: u8,
     },
 }
 
@@ -160,10 +161,12 @@ fn params(inp: &Input) -> Params {
             r0,
             dp,
             approach_only,
+            form,
         } => WallModel::Collision {
             r0: r0.lin(0.05, 1.0) * support,
             d_p: dp.log(0.1, 10.0) * p.h,
             approach_only,
+            form: wcsph_fuzz::walls::collision_form(form),
         },
     };
     p.walls_are_sources = inp.sources;

@@ -68,6 +68,8 @@ pub enum ModelIn {
         dp: u16,
         /// Collide only approaching pairs.
         approach_only: bool,
+        /// Form: `% 3` = 0 impulse (guarded), 1 impulse without the guard, 2 literal.
+        form: u8,
     },
 }
 
@@ -115,10 +117,12 @@ impl WallInput {
                 r0,
                 dp,
                 approach_only,
+                form,
             } => Model::Collision {
                 r0: lin(r0, 0.25, 2.0),
                 dp: lin(dp, 0.25, 2.0),
                 approach_only,
+                form: collision_form(form),
             },
         };
         let vmax = log(self.speed, 1e-4, 1.0);
@@ -200,4 +204,13 @@ impl Stepper for Checked {
 /// refuses the scene (capacity, parameters).
 pub fn run(sc: &WallScene) -> Option<Outcome> {
     run_with(sc, &mut Checked)
+}
+
+/// The collision form a fuzzer byte selects.
+pub fn collision_form(b: u8) -> wcsph_core::CollisionForm {
+    [
+        wcsph_core::CollisionForm::Impulse,
+        wcsph_core::CollisionForm::ImpulseUnguarded,
+        wcsph_core::CollisionForm::Literal,
+    ][b as usize % 3]
 }

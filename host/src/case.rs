@@ -60,7 +60,13 @@
 //! [wall.collision]                  # optional; defaults r0 = fluid.dx, d_p = sph.h
 //! r0 = 2.5e-5
 //! d_p = 2.5e-5
-//! approach_only = false             # default false (the literal form)
+//! form = "impulse"                  # "impulse" (default): a capped velocity impulse before the
+//!                                   # drift, with the wall's tangential velocity, and the drift
+//!                                   # guard; "impulse-unguarded": the same without the guard;
+//!                                   # "literal": the paper's acceleration in the predicted state
+//!                                   # (unstable where the contact weights add up past about 1.2)
+//! approach_only = true              # collide only approaching pairs; default true for the
+//!                                   # impulse form, false for the literal one
 //! [wall.lennard_jones]              # optional; defaults (Liu & Liu): d = 1e-2, r0 = fluid.dx/2
 //! d = 1e-2
 //! r0 = 1.25e-5
@@ -149,8 +155,8 @@ use serde::de::Error as _;
 use serde::{Deserialize, Deserializer};
 use toml::de::{DeTable, DeValue};
 use wcsph_core::{
-    Aabb, Barriers, DensityMethod, Domain, Eos, KernelKind, ParamError, Params, Viscosity,
-    WallModel, MAX_SOLIDS,
+    Aabb, Barriers, CollisionForm, DensityMethod, Domain, Eos, KernelKind, ParamError, Params,
+    Viscosity, WallModel, MAX_SOLIDS,
 };
 
 use crate::scene::{Kind, LineProbe, Output, ParticleSpec, Scene, WallChoices};
@@ -654,8 +660,18 @@ fn yes() -> bool {
 struct RawCollision {
     r0: Option<f64>,
     d_p: Option<f64>,
+    approach_only: Option<bool>,
     #[serde(default)]
-    approach_only: bool,
+    form: RawCollisionForm,
+}
+
+#[derive(Deserialize, Clone, Copy, Default)]
+#[serde(rename_all = "kebab-case")]
+enum RawCollisionForm {
+    #[default]
+    Impulse,
+    ImpulseUnguarded,
+    Literal,
 }
 
 #[derive(Deserialize, Default)]
@@ -971,10 +987,18 @@ impl Builder<'_, '_> {
         let h = raw.sph.h;
         let col = raw.wall.collision.as_ref();
         let lj = raw.wall.lennard_jones.as_ref();
+        let form = match col.map(|c| c.form).unwrap_or_default() {
+            RawCollisionForm::Impulse => CollisionForm::Impulse,
+            RawCollisionForm::ImpulseUnguarded => CollisionForm::ImpulseUnguarded,
+            RawCollisionForm::Literal => CollisionForm::Literal,
+        };
         let collision = WallModel::Collision {
             r0: col.and_then(|c| c.r0).unwrap_or(dx),
             d_p: col.and_then(|c| c.d_p).unwrap_or(h),
-            approach_only: col.is_some_and(|c| c.approach_only),
+            approach_only: col
+                .and_then(|c| c.approach_only)
+                .unwrap_or(form != CollisionForm::Literal),
+            form,
         };
         let lennard_jones = WallModel::LennardJones {
             d: lj.and_then(|c| c.d).unwrap_or(1e-2),
@@ -1632,7 +1656,8 @@ mod tests {
             WallModel::Collision {
                 r0: dx,
                 d_p: 2.5e-5,
-                approach_only: false
+                approach_only: true,
+                form: CollisionForm::Impulse,
             }
         );
         assert_eq!(
@@ -1813,9 +1838,28 @@ max = [1e-3, 1e-3]
             WallModel::Collision {
                 r0: 1e-4,
                 d_p: 1e-4,
-                approach_only: false
+                approach_only: true,
+                form: CollisionForm::Impulse,
             }
         );
+        // the literal form collides every pair unless told otherwise; the key still wins
+        for (block, approach_only, form) in [
+            ("form = \"literal\"\n", false, CollisionForm::Literal),
+            ("form = \"literal\"\napproach_only = true\n", true, CollisionForm::Literal),
+            ("form = \"impulse-unguarded\"\n", true, CollisionForm::ImpulseUnguarded),
+            ("approach_only = false\n", false, CollisionForm::Impulse),
+        ] {
+            let text = format!("{BASE}[wall]\nmodel = \"collision\"\n[wall.collision]\n{block}");
+            let s = parse(&text, "dir/form.toml").expect("parses");
+            assert_eq!(
+                s.params.wall,
+                WallModel::Collision { r0: 1e-4, d_p: 1e-4, approach_only, form },
+                "{block}"
+            );
+        }
+        let text = format!("{BASE}[wall]\nmodel = \"collision\"\n[wall.collision]\nform = \"implicit\"\n");
+        let e = parse(&text, "dir/form.toml").expect_err("unknown form");
+        assert_eq!(e.key(), Some("wall.collision.form"), "{e}");
         assert_eq!(
             s.wall_choices.lennard_jones,
             WallModel::LennardJones {

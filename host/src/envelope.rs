@@ -30,7 +30,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use rayon::prelude::*;
-use wcsph_core::{Eos, KernelKind, Real, Viscosity};
+use wcsph_core::{CollisionForm, Eos, KernelKind, Real, Viscosity};
 
 use crate::validate::plot;
 use crate::walls::{
@@ -55,6 +55,10 @@ pub struct Args {
     /// Threads (0: all cores). The results do not depend on it.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// The collision wall's form: the capped impulse (approaching pairs) or the literal
+    /// acceleration (every pair).
+    #[arg(long, default_value = "impulse", value_parser = ["impulse", "literal"])]
+    pub collision_form: String,
 }
 
 /// Smoothing length of the runs (m): the paper's cavity.
@@ -71,12 +75,14 @@ const GAP: f64 = 0.01;
 /// A wall model at one parameter point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Point {
-    /// Collision (literal form): `r0/h`, `d_p/h`.
+    /// Collision: `r0/h`, `d_p/h`, the form.
     Collision {
         /// `r0/h`.
         r0: f64,
         /// `d_p/h`.
         dp: f64,
+        /// Impulse (approaching pairs) or literal acceleration (every pair).
+        form: CollisionForm,
     },
     /// Lennard-Jones (12, 4): `r0/s` and `D dt²/h²` at the base step.
     LennardJones {
@@ -138,6 +144,8 @@ pub struct Grid {
     pub targets: Vec<Target>,
     /// Time-step factors.
     pub dt: Vec<f64>,
+    /// The collision wall's form.
+    pub col_form: CollisionForm,
 }
 
 impl Grid {
@@ -155,6 +163,7 @@ impl Grid {
                 Target::Corner,
             ],
             dt: vec![0.25, 0.5, 1.0],
+            col_form: CollisionForm::Impulse,
         }
     }
 
@@ -175,7 +184,7 @@ impl Grid {
         let mut points = Vec::new();
         for &r0 in &self.col_r0 {
             for &dp in &self.col_dp {
-                points.push(Point::Collision { r0, dp });
+                points.push(Point::Collision { r0, dp, form: self.col_form });
             }
         }
         for &r0_s in &self.lj_r0_s {
@@ -267,10 +276,11 @@ pub fn spec(point: Point, target: Target, dt_factor: f64, s: f64, double: bool, 
     let kernel = KernelKind::Quintic;
     let sup = kernel.support();
     let model = match point {
-        Point::Collision { r0, dp } => Model::Collision {
+        Point::Collision { r0, dp, form } => Model::Collision {
             r0,
             dp,
-            approach_only: false,
+            approach_only: form == CollisionForm::Impulse,
+            form,
         },
         Point::LennardJones { r0_s, d } => Model::LennardJones {
             r0: r0_s * s,
@@ -613,7 +623,7 @@ fn grid_of<'a>(
                     let p = if lj {
                         Point::LennardJones { r0_s: y, d: x }
                     } else {
-                        Point::Collision { r0: y, dp: x }
+                        Point::Collision { r0: y, dp: x, form: g.col_form }
                     };
                     rows.iter()
                         .find(|r| r.point == p && r.target == target && r.dt_factor == k)
@@ -815,7 +825,12 @@ pub fn run(a: &Args) -> Result<()> {
     );
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("{}: cannot create the output directory", a.out.display()))?;
-    let g = if a.quick { Grid::quick() } else { Grid::full() };
+    let mut g = if a.quick { Grid::quick() } else { Grid::full() };
+    g.col_form = if a.collision_form == "literal" {
+        CollisionForm::Literal
+    } else {
+        CollisionForm::Impulse
+    };
     let cases = g.cases();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)

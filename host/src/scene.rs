@@ -146,8 +146,8 @@ impl Scene {
             WallModel::LennardJones { d, r0, n1, n2 } => {
                 WallModel::LennardJones { d: d / (vel * vel), r0: r0 / l, n1, n2 }
             }
-            WallModel::Collision { r0, d_p, approach_only } => {
-                WallModel::Collision { r0: r0 / l, d_p: d_p / l, approach_only }
+            WallModel::Collision { r0, d_p, approach_only, form } => {
+                WallModel::Collision { r0: r0 / l, d_p: d_p / l, approach_only, form }
             }
         };
         p.wall = wall(p.wall);

@@ -14,7 +14,7 @@
 //! | `hydrostatic` | [`gen::hydrostatic`], 18 layers (quick: 9), t = 20 (quick: 10), each wall model | relative L2 of the fluid pressure at x = 1, y/H = 0.25, 0.5, 0.75 (averaged over the last quarter) against ρ g (H - y); most penetrated particles at any step | ≤ 2 %; 0 |
 //! | `cavity-re100` | `cases/cavity_re100.toml` (50²), t = 10 | σ of u on x = 0.5 and v on y = 0.5 against Ghia's 15 interior points, profiles averaged over the last 5 outputs (t = 8 ... 10) | below PySPH EDAC: σ_u < 0.0071, σ_v < 0.0101 |
 //! | `cavity-re100-100` | 100², t = 10 (not in `--quick`) | as above | reference PySPH TVF at 100²: 0.0039 / 0.0019 (no target) |
-//! | `paper-literal` | `cases/cavity_paper.toml` (collision, Lennard-Jones) | completes with 0 penetrations; σ(v_y) horizontal, σ(v_x) vertical against the grid reference at Re = 1, t = 0.15 | completes, 0; the paper's Table 1 σ |
+//! | `paper-literal` | `cases/cavity_paper.toml` (collision in the impulse and the literal form, Lennard-Jones) | completes with 0 penetrations; σ(v_y) horizontal, σ(v_x) vertical against the grid reference at Re = 1, t = 0.15 | completes, 0; the paper's Table 1 σ |
 //! | `paper-3layer` | [`gen::Cavity::paper_layers`] (collision, Lennard-Jones) | as above | as above |
 //! | `paper-liu` | `cases/cavity_liu.toml` | σ against the grid reference | the Liu & Liu Fortran code's 0.0285 / 0.0175 |
 //!
@@ -32,6 +32,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
+use wcsph_core::{CollisionForm, WallModel};
 
 use crate::case;
 use crate::probe;
@@ -1148,13 +1149,23 @@ pub fn paper_scenes(which: &str) -> Result<Vec<(String, Scene)>> {
     let mut out = Vec::new();
     match which {
         "literal" => {
-            for w in ["collision", "lennard-jones"] {
+            for w in ["collision", "collision-literal", "lennard-jones"] {
                 let mut s = parse_case(
                     include_str!("../../cases/cavity_paper.toml"),
                     "cases/cavity_paper.toml",
                 )?;
-                s.set_wall(w).map_err(anyhow::Error::msg)?;
-                out.push((format!("paper set-up (1 wall layer), {w}"), s));
+                if w == "collision-literal" {
+                    // the paper read literally: the acceleration in the predicted state, every pair
+                    s.set_wall("collision").map_err(anyhow::Error::msg)?;
+                    if let WallModel::Collision { approach_only, form, .. } = &mut s.params.wall {
+                        *approach_only = false;
+                        *form = CollisionForm::Literal;
+                    }
+                    out.push(("paper set-up (1 wall layer), collision, literal form".into(), s));
+                } else {
+                    s.set_wall(w).map_err(anyhow::Error::msg)?;
+                    out.push((format!("paper set-up (1 wall layer), {w}"), s));
+                }
             }
         }
         "3layer" => {

@@ -15,8 +15,8 @@
 //!   outside within `3h` of it; the solid is a penetration barrier.
 
 use wcsph_core::{
-    Aabb, Barriers, Domain, Eos, KernelKind, Params, ParticleInit, Real, StepReport, Viscosity,
-    WallModel, World, WorldError, MAX_SOLIDS,
+    Aabb, Barriers, CollisionForm, Domain, Eos, KernelKind, Params, ParticleInit, Real, StepReport,
+    Viscosity, WallModel, World, WorldError, MAX_SOLIDS,
 };
 
 /// Wall geometry.
@@ -72,6 +72,8 @@ pub enum Model {
         dp: f64,
         /// Approaching pairs only.
         approach_only: bool,
+        /// Impulse (default) or literal acceleration.
+        form: CollisionForm,
     },
 }
 
@@ -137,6 +139,7 @@ impl Spec {
                 r0,
                 dp,
                 approach_only,
+                ..
             } => {
                 let f = if approach_only {
                     approach_only_stopping_length
@@ -197,10 +200,12 @@ impl Spec {
                 r0,
                 dp,
                 approach_only,
+                form,
             } => WallModel::Collision {
                 r0: (r0 * h).min(support),
                 d_p: dp * h,
                 approach_only,
+                form,
             },
         };
         let wall_mass = rho0 * s * s;
@@ -681,6 +686,7 @@ pub fn inside_with(spec: &Spec, out: &Outcome, l: &Limits) -> Result<String, Str
             r0,
             dp,
             approach_only,
+            form,
         } => {
             // a damper bounds the approach speed but does not hold against a steady force:
             // none may act (see the README)
@@ -720,7 +726,9 @@ pub fn inside_with(spec: &Spec, out: &Outcome, l: &Limits) -> Result<String, Str
                     l.collision_speed * lambda
                 ));
             }
-            if out.factor > l.collision_factor {
+            // the factor bound is the literal acceleration's stability limit; the capped
+            // impulse is monotone at any factor (wcsph_core::wall)
+            if form == CollisionForm::Literal && out.factor > l.collision_factor {
                 return Err(format!(
                     "summed factor {:.3} > {}",
                     out.factor, l.collision_factor

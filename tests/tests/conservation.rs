@@ -1,7 +1,7 @@
 //! Pair forces are antisymmetric: in a periodic box without walls or body force, total momentum
 //! is conserved to round-off; and the same scene twice gives the same digest.
 
-use wcsph_core::{Aabb, Domain, KernelKind, ParticleInit, Params, Viscosity, World};
+use wcsph_core::{Aabb, CollisionForm, Domain, KernelKind, ParticleInit, Params, Viscosity, World};
 
 fn periodic_box(kernel: KernelKind, viscosity: Viscosity) -> (Params, Vec<ParticleInit>) {
     let n = 16;
@@ -134,7 +134,7 @@ fn measured_wall_force_balances_the_fluid() {
     use wcsph_core::WallModel;
     for wall in [
         WallModel::None,
-        WallModel::Collision { r0: 0.06, d_p: 0.07, approach_only: false },
+        WallModel::Collision { r0: 0.06, d_p: 0.07, approach_only: false, form: CollisionForm::Literal },
         WallModel::LennardJones { d: 0.5, r0: 0.03, n1: 12, n2: 4 },
     ] {
         let (mut p, parts) = periodic_box(KernelKind::Quintic, Viscosity::Stress);
@@ -167,6 +167,57 @@ fn measured_wall_force_balances_the_fluid() {
         assert!(f[0].abs() + f[1].abs() > 1e-6 * scale, "{wall:?}: no force measured {f:?}");
         assert!((sx + f[0]).abs() < 1e-10 * scale, "{wall:?}: x {sx} + {} ", f[0]);
         assert!((sy + f[1]).abs() < 1e-10 * scale, "{wall:?}: y {sy} + {} ", f[1]);
+    }
+}
+
+/// The collision wall's impulse (and its drift guard) is in the measured force too: with only
+/// measured walls and no body force, the fluid's momentum change over a full step is `-F dt`.
+#[test]
+fn measured_wall_force_includes_the_impulse() {
+    use wcsph_core::WallModel;
+    for form in [CollisionForm::Impulse, CollisionForm::ImpulseUnguarded] {
+        for approach_only in [false, true] {
+            let (mut p, parts) = periodic_box(KernelKind::Quintic, Viscosity::Stress);
+            p.wall = WallModel::Collision { r0: 0.06, d_p: 0.07, approach_only, form };
+            let dx = 1.0 / 16.0;
+            let inside =
+                |q: &ParticleInit| (q.x[0] - 0.5).abs() < 1.6 * dx && (q.x[1] - 0.5).abs() < 1.6 * dx;
+            let fluid: Vec<_> = parts.iter().filter(|q| !inside(q)).copied().collect();
+            p.measured_walls = Some((fluid.len() as u32, fluid.len() as u32 + 9));
+            let mut w = World::<f64, 512, 512, 512>::new();
+            w.configure(&p).expect("configure");
+            for (k, q) in fluid.iter().enumerate() {
+                // a swirl toward the block, so that particles hit it
+                let mut q = *q;
+                q.v = [0.5 - q.x[0] + 0.1 * (k % 3) as f64, 0.5 - q.x[1]];
+                w.push_fluid(&q).expect("push");
+            }
+            for a in -1..=1 {
+                for b in -1..=1 {
+                    let x = [0.5 + a as f64 * dx, 0.5 + b as f64 * dx];
+                    w.push_wall(&ParticleInit { x, v: [0.0, 0.0], rho: 1.0, mass: dx * dx }).expect("wall");
+                }
+            }
+            let momentum = |w: &World<f64, 512, 512, 512>| {
+                let (mut px, mut py) = (0.0, 0.0);
+                for i in 0..fluid.len() {
+                    px += w.mass()[i] * w.vx()[i];
+                    py += w.mass()[i] * w.vy()[i];
+                }
+                (px, py)
+            };
+            w.step().expect("step");
+            for _ in 0..3 {
+                let (p0x, p0y) = momentum(&w);
+                let r = w.step().expect("step");
+                let (p1x, p1y) = momentum(&w);
+                let f = r.body_force;
+                let scale = p0x.abs() + p0y.abs() + 1e-30;
+                assert!(f[0].abs() + f[1].abs() > 0.0, "{form:?}: no force measured");
+                assert!((p1x - p0x + f[0] * p.dt).abs() < 1e-9 * scale, "{form:?} x: {} vs {}", p1x - p0x, -f[0] * p.dt);
+                assert!((p1y - p0y + f[1] * p.dt).abs() < 1e-9 * scale, "{form:?} y: {} vs {}", p1y - p0y, -f[1] * p.dt);
+            }
+        }
     }
 }
 

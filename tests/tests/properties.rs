@@ -7,7 +7,7 @@
 use proptest::prelude::*;
 use wcsph_core::kernel::eval_f64;
 use wcsph_core::{
-    Aabb, DensityMethod, Domain, Eos, KernelKind, Params, ParticleInit, Viscosity, WallModel, World,
+    Aabb, CollisionForm, DensityMethod, Domain, Eos, KernelKind, Params, ParticleInit, Viscosity, WallModel, World,
 };
 
 const KERNELS: [KernelKind; 3] = [
@@ -265,7 +265,7 @@ proptest! {
         p.eos = e;
         p.viscosity = Viscosity::None;
         p.walls_are_sources = false;
-        p.wall = WallModel::Collision { r0, d_p: dp, approach_only };
+        p.wall = WallModel::Collision { r0, d_p: dp, approach_only, form: CollisionForm::Literal };
         p.domain = Domain {
             bounds: Aabb::new([-10.0 * h, -10.0 * h], [10.0 * h, 10.0 * h]),
             periodic: [false, false],
@@ -301,6 +301,122 @@ proptest! {
         }
         // the wall did not move
         prop_assert_eq!((w.x()[0], w.y()[0], w.vx()[0], w.vy()[0]), (0.0, 0.0, vj[0], vj[1]));
+    }
+
+    /// The impulse form of one pair (`wcsph_core::wall`): nothing enters the acceleration, and
+    /// after the first half kick (no other force: `v* = v_i`) the velocity that drifts the
+    /// particle is `v* - w (v* - ṽ_j)` with `w = 1/(1 + 5 r²/d_p²)` and the wall's surface
+    /// velocity `ṽ_j = v_j - (v_j·e) e`, for `r < r0` (and approaching pairs under
+    /// `approach_only`); the position moves by `dt` times it.
+    #[test]
+    fn collision_impulse_form_of_one_pair_is_the_closed_form(
+        r_frac in 0.0f64..1.5,
+        dir in 0.0f64..std::f64::consts::TAU,
+        vi in [-1.0f64..1.0, -1.0f64..1.0],
+        vj in [-1.0f64..1.0, -1.0f64..1.0],
+        dp_frac in 0.3f64..3.0,
+        approach_only in any::<bool>(),
+        k in kernel(),
+    ) {
+        let h = 2.5e-5;
+        let dt = 5e-5;
+        let r0 = h;
+        let dp = dp_frac * h;
+        let mut p = Params::DEFAULT;
+        p.kernel = k;
+        p.h = h;
+        p.dt = dt;
+        p.c = 0.01;
+        p.viscosity = Viscosity::None;
+        p.walls_are_sources = false;
+        p.wall = WallModel::Collision { r0, d_p: dp, approach_only, form: CollisionForm::ImpulseUnguarded };
+        p.domain = Domain {
+            bounds: Aabb::new([-10.0 * h, -10.0 * h], [10.0 * h, 10.0 * h]),
+            periodic: [false, false],
+        };
+        let (xij, yij) = (r_frac * r0 * dir.cos(), r_frac * r0 * dir.sin());
+        let scale = 1e-3;
+        let (vi, vj) = ([vi[0] * scale, vi[1] * scale], [vj[0] * scale, vj[1] * scale]);
+        let m = 1000.0 * h * h;
+        let mut w = World::<f64, 4, 128>::new();
+        w.configure(&p).expect("configure");
+        w.push_wall(&ParticleInit { x: [0.0, 0.0], v: vj, rho: 1000.0, mass: m }).expect("wall");
+        w.push_fluid(&ParticleInit { x: [xij, yij], v: vi, rho: 1000.0, mass: m }).expect("fluid");
+        w.step().expect("step");
+        let r2 = xij * xij + yij * yij;
+        let s = if r2 > 0.0 { (vj[0] * xij + vj[1] * yij) / r2 } else { 0.0 };
+        let vt = [vj[0] - s * xij, vj[1] - s * yij];
+        let approaching = (vi[0] - vt[0]) * xij + (vi[1] - vt[1]) * yij < 0.0;
+        let acts = r2 < r0 * r0 && (!approach_only || approaching);
+        let wgt = if acts { 1.0 / (1.0 + 5.0 * r2 / (dp * dp)) } else { 0.0 };
+        let (ax, ay) = w.acceleration();
+        prop_assert_eq!((ax[1], ay[1]), (0.0, 0.0));
+        let v = [w.vx()[1], w.vy()[1]];
+        let pos = [w.x()[1], w.y()[1]];
+        let start = [xij, yij];
+        for a in 0..2 {
+            let want = vi[a] - wgt * (vi[a] - vt[a]);
+            let tol = 1e-12 * (vi[a].abs() + vj[0].abs() + vj[1].abs()) + 1e-300;
+            prop_assert!((v[a] - want).abs() <= tol, "v[{}] = {} != {}", a, v[a], want);
+            prop_assert!((pos[a] - (start[a] + dt * v[a])).abs() <= 1e-12 * h, "x[{}]", a);
+        }
+        prop_assert_eq!((w.x()[0], w.y()[0], w.vx()[0], w.vy()[0]), (0.0, 0.0, vj[0], vj[1]));
+    }
+
+    /// Simultaneous contacts: however many wall particles a fluid particle touches and however
+    /// close, the impulse never overshoots. The new velocity is `(1 - c) v* + c v̄` with
+    /// `c = min(F, 1)` and `v̄` the contacts' mean surface velocity, so its distance to `v̄`
+    /// does not grow and, for `F ≥ 1`, it is `v̄` itself.
+    #[test]
+    fn collision_impulse_never_overshoots(
+        walls in proptest::collection::vec(([-1.0f64..1.0, -1.0f64..1.0], [-1.0f64..1.0, -1.0f64..1.0]), 1..8),
+        vi in [-1.0f64..1.0, -1.0f64..1.0],
+        dp_frac in 0.3f64..3.0,
+    ) {
+        let h = 1.0;
+        let dt = 0.1;
+        let r0 = h;
+        let dp = dp_frac * h;
+        let mut p = Params::DEFAULT;
+        p.h = h;
+        p.dt = dt;
+        p.c = 1.0;
+        p.viscosity = Viscosity::None;
+        p.walls_are_sources = false;
+        p.wall = WallModel::Collision { r0, d_p: dp, approach_only: false, form: CollisionForm::ImpulseUnguarded };
+        p.domain = Domain { bounds: Aabb::new([-10.0, -10.0], [10.0, 10.0]), periodic: [false, false] };
+        let mut w = World::<f64, 16, 128>::new();
+        w.configure(&p).expect("configure");
+        let (mut f, mut sx, mut sy) = (0.0, 0.0, 0.0);
+        for (x, v) in &walls {
+            let x = [0.7 * x[0], 0.7 * x[1]];
+            w.push_wall(&ParticleInit { x, v: *v, rho: 1000.0, mass: 1.0 }).expect("wall");
+            let (xij, yij) = (-x[0], -x[1]);
+            let r2 = xij * xij + yij * yij;
+            if r2 < r0 * r0 {
+                let s = if r2 > 0.0 { (v[0] * xij + v[1] * yij) / r2 } else { 0.0 };
+                let wgt = 1.0 / (1.0 + 5.0 * r2 / (dp * dp));
+                f += wgt;
+                sx += wgt * (v[0] - s * xij);
+                sy += wgt * (v[1] - s * yij);
+            }
+        }
+        w.push_fluid(&ParticleInit { x: [0.0, 0.0], v: vi, rho: 1000.0, mass: 1.0 }).expect("fluid");
+        w.step().expect("step");
+        let i = walls.len();
+        let v = [w.vx()[i], w.vy()[i]];
+        if f > 0.0 {
+            let mean = [sx / f, sy / f];
+            let c = f.min(1.0);
+            let before = (vi[0] - mean[0]).hypot(vi[1] - mean[1]);
+            let after = (v[0] - mean[0]).hypot(v[1] - mean[1]);
+            prop_assert!((after - (1.0 - c) * before).abs() <= 1e-12, "|v - v̄| {} != (1 - {}) {}", after, c, before);
+            if f >= 1.0 {
+                prop_assert!(after <= 1e-12, "F = {}: v = {:?}, v̄ = {:?}", f, v, mean);
+            }
+        } else {
+            prop_assert_eq!(v, vi);
+        }
     }
 }
 
