@@ -153,7 +153,6 @@ sources = true
 [wall.collision]
 r0 = {dx}
 d_p = {h}
-approach_only = false
 [wall.lennard_jones]
 d = {ljd}
 r0 = {dx}

@@ -53,16 +53,38 @@ fn liu_variant_keeps_every_particle_inside() {
     assert!(r.rho_min > 999.0 && r.rho_max < 1001.0, "{r:?}");
 }
 
-/// Paper Fig. 5 target: with the collision wall all 1600 particles stay inside for 3000 steps.
-/// Not met by the paper's literal set-up (one layer of dummy particles at dx, quintic kernel,
-/// continuity, p = c²ρ): the lid drives fluid into the top-right corner, where it escapes
-/// between the lid's corner particle and the right wall (see README, "Known limits").
+/// Paper Fig. 5 target: with the collision wall all 1600 particles stay inside for 3000 steps
+/// (one layer of dummy particles at dx, quintic kernel, continuity, p = c²ρ; the impulse form
+/// with its drift guard, docs/collision_wall.md).
 #[test]
-#[ignore = "paper target not met: particles escape at the top-right corner (README, Known limits)"]
 fn collision_wall_keeps_every_particle_inside() {
     let s = load("cases/cavity_paper.toml");
     let r = go(&s).expect("runs");
+    assert_eq!(r.status, "completed", "{r:?}");
     assert_eq!(r.max_penetrations, 0, "{r:?}");
+    assert_eq!(r.max_out_of_domain, 0, "{r:?}");
+}
+
+/// Without its drift guard the impulse lets particles through at the top-right corner (2 by
+/// step 3000, docs/collision_wall.md), and the literal acceleration blows up at step 1285: the
+/// two forms the guard and the impulse replace, kept so that the comparison stays measured.
+#[test]
+fn the_unguarded_and_literal_forms_do_not_hold_the_paper_cavity() {
+    use wcsph_core::{CollisionForm, WallModel};
+    let mut s = load("cases/cavity_paper.toml");
+    if let WallModel::Collision { form, .. } = &mut s.params.wall {
+        *form = CollisionForm::ImpulseUnguarded;
+    }
+    let r = go(&s).expect("runs");
+    assert!(r.max_penetrations > 0, "{r:?}");
+    let mut s = load("cases/cavity_paper.toml");
+    if let WallModel::Collision { form, approach_only, .. } = &mut s.params.wall {
+        *form = CollisionForm::Literal;
+        *approach_only = false;
+    }
+    s.steps = 1300;
+    let e = go(&s).expect_err("blows up");
+    assert!(e.to_string().contains("blew up: stopped at step 1285"), "{e}");
 }
 
 /// The collision run of the paper case stays finite and reports, whatever it penetrates.

@@ -31,7 +31,7 @@ fn pair(a: f64, b: f64) -> String {
 pub fn wall_block(model: &str, collision: (f64, f64), lj: (f64, f64)) -> String {
     format!(
         "[wall]\nmodel = \"{model}\"\nsources = true\n[wall.collision]\nr0 = {}\nd_p = {}\n\
-         approach_only = false\n[wall.lennard_jones]\nd = {}\nr0 = {}\nn1 = 12\nn2 = 4\n\n",
+         [wall.lennard_jones]\nd = {}\nr0 = {}\nn1 = 12\nn2 = 4\n\n",
         f(collision.0),
         f(collision.1),
         f(lj.0),
