@@ -19,7 +19,7 @@
 use std::sync::OnceLock;
 
 use wcsph_core::grid::{Grid, NO_CELL};
-use wcsph_core::{Kind, Real, State, StepReport, World};
+use wcsph_core::{CollisionForm, Kind, Real, State, StepReport, WallModel, World};
 
 /// Checks for bugs that are reported and not fixed yet are off unless the environment sets
 /// `WCSPH_FUZZ_KNOWN_BUGS=1`, so that a campaign is not stopped by the same known crash over
@@ -228,6 +228,33 @@ pub fn check_step<R: Real, const N: usize, const C: usize, const A: usize>(
         R::ZERO + R::from_f64(p.body_force[0]),
         R::ZERO + R::from_f64(p.body_force[1]),
     ];
+    // the collision's impulse form changes the velocity of fluid particles within its reach of a
+    // wall particle (its range r0, the drift guard's min(2 r0, support)) at the evaluation's
+    // positions, i.e. before the drift
+    let impulse = match p.wall {
+        WallModel::Collision { r0, form, .. } if form != CollisionForm::Literal => {
+            let reach = (2.0 * r0).min(p.support());
+            Some(reach * (1.0 + 1e-6) + 1e-12 * reach)
+        }
+        _ => None,
+    };
+    let walls_at_rest = (0..n).all(|j| kinds[j] != Kind::Wall || (b.vx[j] == R::ZERO && b.vy[j] == R::ZERO));
+    let near_wall = |i: usize| {
+        let reach = impulse.unwrap_or(0.0);
+        (0..n).any(|j| {
+            if kinds[j] != Kind::Wall {
+                return false;
+            }
+            let mut d = [b.x[i].to_f64() - b.x[j].to_f64(), b.y[i].to_f64() - b.y[j].to_f64()];
+            for (a, da) in d.iter_mut().enumerate() {
+                if per[a] {
+                    let len = g.extent(a).to_f64();
+                    *da -= len * (*da / len).round();
+                }
+            }
+            d[0].hypot(d[1]) <= reach
+        })
+    };
     for i in 0..n {
         if kinds[i] != Kind::Fluid {
             if !(same(x[i], b.x[i])
@@ -249,8 +276,22 @@ pub fn check_step<R: Real, const N: usize, const C: usize, const A: usize>(
         }
         if p.xsph == 0.0 {
             let (vxe, vye) = (b.vx[i] + kdt * ax[i], b.vy[i] + kdt * ay[i]);
-            if !(same(vx[i], vxe) && same(vy[i], vye)) {
-                return Err(format!("fluid particle {i}: velocity is not v + kdt a"));
+            if impulse.is_none() || !near_wall(i) {
+                if !(same(vx[i], vxe) && same(vy[i], vye)) {
+                    return Err(format!("fluid particle {i}: velocity is not v + kdt a"));
+                }
+            } else if walls_at_rest {
+                // the impulse is a contraction toward the walls' velocity (0 here) and the drift
+                // guard only takes away normal approach speed: the speed cannot grow
+                let (s0, s1) = (
+                    (vxe.to_f64()).hypot(vye.to_f64()),
+                    (vx[i].to_f64()).hypot(vy[i].to_f64()),
+                );
+                if s0.is_finite() && !(s1 <= s0 * (1.0 + 1e-4) + 1e-30) {
+                    return Err(format!(
+                        "fluid particle {i}: the collision impulse raised the speed from {s0:e} to {s1:e}"
+                    ));
+                }
             }
         }
         if !b.binned[i] && !(same(ax[i], body[0]) && same(ay[i], body[1])) {
