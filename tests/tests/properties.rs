@@ -10,6 +10,25 @@ use wcsph_core::{
     Aabb, CollisionForm, DensityMethod, Domain, Eos, KernelKind, Params, ParticleInit, Viscosity, WallModel, World,
 };
 
+/// One fluid and one wall particle at the paper's scale (h = r0 = 2.5e-5 m, dt = 5e-5 s), walls
+/// not sources, no viscosity: only the collision wall acts.
+fn one_pair_params(kernel: KernelKind, approach_only: bool, form: CollisionForm, dp: f64) -> Params {
+    let h = 2.5e-5;
+    let mut p = Params::DEFAULT;
+    p.kernel = kernel;
+    p.h = h;
+    p.dt = 5e-5;
+    p.c = 0.01;
+    p.viscosity = Viscosity::None;
+    p.walls_are_sources = false;
+    p.wall = WallModel::Collision { r0: h, d_p: dp, approach_only, form };
+    p.domain = Domain {
+        bounds: Aabb::new([-10.0 * h, -10.0 * h], [10.0 * h, 10.0 * h]),
+        periodic: [false, false],
+    };
+    p
+}
+
 const KERNELS: [KernelKind; 3] = [
     KernelKind::Quintic,
     KernelKind::CubicSpline,
@@ -253,23 +272,10 @@ proptest! {
         k in kernel(),
         e in eos(),
     ) {
-        let h = 2.5e-5;
-        let dt = 5e-5;
-        let r0 = h;
-        let dp = dp_frac * h;
-        let mut p = Params::DEFAULT;
-        p.kernel = k;
-        p.h = h;
-        p.dt = dt;
-        p.c = 0.01;
+        let (h, dt) = (2.5e-5, 5e-5);
+        let (r0, dp) = (h, dp_frac * h);
+        let mut p = one_pair_params(k, approach_only, CollisionForm::Literal, dp);
         p.eos = e;
-        p.viscosity = Viscosity::None;
-        p.walls_are_sources = false;
-        p.wall = WallModel::Collision { r0, d_p: dp, approach_only, form: CollisionForm::Literal };
-        p.domain = Domain {
-            bounds: Aabb::new([-10.0 * h, -10.0 * h], [10.0 * h, 10.0 * h]),
-            periodic: [false, false],
-        };
         let (xij, yij) = (r_frac * r0 * dir.cos(), r_frac * r0 * dir.sin());
         let scale = 1e-3;
         let (vi, vj) = ([vi[0] * scale, vi[1] * scale], [vj[0] * scale, vj[1] * scale]);
@@ -318,22 +324,9 @@ proptest! {
         approach_only in any::<bool>(),
         k in kernel(),
     ) {
-        let h = 2.5e-5;
-        let dt = 5e-5;
-        let r0 = h;
-        let dp = dp_frac * h;
-        let mut p = Params::DEFAULT;
-        p.kernel = k;
-        p.h = h;
-        p.dt = dt;
-        p.c = 0.01;
-        p.viscosity = Viscosity::None;
-        p.walls_are_sources = false;
-        p.wall = WallModel::Collision { r0, d_p: dp, approach_only, form: CollisionForm::ImpulseUnguarded };
-        p.domain = Domain {
-            bounds: Aabb::new([-10.0 * h, -10.0 * h], [10.0 * h, 10.0 * h]),
-            periodic: [false, false],
-        };
+        let (h, dt) = (2.5e-5, 5e-5);
+        let (r0, dp) = (h, dp_frac * h);
+        let p = one_pair_params(k, approach_only, CollisionForm::ImpulseUnguarded, dp);
         let (xij, yij) = (r_frac * r0 * dir.cos(), r_frac * r0 * dir.sin());
         let scale = 1e-3;
         let (vi, vj) = ([vi[0] * scale, vi[1] * scale], [vj[0] * scale, vj[1] * scale]);
