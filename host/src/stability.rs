@@ -14,7 +14,7 @@
 //!
 //! | case | scene | stable means |
 //! |---|---|---|
-//! | `cavity-long` | `cases/cavity_paper.toml` (literal) and `cases/cavity_liu.toml`, 160 000 steps (quick: 4 000) | all steps run, 0 penetrations, 0 lost, ρ within ±5 % of ρ0, max speed ≤ 2U |
+//! | `cavity-long` | `cases/cavity_paper.toml` (the paper set-up) and `cases/cavity_liu.toml`, 160 000 steps (quick: 4 000) | all steps run, 0 penetrations, 0 lost, ρ within ±5 % of ρ0, max speed ≤ 2U |
 //! | `jet` | 8 × 8 block at speed V = 0.1, 0.25, 0.5, 1.0 c head-on into the left wall of a closed box (3 wall layers), dt = 0.125 h/c, so V = c puts dt at the CFL limit 0.25 h/(c + V) | bounded, 0 penetrations, 0 lost, no energy gain (E_max ≤ 1.01 E_0) |
 //! | `corner` | 8 × 8 block in the corner of a box with the paper's single wall layer on the wall lines (the corner particle at (dx/2, dx/2) is within r0 of three wall particles), moving into the corner at 0.1 c and 0.5 c | as `jet` |
 //! | `cavity-re1000` | `cases/cavity_liu.toml` geometry with ν = U L/1000, dt = 2.5e-4 (0.44 × CFL), t = 10 L/U (quick: 2 L/U) | all steps, 0 penetrations, 0 lost, ρ ±5 %, max speed ≤ 2U |
@@ -433,7 +433,7 @@ fn cavity_long(quick: bool) -> Result<Vec<StabilityRow>> {
     let steps = if quick { 4_000 } else { 160_000 };
     let mut rows = Vec::new();
     for (file, label) in [
-        ("cases/cavity_paper.toml", "paper literal"),
+        ("cases/cavity_paper.toml", "paper set-up"),
         ("cases/cavity_liu.toml", "Liu & Liu"),
     ] {
         let base = load(file)?;
