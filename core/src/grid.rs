@@ -233,6 +233,57 @@ pub fn for_each_near<R: Real, F: FnMut(u32, R, R, R)>(
     y: &[R],
     xi: R,
     yi: R,
+    f: F,
+) {
+    scan_cells(grid, bins, x, y, xi, yi, [[true; 3]; 2], f);
+}
+
+/// [`for_each_near`] without the neighbour cells that hold no point within `reach` of
+/// `(xi, yi)`: a neighbour column (row) is left out where the point is farther than
+/// `reach` from the side of its own cell that faces it, with a margin of 1e-3 `reach` against
+/// the rounding of the cell bounds. Every particle within `reach` is still met, in the same
+/// order; those farther away may or may not be. `reach` must not exceed the cell size.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn for_each_within<R: Real, F: FnMut(u32, R, R, R)>(
+    grid: &Grid<R>,
+    bins: &Bins<'_>,
+    x: &[R],
+    y: &[R],
+    xi: R,
+    yi: R,
+    reach: R,
+    f: F,
+) {
+    let Some((cx, cy)) = grid.cell_xy(xi, yi) else {
+        return;
+    };
+    let margin = reach + R::from_f64(1e-3) * reach;
+    let mut keep = [[true; 3]; 2];
+    for (a, c) in [(0, cx), (1, cy)] {
+        let v = if a == 0 { xi } else { yi };
+        let size = grid.extent[a] / R::from_f64(f64::from(grid.n[a]));
+        let low = grid.origin[a] + R::from_f64(f64::from(c)) * size;
+        let rel = v - low;
+        // the neighbour below is at least `rel` away, the one above at least `size - rel`
+        keep[a][0] = rel < margin;
+        keep[a][2] = size - rel < margin;
+    }
+    scan_cells(grid, bins, x, y, xi, yi, keep, f);
+}
+
+/// The 3×3 scan of [`for_each_near`], over the columns `keep[0][dx + 1]` and rows
+/// `keep[1][dy + 1]`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn scan_cells<R: Real, F: FnMut(u32, R, R, R)>(
+    grid: &Grid<R>,
+    bins: &Bins<'_>,
+    x: &[R],
+    y: &[R],
+    xi: R,
+    yi: R,
+    keep: [[bool; 3]; 2],
     mut f: F,
 ) {
     let Some((cx, cy)) = grid.cell_xy(xi, yi) else {
@@ -240,6 +291,9 @@ pub fn for_each_near<R: Real, F: FnMut(u32, R, R, R)>(
     };
     let [nx, ny] = grid.n;
     for dy in -1i32..=1 {
+        if !keep[1][(dy + 1) as usize] {
+            continue;
+        }
         let mut ky = cy as i32 + dy;
         let mut sy = R::ZERO;
         if ky < 0 || ky >= ny as i32 {
@@ -255,6 +309,9 @@ pub fn for_each_near<R: Real, F: FnMut(u32, R, R, R)>(
             }
         }
         for dx in -1i32..=1 {
+            if !keep[0][(dx + 1) as usize] {
+                continue;
+            }
             let mut kx = cx as i32 + dx;
             let mut sx = R::ZERO;
             if kx < 0 || kx >= nx as i32 {

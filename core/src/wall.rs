@@ -36,7 +36,7 @@
 //! With `approach_only` (the default of the impulse form) a pair collides only when
 //! `(v*_i - ṽ_j)·x_ij < 0`.
 
-use crate::grid::{for_each_near, Bins, Grid};
+use crate::grid::{for_each_within, Bins, Grid};
 use crate::params::{Param, ParamError};
 use crate::real::{powi, Real};
 use crate::stages::Kind;
@@ -329,6 +329,8 @@ pub(crate) struct Contacts<'a, R> {
     pub guard: bool,
     /// `min(2 r0, support)²`: where the drift guard looks for the wall line.
     pub guard_r2: R,
+    /// How far the pass looks: `r0`, or with the guard `min(2 r0, support)`.
+    pub reach: R,
     pub inv_dt: R,
     /// Measured wall particles `lo..hi`.
     pub measured: (u32, u32),
@@ -370,7 +372,8 @@ impl<R: Real> Contacts<'_, R> {
         let (mut fm, mut smx, mut smy) = (R::ZERO, R::ZERO, R::ZERO);
         let (mlo, mhi) = self.measured;
         let mut near = NearWalls::<R>::new();
-        for_each_near(self.grid, &self.bins, self.x, self.y, self.x[i], self.y[i], |j, xij, yij, r2| {
+        let (x, y) = (self.x, self.y);
+        for_each_within(self.grid, &self.bins, x, y, x[i], y[i], self.reach, |j, xij, yij, r2| {
             let j = j as usize;
             if self.kind.get(j) != Some(&Kind::Wall) {
                 return;

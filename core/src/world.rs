@@ -850,6 +850,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             approach_only: k.approach_only,
             guard: k.guard,
             guard_r2: R::from_f64(reach * reach),
+            reach: R::from_f64(if k.guard { reach } else { self.params.wall.range() }),
             inv_dt: R::from_f64(1.0 / self.params.dt),
             measured: self.consts.measured,
             grid: &self.grid,
