@@ -507,8 +507,8 @@ pub struct RefSeries {
     pub points: Vec<(f64, f64)>,
 }
 
-/// The directory of the reference data (`WCSPH_REFERENCE_DIR`, else `../shared/reference`
-/// or `/work/shared/reference`).
+/// The directory of the reference data (`WCSPH_REFERENCE_DIR`, else `../shared/reference` from
+/// the working directory, or the `shared/reference` beside the checkout this was built from).
 pub fn reference_dir() -> PathBuf {
     if let Ok(d) = std::env::var("WCSPH_REFERENCE_DIR") {
         return PathBuf::from(d);
@@ -516,7 +516,7 @@ pub fn reference_dir() -> PathBuf {
     for c in [
         "../shared/reference",
         "../../shared/reference",
-        "/work/shared/reference",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/reference"),
     ] {
         let p = PathBuf::from(c);
         if p.join("martin_moyce1952_n2_2_surge_front.csv").exists() {
