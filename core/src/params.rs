@@ -31,6 +31,37 @@ pub enum Eos {
         /// Exponent γ.
         gamma: u32,
     },
+    /// The general linear form `p = p0 + c² (ρ - ρ0)`: the rest pressure is `p0` (a
+    /// background pressure), not `c² ρ0` as in Eq. 17. With `p0 = 0` a fluid at rest has no
+    /// pressure, so round-off in the pressure gradient of a uniform lattice is not amplified by
+    /// a large `c² ρ0` (the usual choice with the transport-velocity formulation, whose own
+    /// background pressure regularises the particles instead: Adami, Hu & Adams 2013).
+    Affine {
+        /// Rest pressure p0 (Pa).
+        p0: f64,
+    },
+}
+
+/// How wall particles enter the SPH sums of the fluid (the repulsive wall model is separate
+/// and acts on top of either, [`WallModel`]).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum WallSums {
+    /// Wall particles carry their rest density `ρ0`, the pressure `EOS(ρ0)` and their
+    /// prescribed velocity (Monaghan-type virtual particles, Liu & Liu).
+    #[default]
+    Fixed,
+    /// The generalised wall boundary of Adami, Hu & Adams (2012, J. Comput. Phys. 231:7057):
+    /// each step every wall particle w gets the pressure extrapolated from its fluid neighbours f,
+    /// `p_w = (Σ_f p_f W_wf + g·Σ_f ρ_f x_wf W_wf) / Σ_f W_wf` (their Eq. 27 for a wall at
+    /// rest or moving at constant velocity, `a_w = 0`; g the body force), the density of that
+    /// pressure by the inverse EOS, and for the viscous terms the velocity
+    /// `2 v_w - Σ_f v_f W_wf / Σ_f W_wf` (no-slip, their Eq. 23) or `Σ_f v_f W_wf / Σ_f W_wf`
+    /// (free-slip: the wall's velocity is the fluid's, so it exerts no shear to first order).
+    /// The continuity equation keeps the prescribed wall velocity, as in the paper.
+    Generalised {
+        /// No-slip (true) or free-slip (false) for the viscous terms.
+        no_slip: bool,
+    },
 }
 
 /// Viscous term of the momentum equation.
@@ -132,6 +163,17 @@ pub struct Params {
     pub density_diffusion: f64,
     /// Wall reaction-force model.
     pub wall: WallModel,
+    /// How wall particles enter the SPH sums. Default [`WallSums::Fixed`]. The generalised
+    /// wall needs the world's auxiliary arrays.
+    pub wall_sums: WallSums,
+    /// Background pressure `p_b` (Pa) of the transport-velocity formulation (Adami, Hu &
+    /// Adams 2013, J. Comput. Phys. 241:292); 0 = off. Particles are advected with
+    /// `ṽ = v + (dt/2) a_b`, `a_b = -p_b Σ_j m_j (1/ρ_i² + 1/ρ_j²) ∇_i W_ij` (their Eq. 13 in
+    /// the mass form of this solver's momentum equation; the half-step kick of their
+    /// kick-drift-kick integrator), and the momentum equation gets the
+    /// divergence of the extra stress `A = ρ v (ṽ - v)`:
+    /// `+ Σ_j m_j (A_i/ρ_i² + A_j/ρ_j²)·∇_i W_ij`. Needs the world's auxiliary arrays.
+    pub transport_pressure: f64,
     /// Wall particles take part as neighbours in the density, pressure, viscous and XSPH sums.
     /// Default true (Liu & Liu's Monaghan-type virtual particles).
     pub walls_are_sources: bool,
@@ -162,6 +204,8 @@ impl Params {
         body_force: [0.0, 0.0],
         density_diffusion: 0.0,
         wall: WallModel::None,
+        wall_sums: WallSums::Fixed,
+        transport_pressure: 0.0,
         walls_are_sources: true,
         measured_walls: None,
         domain: Domain {
@@ -211,6 +255,15 @@ impl Params {
         non_negative(self.nu, Param::Nu)?;
         non_negative(self.xsph, Param::Xsph)?;
         non_negative(self.density_diffusion, Param::DensityDiffusion)?;
+        non_negative(self.transport_pressure, Param::TransportPressure)?;
+        if let Eos::Affine { p0 } = self.eos {
+            if !p0.is_finite() {
+                return Err(E::NotFinite { what: Param::P0, index: 0, value: p0 });
+            }
+        }
+        if matches!(self.wall_sums, WallSums::Generalised { .. }) && !self.walls_are_sources {
+            return Err(E::GeneralisedNeedsSources);
+        }
         if self.density_diffusion > 0.0 && !matches!(self.density, DensityMethod::Continuity) {
             return Err(E::NeedsContinuity {
                 what: Param::DensityDiffusion,
@@ -304,6 +357,8 @@ pub enum Param {
     WallR0,
     WallDp,
     WallExponents,
+    P0,
+    TransportPressure,
 }
 
 impl Param {
@@ -325,6 +380,8 @@ impl Param {
             Param::WallR0 => "wall.r0",
             Param::WallDp => "wall.d_p",
             Param::WallExponents => "wall.n1/n2",
+            Param::P0 => "p0",
+            Param::TransportPressure => "transport_pressure",
         }
     }
 }
@@ -384,6 +441,9 @@ pub enum ParamError {
         /// Which.
         what: Param,
     },
+    /// The generalised wall gives wall particles their pressure for the fluid's sums, which
+    /// needs wall particles in the sums.
+    GeneralisedNeedsSources,
     /// The wall model reaches further than the kernel support (the grid would miss pairs).
     WallRangeTooLarge {
         /// Wall model range r0 (m).
@@ -421,6 +481,10 @@ impl core::fmt::Display for ParamError {
                 f,
                 "`{}` acts on the continuity rate and needs `density = \"continuity\"`",
                 what.name()
+            ),
+            ParamError::GeneralisedNeedsSources => write!(
+                f,
+                "the generalised wall (`wall.sums = \"generalised\"`) needs `wall.sources = true`"
             ),
             ParamError::WallRangeTooLarge { range, support } => write!(
                 f,

@@ -126,6 +126,8 @@ pub fn paper_cavity(per_side: u32, wall: WallModel) -> Params {
         body_force: [0.0, 0.0],
         density_diffusion: 0.0,
         wall,
+        wall_sums: crate::params::WallSums::Fixed,
+        transport_pressure: 0.0,
         walls_are_sources: true,
         measured_walls: None,
         domain: Domain {

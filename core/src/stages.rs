@@ -9,7 +9,7 @@
 use crate::batch::{grad_select, lane, scan, Lane, Near, Pairs, BATCH};
 use crate::grid::{for_each_near, Bins, Grid};
 use crate::kernel::{CubicSpline, Kernel, KernelConsts, KernelKind, Quintic, WendlandC2};
-use crate::params::{Eos, Params, Viscosity};
+use crate::params::{Eos, Params, Viscosity, WallSums};
 use crate::real::{powi, Real};
 use crate::wall::WallConsts;
 
@@ -53,6 +53,16 @@ pub(crate) struct Consts<R> {
     pub tait_b: R,
     pub gamma: u32,
     pub tait: bool,
+    /// `p = p0 + c² (ρ - ρ0)` ([`Eos::Affine`]).
+    pub affine: bool,
+    pub p0: R,
+    /// The generalised wall ([`WallSums::Generalised`]) and its no-slip flag.
+    pub generalised: bool,
+    pub no_slip: bool,
+    /// Transport velocity: `-p_b dt/2`, the factor of `Σ m_j (1/ρ_i² + 1/ρ_j²) ∇W` that gives
+    /// `ṽ - v` (0 = off).
+    pub transport: R,
+    pub transport_on: bool,
     pub visc: Visc<R>,
     pub stress: bool,
     /// `0.01 h²`, the usual regulariser of `1/r²`.
@@ -91,6 +101,12 @@ impl<R: Real> Consts<R> {
         tait_b: R::ZERO,
         gamma: 1,
         tait: false,
+        affine: false,
+        p0: R::ZERO,
+        generalised: false,
+        no_slip: false,
+        transport: R::ZERO,
+        transport_on: false,
         visc: Visc::None,
         stress: false,
         eta2: R::ZERO,
@@ -114,8 +130,16 @@ impl<R: Real> Consts<R> {
             KernelKind::WendlandC2 => KernelConsts::new::<WendlandC2>(p.h),
         };
         let (tait, gamma) = match p.eos {
-            Eos::Linear => (false, 1),
+            Eos::Linear | Eos::Affine { .. } => (false, 1),
             Eos::Tait { gamma } => (true, gamma),
+        };
+        let (affine, p0) = match p.eos {
+            Eos::Affine { p0 } => (true, p0),
+            _ => (false, 0.0),
+        };
+        let (generalised, no_slip) = match p.wall_sums {
+            WallSums::Fixed => (false, false),
+            WallSums::Generalised { no_slip } => (true, no_slip),
         };
         let mu = p.mu();
         let visc = match p.viscosity {
@@ -142,6 +166,12 @@ impl<R: Real> Consts<R> {
             tait_b: R::from_f64(p.rho0 * p.c * p.c / gamma as f64),
             gamma,
             tait,
+            affine,
+            p0: R::from_f64(p0),
+            generalised,
+            no_slip,
+            transport: R::from_f64(-0.5 * p.transport_pressure * p.dt),
+            transport_on: p.transport_pressure > 0.0,
             visc,
             stress: matches!(p.viscosity, Viscosity::Stress),
             eta2: R::from_f64(0.01 * p.h * p.h),
@@ -168,7 +198,7 @@ impl<R: Real> Consts<R> {
         let mut v = [
             k.inv_h, k.norm, k.norm_dr, k.support, k.support2, self.dt, self.half_dt, self.rho0,
             self.c2, self.tait_b, self.eta2, self.body[0], self.body[1], self.xsph, self.wall_r2,
-            self.diffusion, self.hydro[0], self.hydro[1],
+            self.diffusion, self.hydro[0], self.hydro[1], self.p0, self.transport,
         ]
         .iter()
         .all(|x| x.is_finite());
@@ -181,13 +211,40 @@ impl<R: Real> Consts<R> {
         v && self.wall.all_finite()
     }
 
-    /// The equation of state: Eq. 17 `p = c² ρ`, or Eq. 16 (Tait) with an integer power.
+    /// The equation of state: Eq. 17 `p = c² ρ`, Eq. 16 (Tait) with an integer power, or
+    /// `p = p0 + c² (ρ - ρ0)`.
     #[inline(always)]
     pub(crate) fn pressure(&self, rho: R) -> R {
         if self.tait {
             self.tait_b * (powi(rho / self.rho0, self.gamma) - R::ONE)
+        } else if self.affine {
+            self.p0 + self.c2 * (rho - self.rho0)
         } else {
             self.c2 * rho
+        }
+    }
+
+    /// The inverse of [`Consts::pressure`]: the density of pressure `p`. Tait is inverted by
+    /// eight Newton steps on `x^γ = 1 + p/B` from `x = 1` (`x = ρ/ρ0`; the function is convex,
+    /// so after the first step the iterates fall monotonically onto the root), with
+    /// `1 + p/B` floored at `2^-γ` (`ρ >= ρ0/2`): a wall under tension is not given a density
+    /// the EOS has no pressure for.
+    pub(crate) fn density(&self, p: R) -> R {
+        if self.tait {
+            let g = self.gamma;
+            let floor = R::ONE / powi(R::from_f64(2.0), g);
+            let a = (R::ONE + p / self.tait_b).max(floor);
+            let gr = R::from_f64(g as f64);
+            let mut x = R::ONE;
+            for _ in 0..8 {
+                let xg1 = powi(x, g - 1);
+                x = x - (xg1 * x - a) / (gr * xg1);
+            }
+            self.rho0 * x
+        } else if self.affine {
+            self.rho0 + (p - self.p0) / self.c2
+        } else {
+            p / self.c2
         }
     }
 }
@@ -205,6 +262,25 @@ pub(crate) struct Fields<'a, R> {
     pub exx: &'a [R],
     pub exy: &'a [R],
     pub eyy: &'a [R],
+    /// The velocity the viscous terms see: `vx, vy` except on a generalised wall (its
+    /// extrapolated velocity).
+    pub gvx: &'a [R],
+    pub gvy: &'a [R],
+    /// `ṽ - v` of the transport-velocity formulation (empty when off).
+    pub tvx: &'a [R],
+    pub tvy: &'a [R],
+}
+
+/// What the wall-state pass gives particle i: its pressure and density for the fluid's sums,
+/// the velocity its viscous terms see, and its transport-velocity correction `ṽ - v`.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct WallState<R> {
+    pub p: R,
+    pub rho: R,
+    pub gvx: R,
+    pub gvy: R,
+    pub tvx: R,
+    pub tvy: R,
 }
 
 /// What a stage reads: constants, grid, bins and fields.
@@ -317,6 +393,80 @@ impl<R: Real> Ctx<'_, R> {
         }
     }
 
+    /// The wall state (after the EOS, before the strain rate and the forces).
+    ///
+    /// - A wall particle under the generalised wall ([`WallSums::Generalised`], Adami, Hu &
+    ///   Adams 2012, Eqs. 22-23 and 27): over its fluid neighbours f, with `x_wf = x_w - x_f`,
+    ///   `p_w = (Σ p_f W + g·Σ ρ_f x_wf W) / Σ W`, `ρ_w` = the inverse EOS of `p_w`, and the
+    ///   viscous velocity `2 v_w - Σ v_f W / Σ W` (no-slip) or `Σ v_f W / Σ W` (free-slip). A
+    ///   wall particle with no fluid neighbour keeps `ρ0`, `EOS(ρ0)` and its own velocity (no
+    ///   fluid particle sees it).
+    /// - A fluid particle with the transport velocity (Adami, Hu & Adams 2013, Eq. 13):
+    ///   `ṽ - v = -p_b (dt/2) Σ_j m_j (1/ρ_i² + 1/ρ_j²) ∇_i W_ij` over every source neighbour
+    ///   (the half-step kick of the background pressure, as in the paper's integrator).
+    ///
+    /// Everything else keeps its values. Sums run in the grid's pair order.
+    pub(crate) fn wall_state<K: Kernel>(&self, i: usize) -> WallState<R> {
+        let f = &self.f;
+        let c = self.c;
+        let mut out = WallState {
+            p: f.p[i],
+            rho: f.rho[i],
+            gvx: f.vx[i],
+            gvy: f.vy[i],
+            tvx: R::ZERO,
+            tvy: R::ZERO,
+        };
+        if f.kind[i] == Kind::Wall && c.generalised {
+            let (mut sw, mut sp, mut srx, mut sry, mut svx, mut svy) =
+                (R::ZERO, R::ZERO, R::ZERO, R::ZERO, R::ZERO, R::ZERO);
+            self.for_each_pair::<K, _>(i, |j, xij, yij, _r, w, _dw| {
+                if f.kind[j] != Kind::Fluid {
+                    return;
+                }
+                sw += w;
+                sp += f.p[j] * w;
+                let rw = f.rho[j] * w;
+                srx += rw * xij;
+                sry += rw * yij;
+                svx += f.vx[j] * w;
+                svy += f.vy[j] * w;
+            });
+            if sw > R::ZERO {
+                let p = (sp + (c.body[0] * srx + c.body[1] * sry)) / sw;
+                let (ux, uy) = (svx / sw, svy / sw);
+                out.p = p;
+                out.rho = c.density(p);
+                if c.no_slip {
+                    let two = R::from_f64(2.0);
+                    out.gvx = two * f.vx[i] - ux;
+                    out.gvy = two * f.vy[i] - uy;
+                } else {
+                    out.gvx = ux;
+                    out.gvy = uy;
+                }
+            } else {
+                out.rho = c.rho0;
+                out.p = c.pressure(c.rho0);
+            }
+        } else if f.kind[i] == Kind::Fluid && c.transport_on {
+            let rhoi = f.rho[i];
+            let inv_i = R::ONE / (rhoi * rhoi);
+            let (mut sx, mut sy) = (R::ZERO, R::ZERO);
+            self.for_each_pair::<K, _>(i, |j, xij, yij, r, _w, dw| {
+                if r > R::ZERO {
+                    let rhoj = f.rho[j];
+                    let s = f.m[j] * (inv_i + R::ONE / (rhoj * rhoj)) * (dw / r);
+                    sx += s * xij;
+                    sy += s * yij;
+                }
+            });
+            out.tvx = c.transport * sx;
+            out.tvy = c.transport * sy;
+        }
+        out
+    }
+
     /// Strain rate (Eq. 11, Liu & Liu's `int_force`), for every particle:
     /// `ε^ab = Σ (m_j/ρ_j) [v_ji^a ∂_b W + v_ji^b ∂_a W] - (2/3) δ_ab Σ (m_j/ρ_j) v_ji·∇W`,
     /// and with `with_continuity` the continuity rate from the same pairs (one pass instead of
@@ -405,6 +555,7 @@ impl<R: Real> Ctx<'_, R> {
                 let wall = f.kind[j] == Kind::Wall;
                 let measured = wall && (j as u32) >= mlo && (j as u32) < mhi;
                 let (vxij, vyij) = (vxi - f.vx[j], vyi - f.vy[j]);
+                let (gvxij, gvyij) = (vxi - f.gvx[j], vyi - f.gvy[j]);
                 // wall model: every wall particle inside its range, whether or not walls are sources
                 if wall && wall_on && r2 < c.wall_r2 {
                     let kick = c.wall.acceleration(xij, yij, r2, vxij, vyij);
@@ -446,11 +597,11 @@ impl<R: Real> Ctx<'_, R> {
                     }
                     Visc::Morris { two_mu } => {
                         let s = two_mu * (xij * gx + yij * gy) / (rhoi * rhoj * (r2 + c.eta2));
-                        fx += s * vxij;
-                        fy += s * vyij;
+                        fx += s * gvxij;
+                        fy += s * gvyij;
                     }
                     Visc::Artificial { alpha_c, beta, h } => {
-                        let vr = vxij * xij + vyij * yij;
+                        let vr = gvxij * xij + gvyij * yij;
                         if vr < R::ZERO {
                             let mu_ij = h * vr / (r2 + c.eta2);
                             let pi =
@@ -459,6 +610,14 @@ impl<R: Real> Ctx<'_, R> {
                             fy -= pi * gy;
                         }
                     }
+                }
+                if c.transport_on {
+                    let (ti, tj) = (R::ONE / rhoi, R::ONE / rhoj);
+                    let (txi, tyi, txj, tyj) = (f.tvx[i] * ti, f.tvy[i] * ti, f.tvx[j] * tj, f.tvy[j] * tj);
+                    let (axx, axy) = (vxi * txi + f.vx[j] * txj, vxi * tyi + f.vx[j] * tyj);
+                    let (ayx, ayy) = (vyi * txi + f.vy[j] * txj, vyi * tyi + f.vy[j] * tyj);
+                    fx += axx * gx + axy * gy;
+                    fy += ayx * gx + ayy * gy;
                 }
                 ax += mj * fx;
                 ay += mj * fy;
@@ -516,6 +675,11 @@ struct Gathered<R> {
     exx: Lane<R>,
     exy: Lane<R>,
     eyy: Lane<R>,
+    /// The velocity the viscous term sees, and `ṽ - v` (transport velocity).
+    gvx: Lane<R>,
+    gvy: Lane<R>,
+    tvx: Lane<R>,
+    tvy: Lane<R>,
     /// The pair is summed (a source neighbour; in the force loop, not i itself).
     src: [bool; BATCH],
     /// The neighbour is fluid (the density diffusion's pairs).
@@ -534,6 +698,10 @@ impl<R: Real> Gathered<R> {
             exx: lane(),
             exy: lane(),
             eyy: lane(),
+            gvx: lane(),
+            gvy: lane(),
+            tvx: lane(),
+            tvy: lane(),
             src: [false; BATCH],
             fluid: [false; BATCH],
         }
@@ -614,6 +782,9 @@ struct ForceI<R> {
     txx: R,
     txy: R,
     tyy: R,
+    /// `ṽ - v` over ρ (transport velocity; zero when off).
+    tx: R,
+    ty: R,
 }
 
 /// The sums of the force stage, in pair order.
@@ -788,6 +959,8 @@ impl<R: Real> Ctx<'_, R> {
             txx,
             txy,
             tyy,
+            tx: if c.transport_on { f.tvx[i] * (R::ONE / rhoi) } else { R::ZERO },
+            ty: if c.transport_on { f.tvy[i] * (R::ONE / rhoi) } else { R::ZERO },
         };
         let mut sums = ForceSums::default();
         let ForceScratch { b, g, t } = w;
@@ -854,6 +1027,9 @@ impl<R: Real> Ctx<'_, R> {
         let sources = c.sources;
         let (mlo, mhi) = c.measured;
         let measuring = mhi > mlo;
+        let (gvx, gvy) = (&f.gvx[..len], &f.gvy[..len]);
+        let transport = c.transport_on;
+        let (tvx, tvy) = if transport { (&f.tvx[..len], &f.tvy[..len]) } else { (&[][..], &[][..]) };
         for k in 0..n {
             let j = sorted.get(b.k[k] as usize).map_or(len, |&j| j as usize);
             g.src[k] = false;
@@ -875,6 +1051,12 @@ impl<R: Real> Ctx<'_, R> {
             g.m[k] = m[j];
             g.rho[k] = rho[j];
             g.p[k] = p[j];
+            g.gvx[k] = gvx[j];
+            g.gvy[k] = gvy[j];
+            if transport {
+                g.tvx[k] = tvx[j];
+                g.tvy[k] = tvy[j];
+            }
             if stress {
                 g.exx[k] = exx[j];
                 g.exy[k] = exy[j];
@@ -957,13 +1139,15 @@ impl<R: Real> Ctx<'_, R> {
                 let (txx, txy, tyy) = (fi.txx + s * g.exx[k], fi.txy + s * g.exy[k], fi.tyy + s * g.eyy[k]);
                 (fx + (txx * p.gx + txy * p.gy), fy + (txy * p.gx + tyy * p.gy))
             }),
-            Visc::Morris { two_mu } => self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |_, p, fx, fy| {
+            Visc::Morris { two_mu } => self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |k, p, fx, fy| {
                 let s = two_mu * (p.xij * p.gx + p.yij * p.gy) / (fi.rho * p.rhoj * (p.r2 + c.eta2));
-                (fx + s * p.vxij, fy + s * p.vyij)
+                let (gvxij, gvyij) = (fi.vx - g.gvx[k], fi.vy - g.gvy[k]);
+                (fx + s * gvxij, fy + s * gvyij)
             }),
             Visc::Artificial { alpha_c, beta, h } => {
-                self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |_, p, fx, fy| {
-                    let vr = p.vxij * p.xij + p.vyij * p.yij;
+                self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |k, p, fx, fy| {
+                    let (gvxij, gvyij) = (fi.vx - g.gvx[k], fi.vy - g.gvy[k]);
+                    let vr = gvxij * p.xij + gvyij * p.yij;
                     let mu_ij = h * vr / (p.r2 + c.eta2);
                     let pi = (-alpha_c * mu_ij + beta * mu_ij * mu_ij) / (half * (fi.rho + p.rhoj));
                     // only approaching pairs, as a select of `pi` (computed either way): a
@@ -999,8 +1183,17 @@ impl<R: Real> Ctx<'_, R> {
             let prj = g.p[k] / (rhoj * rhoj);
             let pp = fi.pr + prj;
             let (vxij, vyij) = (fi.vx - g.vx[k], fi.vy - g.vy[k]);
-            let p = PairIn { xij, yij, r2, gx, gy, vxij, vyij, rhoj };
-            let (fx, fy) = visc(k, &p, -pp * gx, -pp * gy);
+            let p = PairIn { xij, yij, r2, gx, gy, rhoj };
+            let (mut fx, mut fy) = visc(k, &p, -pp * gx, -pp * gy);
+            if c.transport_on {
+                // the extra stress A = ρ v (ṽ - v): Σ m_j (A_i/ρ_i² + A_j/ρ_j²)·∇W
+                let tj = R::ONE / rhoj;
+                let (txj, tyj) = (g.tvx[k] * tj, g.tvy[k] * tj);
+                let (axx, axy) = (fi.vx * fi.tx + g.vx[k] * txj, fi.vx * fi.ty + g.vx[k] * tyj);
+                let (ayx, ayy) = (fi.vy * fi.tx + g.vy[k] * txj, fi.vy * fi.ty + g.vy[k] * tyj);
+                fx += axx * gx + axy * gy;
+                fy += ayx * gx + ayy * gy;
+            }
             t.ax[k] = mj * fx;
             t.ay[k] = mj * fy;
             let dot = vxij * gx + vyij * gy;
@@ -1027,8 +1220,6 @@ struct PairIn<R> {
     r2: R,
     gx: R,
     gy: R,
-    vxij: R,
-    vyij: R,
     rhoj: R,
 }
 

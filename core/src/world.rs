@@ -9,12 +9,12 @@
 use crate::exec::{self, Executor, Optional, Serial, Stage};
 use crate::grid::{self, Bins, Grid, NO_CELL};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, Quintic, WendlandC2};
-use crate::params::{Aabb, DensityMethod, ParamError, Params};
+use crate::params::{Aabb, DensityMethod, ParamError, Params, WallSums};
 use crate::real::Real;
 use crate::report::{DtLimits, StepReport};
 use crate::wall::{Contacts, ImpulseConsts};
 use crate::batch::Near;
-use crate::stages::{Consts, Ctx, Fields, ForceScratch, Kind, PairStats, StrainScratch};
+use crate::stages::{Consts, Ctx, Fields, ForceScratch, Kind, PairStats, StrainScratch, WallState};
 
 /// What ran out of room.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -23,7 +23,8 @@ pub enum Resource {
     Particles,
     /// Grid cell slots (`C`; the grid needs its cell count + 1).
     Cells,
-    /// Auxiliary slots (`A`) for the energy equation and XSPH.
+    /// Auxiliary slots (`A`) for the energy equation, XSPH, a measured wall, the generalised
+    /// wall and the transport velocity.
     Auxiliary,
 }
 
@@ -43,7 +44,7 @@ impl core::fmt::Display for CapacityError {
         let what = match self.what {
             Resource::Particles => "particles",
             Resource::Cells => "grid cells",
-            Resource::Auxiliary => "auxiliary (energy/XSPH) slots",
+            Resource::Auxiliary => "auxiliary (energy, XSPH, measured wall, generalised wall, transport velocity) slots",
         };
         write!(
             f,
@@ -215,6 +216,14 @@ pub struct World<R: Real, const N: usize, const C: usize, const A: usize = 0, co
     du: [R; A],
     fbx: [R; A],
     fby: [R; A],
+    /// The wall state ([`WallSums::Generalised`], transport velocity): the velocity the
+    /// viscous terms see, `ṽ - v`, and the wall pressures and densities before they are copied.
+    gvx: [R; A],
+    gvy: [R; A],
+    tvx: [R; A],
+    tvy: [R; A],
+    wp: [R; A],
+    wrho: [R; A],
     start: [u32; C],
     sorted: [u32; N],
     /// Positions in cell order (`xs[k] = x[sorted[k]]`), for the pair scans, when `S >= n`.
@@ -256,6 +265,12 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             du: [R::ZERO; A],
             fbx: [R::ZERO; A],
             fby: [R::ZERO; A],
+            gvx: [R::ZERO; A],
+            gvy: [R::ZERO; A],
+            tvx: [R::ZERO; A],
+            tvy: [R::ZERO; A],
+            wp: [R::ZERO; A],
+            wrho: [R::ZERO; A],
             start: [0; C],
             sorted: [0; N],
             xs: [R::ZERO; S],
@@ -268,9 +283,18 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         core::mem::size_of::<Self>()
     }
 
-    /// Does the scene need the auxiliary arrays (energy or XSPH)?
+    /// Does the scene need the auxiliary arrays (energy, XSPH, a measured wall, the
+    /// generalised wall or the transport velocity)?
     fn aux(&self) -> bool {
-        self.params.energy || self.params.xsph > 0.0 || self.params.measured_walls.is_some()
+        self.params.energy
+            || self.params.xsph > 0.0
+            || self.params.measured_walls.is_some()
+            || self.wall_state_on()
+    }
+
+    /// Does the step run the wall-state pass ([`Ctx::wall_state`])?
+    fn wall_state_on(&self) -> bool {
+        matches!(self.params.wall_sums, WallSums::Generalised { .. }) || self.params.transport_pressure > 0.0
     }
 
     /// Length of the auxiliary slices in use.
@@ -386,6 +410,12 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             self.du[i] = R::ZERO;
             self.fbx[i] = R::ZERO;
             self.fby[i] = R::ZERO;
+            self.gvx[i] = self.vx[i];
+            self.gvy[i] = self.vy[i];
+            self.tvx[i] = R::ZERO;
+            self.tvy[i] = R::ZERO;
+            self.wp[i] = R::ZERO;
+            self.wrho[i] = R::ZERO;
         }
         self.n += 1;
         Ok(index)
@@ -463,6 +493,31 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
     /// Pressures at the last evaluation.
     pub fn p(&self) -> &[R] {
         &self.p[..self.n]
+    }
+
+    /// Densities at the last evaluation (the leapfrog's full-step values; a generalised wall's
+    /// extrapolated density).
+    pub fn rho_eval(&self) -> &[R] {
+        &self.rhoe[..self.n]
+    }
+
+    /// The velocities the viscous terms saw at the last evaluation: the fluid's, and a
+    /// generalised wall's extrapolated ones (no-slip or free-slip); otherwise the velocities.
+    pub fn viscous_velocity(&self) -> (&[R], &[R]) {
+        if self.consts.generalised {
+            (&self.gvx[..self.n], &self.gvy[..self.n])
+        } else {
+            (&self.vpx[..self.n], &self.vpy[..self.n])
+        }
+    }
+
+    /// `ṽ - v` of the transport-velocity formulation at the last evaluation (empty when off).
+    pub fn transport_shift(&self) -> (&[R], &[R]) {
+        if self.consts.transport_on {
+            (&self.tvx[..self.n], &self.tvy[..self.n])
+        } else {
+            (&[], &[])
+        }
     }
     /// Masses.
     pub fn mass(&self) -> &[R] {
@@ -759,8 +814,14 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
 
         // predict: values at the full step, from the half-step state and the last rates
         exec.stage(Stage::Predict);
+        let generalised = c.generalised;
         for i in 0..n {
             if self.kind[i] != Kind::Fluid {
+                // a generalised wall's evaluation density is recomputed from the fluid every
+                // step; until then it is its rest density (what a restored world starts from)
+                if generalised {
+                    self.rhoe[i] = self.rho[i];
+                }
                 continue;
             }
             if self.step > 0 {
@@ -809,8 +870,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                 self.vy[i] += self.xsy[i];
             }
             if impulse.is_none() {
-                self.x[i] = self.grid.wrap(self.x[i] + c.dt * self.vx[i], 0);
-                self.y[i] = self.grid.wrap(self.y[i] + c.dt * self.vy[i], 1);
+                self.drift(i);
             }
         }
         if let Some(k) = impulse {
@@ -823,8 +883,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                 }
                 self.vx[i] = self.vpx[i];
                 self.vy[i] = self.vpy[i];
-                self.x[i] = self.grid.wrap(self.x[i] + c.dt * self.vx[i], 0);
-                self.y[i] = self.grid.wrap(self.y[i] + c.dt * self.vy[i], 1);
+                self.drift(i);
             }
         }
         self.step += 1;
@@ -833,6 +892,20 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         let report = self.diagnose(&eval);
         exec.stage(Stage::Done);
         Ok(report)
+    }
+
+    /// Moves fluid particle i over the step with its velocity, plus `ṽ - v` with the
+    /// transport velocity.
+    #[inline(always)]
+    fn drift(&mut self, i: usize) {
+        let dt = self.consts.dt;
+        let (mut vx, mut vy) = (self.vx[i], self.vy[i]);
+        if self.consts.transport_on {
+            vx += self.tvx[i];
+            vy += self.tvy[i];
+        }
+        self.x[i] = self.grid.wrap(self.x[i] + dt * vx, 0);
+        self.y[i] = self.grid.wrap(self.y[i] + dt * vy, 1);
     }
 
     /// The collision wall's impulse ([`crate::wall`]): the new velocities of the fluid
@@ -955,6 +1028,10 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                     exx: none,
                     exy: none,
                     eyy: none,
+                    gvx: none,
+                    gvy: none,
+                    tvx: none,
+                    tvy: none,
                 },
             };
             // into `drho` first so that every sum sees the previous densities
@@ -967,17 +1044,69 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                 }
             }
         }
-        // EOS (fluid; walls keep EOS(ρ0))
+        // EOS (fluid; walls keep EOS(ρ0) unless the wall state below sets them)
         exec.stage(Stage::Eos);
         for i in 0..n {
             if self.kind[i] == Kind::Fluid {
                 self.p[i] = c.pressure(self.rhoe[i]);
             }
         }
+        // the wall state (generalised wall, transport velocity), still in the EOS stage
+        let wall_state = self.wall_state_on();
+        if wall_state {
+            let ctx = Ctx {
+                c,
+                grid,
+                bins: bins(),
+                near,
+                f: Fields {
+                    kind: &self.kind[..n],
+                    x: &self.x[..n],
+                    y: &self.y[..n],
+                    vx: &self.vpx[..n],
+                    vy: &self.vpy[..n],
+                    rho: &self.rhoe[..n],
+                    p: &self.p[..n],
+                    m: &self.m[..n],
+                    exx: none,
+                    exy: none,
+                    eyy: none,
+                    gvx: none,
+                    gvy: none,
+                    tvx: none,
+                    tvy: none,
+                },
+            };
+            let out = (
+                ((&mut self.wp[..n], &mut self.wrho[..n]), (&mut self.gvx[..n], &mut self.gvy[..n])),
+                (&mut self.tvx[..n], &mut self.tvy[..n]),
+            );
+            exec::fill(exec, 0, out, n, &|i| {
+                let w: WallState<R> = ctx.wall_state::<K>(i);
+                ((((w.p, w.rho), (w.gvx, w.gvy)), (w.tvx, w.tvy)), ())
+            });
+            if c.generalised {
+                for i in 0..n {
+                    if self.kind[i] == Kind::Wall {
+                        self.p[i] = self.wp[i];
+                        self.rhoe[i] = self.wrho[i];
+                    }
+                }
+            }
+        }
+        let c = &self.consts;
+        // the velocity the viscous terms see
+        let (gvx, gvy) = if c.generalised {
+            (&self.gvx[..n], &self.gvy[..n])
+        } else {
+            (&self.vpx[..n], &self.vpy[..n])
+        };
+        let (tvx, tvy) = if c.transport_on { (&self.tvx[..n], &self.tvy[..n]) } else { (none, none) };
         // the continuity rate is summed with the force loop's pairs (see `Ctx::forces`), except
         // with the stress viscosity, whose strain-rate pass sums it instead; density diffusion
-        // (summed with the force loop's pairs) keeps it in the force loop
-        let fused = continuity && (!c.stress || c.diffusion_on);
+        // (summed with the force loop's pairs) and the generalised wall (whose strain rate reads
+        // the walls' viscous velocity, not the prescribed one) keep it in the force loop
+        let fused = continuity && (!c.stress || c.diffusion_on || c.generalised);
         // strain rate (and the continuity rate from the same pairs)
         exec.stage(Stage::Strain);
         let strain_continuity = continuity && !fused;
@@ -991,14 +1120,18 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                     kind: &self.kind[..n],
                     x: &self.x[..n],
                     y: &self.y[..n],
-                    vx: &self.vpx[..n],
-                    vy: &self.vpy[..n],
+                    vx: gvx,
+                    vy: gvy,
                     rho: &self.rhoe[..n],
                     p: none,
                     m: &self.m[..n],
                     exx: none,
                     exy: none,
                     eyy: none,
+                    gvx: none,
+                    gvy: none,
+                    tvx: none,
+                    tvy: none,
                 },
             };
             let out = (
@@ -1033,6 +1166,10 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                 exx: &self.exx[..n],
                 exy: &self.exy[..n],
                 eyy: &self.eyy[..n],
+                gvx,
+                gvy,
+                tvx,
+                tvy,
             },
         };
         let na = if self.aux() { n } else { 0 };
@@ -1261,6 +1398,10 @@ mod tests {
                     exx: &self.exx[..n],
                     exy: &self.exy[..n],
                     eyy: &self.eyy[..n],
+                    gvx: if self.consts.generalised { &self.gvx[..n] } else { &self.vpx[..n] },
+                    gvy: if self.consts.generalised { &self.gvy[..n] } else { &self.vpy[..n] },
+                    tvx: if self.consts.transport_on { &self.tvx[..n] } else { &[] },
+                    tvy: if self.consts.transport_on { &self.tvy[..n] } else { &[] },
                 },
             }
         }
@@ -1348,6 +1489,13 @@ mod tests {
                 p.xsph = if k == 1 { 0.3 } else { 0.0 };
                 // the lid's wall particles (stored after the fluid) are measured in two scenes
                 p.measured_walls = if v >= 2 { Some((144, 160)) } else { None };
+                // the generalised wall (no-slip and free-slip) and the transport velocity
+                if p.walls_are_sources && k != 1 {
+                    p.wall_sums = WallSums::Generalised { no_slip: v != 3 };
+                }
+                if v == 1 || k == 2 {
+                    p.transport_pressure = 1e-3;
+                }
                 compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 256>(&p, 6);
                 compared += batched_loops_match_the_scalar_ones::<f64, Quintic, 256>(&p, 2);
                 // without the cell-order copy of the positions

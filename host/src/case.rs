@@ -34,7 +34,9 @@
 //! c = 0.01                          # required, artificial sound speed
 //! nu = 1e-6                         # kinematic viscosity, default 0
 //! eos = "linear"                    # "linear" (Eq. 17, p = c² ρ, default) | "tait" (Eq. 16)
-//! gamma = 7                         # tait only (an error with "linear"), default 7
+//!                                   # | "affine" (p = p0 + c² (ρ - ρ0))
+//! gamma = 7                         # tait only (an error otherwise), default 7
+//! p0 = 0.0                          # affine only (an error otherwise), default 0
 //! dx = 2.5e-5                       # required: lattice spacing of fluid blocks
 //!
 //! [sph]                             # required
@@ -48,6 +50,8 @@
 //! xsph = 0.0                        # XSPH ε, default 0
 //! density_diffusion = 0.0           # δ of Molteni & Colagrossi's density diffusion (0.1 usual),
 //!                                   # default 0 (off); needs density = "continuity"
+//! transport_pressure = 0.0          # background pressure p_b (Pa) of the transport-velocity
+//!                                   # formulation (Adami et al. 2013), default 0 (off)
 //! body_force = [0.0, 0.0]           # m/s², default 0
 //!
 //! [time]                            # required
@@ -57,6 +61,10 @@
 //! [wall]                            # optional
 //! model = "collision"               # "none" (default) | "lennard-jones" | "collision"
 //! sources = true                    # walls take part in the SPH sums, default true
+//! sums = "fixed"                    # "fixed" (default): walls carry ρ0, EOS(ρ0) and their
+//!                                   # velocity; "generalised": pressure, density and viscous
+//!                                   # velocity extrapolated from the fluid (Adami et al. 2012)
+//! slip = "no-slip"                  # generalised only: "no-slip" (default) | "free-slip"
 //! [wall.collision]                  # optional; defaults r0 = fluid.dx, d_p = sph.h
 //! r0 = 2.5e-5
 //! d_p = 2.5e-5
@@ -156,7 +164,7 @@ use serde::{Deserialize, Deserializer};
 use toml::de::{DeTable, DeValue};
 use wcsph_core::{
     Aabb, Barriers, CollisionForm, DensityMethod, Domain, Eos, KernelKind, ParamError, Params,
-    Viscosity, WallModel, MAX_SOLIDS,
+    Viscosity, WallModel, WallSums, MAX_SOLIDS,
 };
 
 use crate::scene::{Kind, LineProbe, Output, ParticleSpec, Scene, WallChoices};
@@ -554,6 +562,7 @@ struct RawBox {
 enum RawEos {
     Linear,
     Tait,
+    Affine,
 }
 
 #[derive(Deserialize)]
@@ -564,6 +573,7 @@ struct RawFluid {
     nu: Option<f64>,
     eos: Option<RawEos>,
     gamma: Option<u32>,
+    p0: Option<f64>,
     dx: f64,
 }
 
@@ -610,6 +620,8 @@ struct RawSph {
     #[serde(default)]
     density_diffusion: f64,
     #[serde(default)]
+    transport_pressure: f64,
+    #[serde(default)]
     body_force: V2,
 }
 
@@ -636,8 +648,26 @@ struct RawWall {
     model: RawWallModel,
     #[serde(default = "yes")]
     sources: bool,
+    #[serde(default)]
+    sums: RawWallSums,
+    slip: Option<RawSlip>,
     collision: Option<RawCollision>,
     lennard_jones: Option<RawLj>,
+}
+
+#[derive(Deserialize, Clone, Copy, Default, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+enum RawWallSums {
+    #[default]
+    Fixed,
+    Generalised,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+enum RawSlip {
+    NoSlip,
+    FreeSlip,
 }
 
 impl Default for RawWall {
@@ -645,6 +675,8 @@ impl Default for RawWall {
         RawWall {
             model: RawWallModel::None,
             sources: true,
+            sums: RawWallSums::Fixed,
+            slip: None,
             collision: None,
             lennard_jones: None,
         }
@@ -866,6 +898,7 @@ impl Builder<'_, '_> {
             ParamError::PeriodTooShort { .. } => "domain.periodic".to_string(),
             ParamError::WallRangeTooLarge { .. } => format!("wall.{wall_block}.r0"),
             ParamError::NeedsContinuity { what } => param_key(what.name(), wall_block),
+            ParamError::GeneralisedNeedsSources => "wall.sources".to_string(),
             // boxes are checked before, with their keys; anything newer names no key
             _ => return CaseError::new(self.doc.origin, None, e.to_string()),
         };
@@ -893,14 +926,30 @@ impl Builder<'_, '_> {
         self.positive("fluid.rho0", rho0)?;
         self.positive("fluid.dx", raw.fluid.dx)?;
         let dx = raw.fluid.dx;
-        let eos = match (raw.fluid.eos.unwrap_or(RawEos::Linear), raw.fluid.gamma) {
-            (RawEos::Tait, g) => Eos::Tait {
-                gamma: g.unwrap_or(7),
+        let kind = raw.fluid.eos.unwrap_or(RawEos::Linear);
+        if raw.fluid.gamma.is_some() && !matches!(kind, RawEos::Tait) {
+            return Err(doc.err("fluid.gamma", "`gamma` is only used with eos = \"tait\""));
+        }
+        if raw.fluid.p0.is_some() && !matches!(kind, RawEos::Affine) {
+            return Err(doc.err("fluid.p0", "`p0` is only used with eos = \"affine\""));
+        }
+        let eos = match kind {
+            RawEos::Tait => Eos::Tait {
+                gamma: raw.fluid.gamma.unwrap_or(7),
             },
-            (RawEos::Linear, None) => Eos::Linear,
-            (RawEos::Linear, Some(_)) => {
-                return Err(doc.err("fluid.gamma", "`gamma` is only used with eos = \"tait\""))
-            }
+            RawEos::Linear => Eos::Linear,
+            RawEos::Affine => Eos::Affine {
+                p0: raw.fluid.p0.unwrap_or(0.0),
+            },
+        };
+        if raw.wall.slip.is_some() && raw.wall.sums != RawWallSums::Generalised {
+            return Err(doc.err("wall.slip", "`slip` is only used with sums = \"generalised\""));
+        }
+        let wall_sums = match raw.wall.sums {
+            RawWallSums::Fixed => WallSums::Fixed,
+            RawWallSums::Generalised => WallSums::Generalised {
+                no_slip: raw.wall.slip.unwrap_or(RawSlip::NoSlip) == RawSlip::NoSlip,
+            },
         };
         let kernel = match raw.sph.kernel.unwrap_or(RawKernel::Quintic) {
             RawKernel::Quintic => KernelKind::Quintic,
@@ -1027,6 +1076,8 @@ impl Builder<'_, '_> {
             density_diffusion: raw.sph.density_diffusion,
             body_force: raw.sph.body_force.0,
             wall,
+            wall_sums,
+            transport_pressure: raw.sph.transport_pressure,
             walls_are_sources: raw.wall.sources,
             measured_walls: None,
             domain,
@@ -1524,9 +1575,11 @@ fn source_of(sources: &[Source], i: usize) -> (String, usize) {
 /// The case-file key of a core parameter (by its [`wcsph_core::Param::name`]).
 fn param_key(name: &str, wall_block: &str) -> String {
     match name {
-        "h" | "xsph" | "density_diffusion" | "body_force" | "alpha" | "beta" => format!("sph.{name}"),
+        "h" | "xsph" | "density_diffusion" | "transport_pressure" | "body_force" | "alpha" | "beta" => {
+            format!("sph.{name}")
+        }
         "dt" => "time.dt".to_string(),
-        "rho0" | "c" | "nu" | "gamma" => format!("fluid.{name}"),
+        "rho0" | "c" | "nu" | "gamma" | "p0" => format!("fluid.{name}"),
         "wall.d" => "wall.lennard_jones.d".to_string(),
         "wall.n1/n2" => "wall.lennard_jones.n1".to_string(),
         "wall.d_p" => "wall.collision.d_p".to_string(),

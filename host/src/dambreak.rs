@@ -279,7 +279,7 @@ pub fn prepare(scene: &mut Scene) -> Result<Geometry> {
     let (rho0, c) = (scene.params.rho0, scene.params.c);
     let gamma = match scene.params.eos {
         wcsph_core::Eos::Tait { gamma } => f64::from(gamma),
-        wcsph_core::Eos::Linear => 1.0,
+        wcsph_core::Eos::Linear | wcsph_core::Eos::Affine { .. } => 1.0,
     };
     let top = scene
         .particles
