@@ -95,8 +95,16 @@ pub fn generated_cases() -> Vec<(&'static str, String)> {
             every_20th(gen::Cavity::re100(100)).toml(),
         ),
         (
+            "cavity_re100_accurate.toml",
+            every_20th(gen::Cavity::re100_accurate(50)).toml(),
+        ),
+        (
             "cavity_paper_3layer.toml",
             every_20th(gen::Cavity::paper_layers(40)).toml(),
+        ),
+        (
+            "cavity_paper_accurate.toml",
+            every_20th(gen::Cavity::paper_accurate(40)).toml(),
         ),
     ]
 }
@@ -188,7 +196,7 @@ pub struct Ctx {
 type CaseFn = fn(&Ctx) -> Result<Vec<Row>>;
 
 /// The validation cases: name, in `--quick`, function.
-pub const CASES: [(&str, bool, CaseFn); 8] = [
+pub const CASES: [(&str, bool, CaseFn); 10] = [
     ("poiseuille", true, poiseuille),
     ("couette", true, couette),
     ("taylor-green", true, taylor_green),
@@ -196,12 +204,15 @@ pub const CASES: [(&str, bool, CaseFn); 8] = [
     ("paper-liu", true, paper_liu),
     ("paper-literal", false, paper_literal),
     ("paper-3layer", false, paper_3layer),
+    ("paper-accurate", false, paper_accurate),
     ("cavity-re100", false, cavity_re100),
+    ("cavity-re100-accurate", false, cavity_re100_accurate),
 ];
 
 /// Also run by the full `validate` (not `--quick`): tens of minutes each.
-pub const SLOW_CASES: [(&str, CaseFn); 3] = [
+pub const SLOW_CASES: [(&str, CaseFn); 4] = [
     ("cavity-re100-100", cavity_re100_100),
+    ("cavity-re100-accurate-100", cavity_re100_accurate_100),
     ("dam-break", dam_break),
     ("cylinder", cylinder),
 ];
@@ -560,6 +571,8 @@ pub fn channel_run(kind: Channel, n: usize, wall: &str, t_end: f64) -> Result<Ch
         .map(|t| (t / dt).round() as u64)
         .collect();
     let dx = gen::morris::L / n as f64;
+    // rows at k L/(n+1) (fixed walls) or at (k + 1/2) L/n (generalised walls)
+    let half = if wall.ends_with("+generalised") { 0.5 } else { 0.0 };
     let outcome = drive(&scene, &at, |s: &Snapshot| {
         let t = s.step as f64 * dt;
         let e = drive::l2_relative(s, |y| drive::channel_analytic(kind, y, t));
@@ -569,7 +582,7 @@ pub fn channel_run(kind: Channel, n: usize, wall: &str, t_end: f64) -> Result<Ch
             if s.kind[i] != Kind::Fluid {
                 continue;
             }
-            let k = ((s.y[i] / dx).round().max(0.0) as usize).min(n);
+            let k = ((s.y[i] / dx - half).round().max(0.0) as usize).min(n);
             bins[k].0 += s.y[i];
             bins[k].1 += s.vx[i];
             bins[k].2 += 1;
@@ -590,7 +603,7 @@ fn channel_case(ctx: &Ctx, kind: Channel) -> Result<Vec<Row>> {
         Channel::Couette => ("couette", if ctx.quick { 20 } else { 40 }),
     };
     let mut rows = Vec::new();
-    for wall in ["collision", "lennard-jones"] {
+    for wall in ["collision", "lennard-jones", "collision+generalised"] {
         let r = channel_run(kind, n, wall, 1.0)?;
         let o = &r.outcome;
         let res = format!("{n} across ({} fluid)", r.scene.n_fluid());
@@ -604,10 +617,11 @@ fn channel_case(ctx: &Ctx, kind: Channel) -> Result<Vec<Row>> {
                 metric: format!("L2 rel. v_x, t = {t} s"),
                 value: val,
                 reference: "analytic series".into(),
-                target: if last {
-                    Target::AtMost(0.01)
-                } else {
-                    Target::None
+                target: match (last, wall.ends_with("+generalised")) {
+                    // the generalised wall's target is PySPH TVF's 0.68 % beaten (issue 13)
+                    (true, true) => Target::AtMost(0.005),
+                    (true, false) => Target::AtMost(0.01),
+                    _ => Target::None,
                 },
                 note: if last { fail_note(o) } else { String::new() },
             });
@@ -644,7 +658,7 @@ fn channel_case(ctx: &Ctx, kind: Channel) -> Result<Vec<Row>> {
             });
         }
         plot::line_chart(
-            &ctx.out.join(format!("{name}_{wall}.png")),
+            &ctx.out.join(format!("{name}_{}.png", wall.replace('+', "_"))),
             &format!("{name} start-up, {wall} wall, {n} across"),
             "y / L",
             "v_x / v0",
@@ -684,96 +698,190 @@ pub fn taylor_green_init(scene: &mut Scene) {
     }
 }
 
-fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
-    let n = if ctx.quick { 25 } else { 50 };
-    let t_end = 1.0;
-    let mut scene = parse_case(&gen::taylor_green(n, t_end), "generated taylor_green case")?;
+/// One Taylor–Green run: the decay rates fitted to `max|u|` and to the mode amplitude
+/// `a(t) = Σ u·u_e / Σ u_e·u_e` (u_e the analytic field's shape, over the particles' current
+/// positions), over t in [0.1, t_end], and the mean velocity error at t_end.
+struct TgRun {
+    n: usize,
+    form: gen::Form,
+    ok: bool,
+    note: String,
+    /// `(t, max|u|, a(t))`.
+    samples: Vec<(f64, f64, f64)>,
+    max_rate: f64,
+    amp_rate: f64,
+    /// Mean |u - u_exact| / (U e^{bt}) at t_end.
+    l1: f64,
+    seconds: f64,
+    particle_steps: f64,
+}
+
+/// The analytic decay rate of the Taylor–Green velocity, Re = 100: `b = -8 π² / Re`.
+const TG_B: f64 = -8.0 * std::f64::consts::PI * std::f64::consts::PI / 100.0;
+
+fn tg_run(n: usize, t_end: f64, form: gen::Form) -> Result<TgRun> {
+    use std::f64::consts::PI;
+    let mut scene = parse_case(&gen::taylor_green_form(n, t_end, form), "generated taylor_green case")?;
     taylor_green_init(&mut scene);
     let dt = scene.params.dt;
     let every = ((0.02 / dt).round() as u64).max(1);
     let at: Vec<u64> = (0..=scene.steps / every).map(|k| k * every).collect();
     let o = drive(&scene, &at, |s: &Snapshot| {
-        let m = (0..s.len())
-            .filter(|&i| s.kind[i] == Kind::Fluid)
-            .map(|i| (s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i]).sqrt())
-            .fold(0.0, f64::max);
-        (s.step as f64 * dt, m)
+        let t = s.step as f64 * dt;
+        let (mut m, mut proj, mut norm, mut l1, mut count) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for i in (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid) {
+            let (x, y) = (s.x[i], s.y[i]);
+            let ue = [-(2.0 * PI * x).cos() * (2.0 * PI * y).sin(), (2.0 * PI * x).sin() * (2.0 * PI * y).cos()];
+            m = m.max((s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i]).sqrt());
+            proj += s.vx[i] * ue[0] + s.vy[i] * ue[1];
+            norm += ue[0] * ue[0] + ue[1] * ue[1];
+            let e = (TG_B * t).exp();
+            l1 += ((s.vx[i] - e * ue[0]).powi(2) + (s.vy[i] - e * ue[1]).powi(2)).sqrt() / e;
+            count += 1.0;
+        }
+        (t, m, if norm > 0.0 { proj / norm } else { f64::NAN }, l1 / count.max(1.0))
     })?;
-    let b = -8.0 * std::f64::consts::PI.powi(2) / 100.0;
-    let fit: Vec<(f64, f64)> = o
-        .samples
-        .iter()
-        .map(|s| s.1)
-        .filter(|(t, m)| *t >= 0.1 - 1e-9 && *m > 0.0)
-        .collect();
-    let slope = if fit.len() >= 2 && o.ok() {
-        let nf = fit.len() as f64;
-        let (sx, sy) = fit
+    let fit = |pick: &dyn Fn(&(f64, f64, f64, f64)) -> f64| -> f64 {
+        let pts: Vec<(f64, f64)> = o
+            .samples
             .iter()
-            .fold((0.0, 0.0), |a, (t, m)| (a.0 + t, a.1 + m.ln()));
+            .map(|s| (s.1 .0, pick(&s.1)))
+            .filter(|(t, m)| *t >= 0.1 - 1e-9 && *m > 0.0)
+            .collect();
+        if pts.len() < 2 || !o.ok() {
+            return f64::NAN;
+        }
+        let nf = pts.len() as f64;
+        let (sx, sy) = pts.iter().fold((0.0, 0.0), |a, (t, m)| (a.0 + t, a.1 + m.ln()));
         let (mx, my) = (sx / nf, sy / nf);
-        let (num, den) = fit.iter().fold((0.0, 0.0), |a, (t, m)| {
+        let (num, den) = pts.iter().fold((0.0, 0.0), |a, (t, m)| {
             (a.0 + (t - mx) * (m.ln() - my), a.1 + (t - mx) * (t - mx))
         });
         num / den
-    } else {
-        f64::NAN
     };
-    let series = vec![
-        Series {
-            label: "exp(b t)".into(),
-            points: (0..=50)
-                .map(|k| k as f64 / 50.0 * t_end)
-                .map(|t| (t, (b * t).exp()))
-                .collect(),
-            mark: Mark::Line,
-            color: PALETTE[0],
-        },
-        Series {
-            label: "SPH max|u|".into(),
-            points: o.samples.iter().map(|s| s.1).collect(),
+    Ok(TgRun {
+        n,
+        form,
+        ok: o.ok(),
+        note: fail_note(&o),
+        samples: o.samples.iter().map(|s| (s.1 .0, s.1 .1, s.1 .2)).collect(),
+        max_rate: fit(&|s| s.1),
+        amp_rate: fit(&|s| s.2),
+        l1: if o.ok() { o.samples.last().map_or(f64::NAN, |s| s.1 .3) } else { f64::NAN },
+        seconds: o.wall_seconds,
+        particle_steps: o.particles as f64 * o.steps as f64,
+    })
+}
+
+/// Taylor–Green, Re = 100: the standard formulation and the transport-velocity one, at 25²
+/// (quick) and 25², 50², 100² (full), with the decay-rate errors of max|u| (Adami et al.'s
+/// measure) and of the mode amplitude, the velocity error, and whether the errors fall with
+/// resolution.
+fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
+    let t_end = 1.0;
+    let sizes: &[usize] = if ctx.quick { &[25] } else { &[25, 50, 100] };
+    let mut runs = Vec::new();
+    for form in [gen::Form::Standard, gen::Form::transport(1.0, 10.0)] {
+        for &n in sizes {
+            // the standard formulation is shown where it still holds together (25², 50²)
+            if form == gen::Form::Standard && n > 50 {
+                continue;
+            }
+            eprintln!("validate: taylor-green {} {n}x{n} ...", form.name());
+            runs.push(tg_run(n, t_end, form)?);
+        }
+    }
+    let mut series = vec![Series {
+        label: "exp(b t)".into(),
+        points: (0..=50).map(|k| k as f64 / 50.0 * t_end).map(|t| (t, (TG_B * t).exp())).collect(),
+        mark: Mark::Line,
+        color: PALETTE[0],
+    }];
+    for (k, r) in runs.iter().enumerate() {
+        series.push(Series {
+            label: format!("{} {}², max|u|", r.form.name(), r.n),
+            points: r.samples.iter().map(|s| (s.0, s.1)).collect(),
             mark: Mark::Dots,
-            color: PALETTE[1],
-        },
-    ];
+            color: PALETTE[(k + 1) % PALETTE.len()],
+        });
+    }
     plot::line_chart(
         &ctx.out.join("taylor_green.png"),
-        &format!("Taylor-Green Re = 100, {n}x{n}"),
+        "Taylor-Green Re = 100: max|u|",
         "t",
         "max|u| / U",
         &series,
         (false, true),
     )?;
-    let res = format!("{n}x{n}");
-    Ok(vec![
-        Row {
+    let mut rows = Vec::new();
+    for r in &runs {
+        let res = format!("{0}x{0}", r.n);
+        let accurate = matches!(r.form, gen::Form::Transport { .. });
+        // the issue's target (1 %) at 50² and finer; 25² keeps the standard's earlier 2 %
+        let target = if r.n >= 50 { Target::AtMost(0.01) } else { Target::AtMost(0.02) };
+        let speed = format!(
+            "{:.2e} particle-steps/s ({:.1} s)",
+            r.particle_steps / r.seconds.max(1e-9),
+            r.seconds
+        );
+        let wall = if accurate { "none (periodic), TVF".to_string() } else { "none (periodic)".to_string() };
+        rows.push(Row {
             case: "taylor-green".into(),
-            wall: "none (periodic)".into(),
+            wall: wall.clone(),
             resolution: res.clone(),
             metric: "decay rate of max|u|, rel. error".into(),
-            value: ((slope - b) / b).abs(),
-            reference: format!("b = {b:.5}"),
-            target: Target::AtMost(0.02),
-            note: if o.ok() {
-                format!("fitted b = {slope:.5} over t in [0.1, {t_end}]")
-            } else {
-                fail_note(&o)
-            },
-        },
-        Row {
+            value: ((r.max_rate - TG_B) / TG_B).abs(),
+            reference: format!("b = {TG_B:.5}"),
+            target: if accurate || r.n < 50 { target } else { Target::None },
+            note: if r.ok { format!("{}: fitted b = {:.5} over t in [0.1, {t_end}]", r.form.name(), r.max_rate) } else { r.note.clone() },
+        });
+        rows.push(Row {
             case: "taylor-green".into(),
-            wall: "none (periodic)".into(),
+            wall: wall.clone(),
+            resolution: res.clone(),
+            metric: "decay rate of the mode amplitude, rel. error".into(),
+            value: ((r.amp_rate - TG_B) / TG_B).abs(),
+            reference: format!("b = {TG_B:.5}"),
+            target: if accurate { target } else { Target::None },
+            note: if !r.ok {
+                r.note.clone()
+            } else if r.amp_rate.is_nan() {
+                format!("{}: the mode amplitude fell to <= 0 (the vortex is lost); {speed}", r.form.name())
+            } else {
+                format!("{}: fitted b = {:.5}; {speed}", r.form.name(), r.amp_rate)
+            },
+        });
+        rows.push(Row {
+            case: "taylor-green".into(),
+            wall,
             resolution: res,
-            metric: format!("max|u| at t = {t_end} / exp(b t)"),
-            value: o
-                .samples
-                .last()
-                .map_or(f64::NAN, |s| s.1 .1 / (b * s.1 .0).exp()),
-            reference: "1".into(),
+            metric: format!("mean |u - u_exact| / (U e^(b t)) at t = {t_end}"),
+            value: r.l1,
+            reference: "0".into(),
             target: Target::None,
-            note: String::new(),
-        },
-    ])
+            note: r.form.name(),
+        });
+    }
+    // convergence of the transport-velocity formulation: both errors fall 25² → 50² → 100²
+    let tvf: Vec<&TgRun> = runs.iter().filter(|r| matches!(r.form, gen::Form::Transport { .. })).collect();
+    if tvf.len() >= 3 {
+        let amp: Vec<f64> = tvf.iter().map(|r| ((r.amp_rate - TG_B) / TG_B).abs()).collect();
+        let l1: Vec<f64> = tvf.iter().map(|r| r.l1).collect();
+        let falls = |v: &[f64]| v.windows(2).all(|w| w[1] < w[0]);
+        for (metric, v) in [("decay-rate error of the mode amplitude falls 25² → 50² → 100²", &amp), ("velocity error falls 25² → 50² → 100²", &l1)] {
+            rows.push(Row {
+                case: "taylor-green".into(),
+                wall: "none (periodic), TVF".into(),
+                resolution: "25, 50, 100".into(),
+                metric: metric.into(),
+                value: if falls(v) { 1.0 } else { 0.0 },
+                reference: "1 = falls".into(),
+                target: Target::Equal(1.0),
+                note: v.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(" → "),
+            });
+        }
+    }
+    Ok(rows)
 }
 
 // ---------------------------------------------------------------- hydrostatic tank
@@ -972,6 +1080,25 @@ fn cavity_ghia(ctx: &Ctx, n: usize) -> Result<Vec<Row>> {
     } else {
         parse_case(&gen::Cavity::re100(n).toml(), "generated cavity case")?
     };
+    let case = if n == 50 { "cavity-re100" } else { "cavity-re100-100" };
+    cavity_ghia_rows(ctx, scene, n, case, "")
+}
+
+/// The Re = 100 cavity in the accurate configuration ([`gen::Cavity::re100_accurate`]).
+fn cavity_accurate(ctx: &Ctx, n: usize) -> Result<Vec<Row>> {
+    let scene = if n == 50 {
+        parse_case(
+            include_str!("../../cases/cavity_re100_accurate.toml"),
+            "cases/cavity_re100_accurate.toml",
+        )?
+    } else {
+        parse_case(&gen::Cavity::re100_accurate(n).toml(), "generated cavity case")?
+    };
+    let case = if n == 50 { "cavity-re100-accurate" } else { "cavity-re100-accurate-100" };
+    cavity_ghia_rows(ctx, scene, n, case, ", TVF, generalised wall")
+}
+
+fn cavity_ghia_rows(ctx: &Ctx, scene: Scene, n: usize, case: &str, form: &str) -> Result<Vec<Row>> {
     let (gu, gv) = drive::ghia()?;
     let ys: Vec<f64> = gu.iter().map(|p| p.0).collect();
     let xs: Vec<f64> = gv.iter().map(|p| p.0).collect();
@@ -981,7 +1108,7 @@ fn cavity_ghia(ctx: &Ctx, n: usize) -> Result<Vec<Row>> {
     let at: Vec<u64> = (0..5)
         .map(|k| ((t_end - 0.5 * (4 - k) as f64) / dt).round() as u64)
         .collect();
-    let wall = scene.params.wall.name().to_string();
+    let wall = format!("{}{form}", scene.params.wall.name());
     let run = cavity_run(scene, &at, ys.clone(), xs.clone())?;
     let (mu, mv) = run.mean();
     let ok = run.outcome.ok() && run.outcome.samples.len() == 5;
@@ -995,25 +1122,28 @@ fn cavity_ghia(ctx: &Ctx, n: usize) -> Result<Vec<Row>> {
     } else {
         f64::NAN
     };
-    let (case, tu, tv, ru, rv) = if n == 50 {
+    let (tu, tv, ru, rv) = if n == 50 {
         (
-            "cavity-re100",
-            Target::Below(0.0071),
-            Target::Below(0.0101),
+            Target::AtMost(0.0071),
+            Target::AtMost(0.0101),
             "PySPH EDAC 0.0071",
             "PySPH EDAC 0.0101",
         )
     } else {
         (
-            "cavity-re100-100",
-            Target::None,
-            Target::None,
+            Target::AtMost(0.0039),
+            Target::AtMost(0.0019),
             "PySPH TVF 0.0039",
             "PySPH TVF 0.0019",
         )
     };
+    let speed = format!(
+        "; {:.2e} particle-steps/s ({:.0} s)",
+        run.outcome.particles as f64 * run.outcome.steps as f64 / run.outcome.wall_seconds.max(1e-9),
+        run.outcome.wall_seconds
+    );
     let res = format!("{n}x{n}");
-    let note = fail_note(&run.outcome);
+    let note = format!("{}{speed}", fail_note(&run.outcome));
     // figure: the centrelines (fine, from the last state) against Ghia
     let fine: Vec<f64> = (0..=100).map(|k| k as f64 / 100.0).collect();
     let (l, u) = cavity_scale(&run.scene);
@@ -1084,6 +1214,14 @@ fn cavity_re100_100(ctx: &Ctx) -> Result<Vec<Row>> {
     cavity_ghia(ctx, 100)
 }
 
+fn cavity_re100_accurate(ctx: &Ctx) -> Result<Vec<Row>> {
+    cavity_accurate(ctx, 50)
+}
+
+fn cavity_re100_accurate_100(ctx: &Ctx) -> Result<Vec<Row>> {
+    cavity_accurate(ctx, 100)
+}
+
 /// The grid reference centrelines of a cavity at `re` and non-dimensional time `t`.
 pub fn grid_reference(re: f64, t: f64, n: usize) -> Result<grid::CavitySolution> {
     grid::solve(&CavityConfig {
@@ -1103,6 +1241,30 @@ pub struct PaperResult {
     pub run: CavityRun,
     /// σ(v_y) on the horizontal centreline, σ(v_x) on the vertical, interior probe points.
     pub sigma: (f64, f64),
+    /// The same from the fluid particles within dx/2 of each centreline (their stored
+    /// velocities at the last step, against the reference centreline at their coordinate along
+    /// it; `scripts/centreline_particles.py` computes the same from a run's CSV output).
+    pub particle_sigma: (f64, f64),
+}
+
+/// σ(v_y) on y = L/2 and σ(v_x) on x = L/2 of the fluid particles within dx/2 of each line.
+pub fn particle_sigma(run: &CavityRun, reference: &grid::CavitySolution) -> (f64, f64) {
+    let (l, u) = cavity_scale(&run.scene);
+    let s = &run.outcome.last;
+    let n = run.scene.n_fluid().max(1) as f64;
+    let half = 0.5 / n.sqrt();
+    let (mut eu, mut ev) = (Vec::new(), Vec::new());
+    for i in (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid) {
+        let (x, y) = (s.x[i] / l, s.y[i] / l);
+        if (x - 0.5).abs() < half {
+            eu.push(s.vx[i] / u - reference.velocity(0.5, y).0);
+        }
+        if (y - 0.5).abs() < half {
+            ev.push(s.vy[i] / u - reference.velocity(x, 0.5).1);
+        }
+    }
+    let rms = |e: &[f64]| if e.is_empty() { f64::NAN } else { (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt() };
+    (rms(&ev), rms(&eu))
 }
 
 /// Probe-point positions of the paper cavity: 41 points, the 39 interior ones used for σ.
@@ -1129,11 +1291,13 @@ pub fn paper_variant(
     } else {
         (f64::NAN, f64::NAN)
     };
+    let particle_sigma = if run.outcome.ok() { particle_sigma(&run, reference) } else { (f64::NAN, f64::NAN) };
     Ok(PaperResult {
         label: label.into(),
         wall,
         run,
         sigma,
+        particle_sigma,
     })
 }
 
@@ -1177,6 +1341,15 @@ pub fn paper_scenes(which: &str) -> Result<Vec<(String, Scene)>> {
                 s.set_wall(w).map_err(anyhow::Error::msg)?;
                 out.push((format!("3 wall layers, {w}"), s));
             }
+        }
+        "accurate" => {
+            out.push((
+                "accurate: 3 cell-centred wall layers, generalised wall, TVF, collision".into(),
+                parse_case(
+                    include_str!("../../cases/cavity_paper_accurate.toml"),
+                    "cases/cavity_paper_accurate.toml",
+                )?,
+            ));
         }
         "liu" => {
             out.push((
@@ -1275,7 +1448,14 @@ fn paper_rows(ctx: &Ctx, which: &str, grid_n: usize) -> Result<Vec<Row>> {
             res.run.scene.n_wall()
         );
         let case = format!("paper-{which}");
-        let (ref_v, ref_u, tv, tu) = if which == "liu" {
+        let (ref_v, ref_u, tv, tu) = if which == "accurate" {
+            (
+                "paper Table 1 0.013927".to_string(),
+                "paper Table 1 0.018719".to_string(),
+                Target::AtMost(0.005),
+                Target::AtMost(0.005),
+            )
+        } else if which == "liu" {
             (
                 "Liu & Liu Fortran 0.0175".to_string(),
                 "Liu & Liu Fortran 0.0285".to_string(),
@@ -1322,13 +1502,27 @@ fn paper_rows(ctx: &Ctx, which: &str, grid_n: usize) -> Result<Vec<Row>> {
         rows.push(Row {
             case,
             wall: res.wall.clone(),
-            resolution,
+            resolution: resolution.clone(),
             metric: "sigma(v_x), x = L/2 vs grid, t = 0.15".into(),
             value: res.sigma.1,
             reference: ref_u,
             target: tu,
             note: format!("grid reference {grid_n}^2"),
         });
+        // the particle-level errors: the issue's target (0.005) for the accurate configuration
+        let pt = if which == "accurate" { Target::AtMost(0.005) } else { Target::None };
+        for (k, (axis, line)) in [("v_y", "y = L/2"), ("v_x", "x = L/2")].into_iter().enumerate() {
+            rows.push(Row {
+                case: format!("paper-{which}"),
+                wall: res.wall.clone(),
+                resolution: resolution.clone(),
+                metric: format!("sigma({axis}), particles within dx/2 of {line}"),
+                value: if k == 0 { res.particle_sigma.0 } else { res.particle_sigma.1 },
+                reference: "grid".into(),
+                target: pt,
+                note: String::new(),
+            });
+        }
         results.push(res);
     }
     paper_centreline_figures(&ctx.out, &results, &reference, &format!("paper_{which}"))?;
@@ -1341,6 +1535,10 @@ fn paper_liu(ctx: &Ctx) -> Result<Vec<Row>> {
 
 fn paper_literal(ctx: &Ctx) -> Result<Vec<Row>> {
     paper_rows(ctx, "literal", if ctx.quick { 64 } else { 128 })
+}
+
+fn paper_accurate(ctx: &Ctx) -> Result<Vec<Row>> {
+    paper_rows(ctx, "accurate", if ctx.quick { 64 } else { 128 })
 }
 
 fn paper_3layer(ctx: &Ctx) -> Result<Vec<Row>> {
