@@ -94,6 +94,18 @@ struct Input {
     solid: Option<[u16; 4]>,
     particles: Vec<Particle>,
     steps: u8,
+    /// The accuracy ingredients (last, so that older inputs decode as before, without them).
+    extra: Option<Extra>,
+}
+
+#[derive(Arbitrary, Debug)]
+struct Extra {
+    /// `p = p0 + c² (ρ - ρ0)` with `p0` in `ρ0 c²` (replaces the EOS above).
+    affine: Option<Num>,
+    /// The generalised wall, no-slip (true) or free-slip.
+    generalised: Option<bool>,
+    /// Transport velocity, `p_b` in `ρ0 c²`.
+    transport: Option<Num>,
 }
 
 fn frac_box(f: [u16; 4], d: &Aabb) -> Aabb {
@@ -170,6 +182,18 @@ fn params(inp: &Input) -> Params {
         },
     };
     p.walls_are_sources = inp.sources;
+    if let Some(e) = &inp.extra {
+        let pc = p.rho0 * p.c * p.c;
+        if let Some(p0) = e.affine {
+            p.eos = Eos::Affine { p0: p0.lin(-1.0, 2.0) * pc };
+        }
+        if let Some(no_slip) = e.generalised {
+            p.wall_sums = wcsph_core::WallSums::Generalised { no_slip };
+        }
+        if let Some(pb) = e.transport {
+            p.transport_pressure = pb.lin(0.0, 20.0) * pc;
+        }
+    }
     let mut min = [0.0; 2];
     let mut max = [0.0; 2];
     for a in 0..2 {

@@ -10,7 +10,7 @@
 //!   clearly outside the domain box (non-periodic axes) is among them; one clearly inside is not;
 //! - `report.penetrations` and `report.nonpositive_density` equal a recount;
 //! - nothing is dropped: every fluid particle moved by exactly `x + dt v` (wrapped on periodic
-//!   axes) with `v` its new velocity, and (without XSPH) that velocity is exactly the old one
+//!   axes) with `v` its new velocity (plus the transport velocity's shift `ṽ - v` when on), and (without XSPH) that velocity is exactly the old one
 //!   plus `kdt a`; a fluid particle that was out of the domain felt the body force only; wall
 //!   particles did not move and kept their velocity;
 //! - on a periodic axis, a particle that was inside and moved less than half a period is
@@ -266,8 +266,14 @@ pub fn check_step<R: Real, const N: usize, const C: usize, const A: usize>(
             }
             continue;
         }
-        let xe = g.wrap(b.x[i] + dt * vx[i], 0);
-        let ye = g.wrap(b.y[i] + dt * vy[i], 1);
+        // with the transport velocity the drift adds its shift `ṽ - v`
+        let (tvx, tvy) = w.transport_shift();
+        let (sx, sy) = match (tvx.get(i), tvy.get(i)) {
+            (Some(&a), Some(&b)) => (vx[i] + a, vy[i] + b),
+            _ => (vx[i], vy[i]),
+        };
+        let xe = g.wrap(b.x[i] + dt * sx, 0);
+        let ye = g.wrap(b.y[i] + dt * sy, 1);
         if !(same(x[i], xe) && same(y[i], ye)) {
             return Err(format!(
                 "fluid particle {i} at ({:?}, {:?}), expected ({xe:?}, {ye:?}) from x + dt v",

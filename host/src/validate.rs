@@ -903,7 +903,7 @@ fn hydrostatic(ctx: &Ctx) -> Result<Vec<Row>> {
     let ys = [0.25 * depth, 0.5 * depth, 0.75 * depth];
     let mut rows = Vec::new();
     let mut series = Vec::new();
-    for (k, wall) in ["none", "lennard-jones", "collision"]
+    for (k, wall) in ["none", "lennard-jones", "collision", "collision+generalised"]
         .into_iter()
         .enumerate()
     {
@@ -949,7 +949,8 @@ fn hydrostatic(ctx: &Ctx) -> Result<Vec<Row>> {
             ),
             value: err,
             reference: "rho g (H - y)".into(),
-            target: Target::AtMost(0.02),
+            // the generalised wall's target is issue 13's 0.5 %
+            target: Target::AtMost(if wall.ends_with("+generalised") { 0.005 } else { 0.02 }),
             note: o.failure.clone().unwrap_or_default(),
         });
         rows.push(Row {

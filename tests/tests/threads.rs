@@ -6,7 +6,12 @@ use wcsph_tests::repo;
 
 #[test]
 fn digest_is_the_same_for_1_2_and_4_threads() {
-    for (name, wall) in [("cases/cavity_paper.toml", "collision"), ("cases/cavity_liu.toml", "lennard-jones")] {
+    for (name, wall) in [
+        ("cases/cavity_paper.toml", "collision"),
+        ("cases/cavity_liu.toml", "lennard-jones"),
+        // the generalised wall and the transport velocity
+        ("cases/cavity_paper_accurate.toml", "collision"),
+    ] {
         let mut s = case::load(&repo(name)).expect("case");
         s.set_wall(wall).expect("wall");
         s.steps = 200;

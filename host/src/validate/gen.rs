@@ -249,6 +249,8 @@ pub struct Cavity {
     pub form: Form,
     /// The generalised wall (Adami et al. 2012, no-slip) instead of fixed dummy particles.
     pub generalised: bool,
+    /// The continuity density even with [`Form::Transport`] (whose default is the summation).
+    pub continuity: bool,
 }
 
 impl Cavity {
@@ -277,6 +279,7 @@ impl Cavity {
             cell_walls: false,
             form: Form::Standard,
             generalised: false,
+            continuity: false,
         }
     }
 
@@ -319,18 +322,22 @@ impl Cavity {
             cell_walls: false,
             form: Form::Standard,
             generalised: false,
+            continuity: false,
         }
     }
 
     /// The paper's cavity in the accurate configuration: [`Cavity::paper_layers`] with the
-    /// transport-velocity formulation ([`Form::transport`]), the generalised no-slip wall under
-    /// the paper's collision wall, and fluid and wall particles on the cell centres.
+    /// transport-velocity formulation ([`Form::transport`]) on the paper's continuity density
+    /// (with the summation density one particle got through a corner; docs/accuracy.md), the
+    /// generalised no-slip wall under the paper's collision wall, and fluid and wall particles
+    /// on the cell centres.
     pub fn paper_accurate(n: usize) -> Cavity {
         Cavity {
             name: if n == 40 { "cavity_paper_accurate".into() } else { format!("cavity_paper_accurate_{n}") },
             cell_walls: true,
             form: Form::transport(1000.0, 0.01),
             generalised: true,
+            continuity: true,
             ..Cavity::paper_layers(n)
         }
     }
@@ -368,7 +375,10 @@ impl Cavity {
              version = 1\nname = \"{name}\"\n",
             formulation = match self.form {
                 Form::Standard => format!("p = c² rho, quintic kernel h = dx, continuity density, {} viscosity", self.viscosity),
-                Form::Transport { .. } => "p = c² (rho - rho0), quintic kernel h = dx, summation density, morris viscosity".to_string(),
+                Form::Transport { .. } => format!(
+                    "p = c² (rho - rho0), quintic kernel h = dx, {} density, morris viscosity",
+                    if self.continuity { "continuity" } else { "summation" }
+                ),
             },
             u = self.u,
             nu = self.nu,
@@ -386,7 +396,12 @@ impl Cavity {
         );
         let (eos, density, viscosity, extra) = match self.form {
             Form::Standard => ("linear", "continuity", self.viscosity.as_str(), String::new()),
-            Form::Transport { pb } => ("affine", "summation", "morris", format!("transport_pressure = {}\n", f(pb))),
+            Form::Transport { pb } => (
+                "affine",
+                if self.continuity { "continuity" } else { "summation" },
+                "morris",
+                format!("transport_pressure = {}\n", f(pb)),
+            ),
         };
         if self.form != Form::Standard || self.generalised {
             let _ = writeln!(
@@ -539,7 +554,13 @@ pub fn taylor_green_form(n: usize, t_end: f64, form: Form) -> String {
 /// ρ0 = 1000, c = 10 sqrt(g H), Tait EOS, continuity density, artificial viscosity α = 0.1,
 /// quintic kernel h = dx, `n` particle layers over the depth, three wall layers, run to
 /// `t_end`. The initial density is set hydrostatic by the validation case.
+///
+/// `wall` may end in `+generalised`: the generalised wall (Adami et al. 2012) under that model.
 pub fn hydrostatic(n: usize, wall: &str, t_end: f64) -> String {
+    let (wall, generalised) = match wall.strip_suffix("+generalised") {
+        Some(m) => (m, true),
+        None => (wall, false),
+    };
     let (lx, ly, depth, g) = (2.0f64, 1.0f64, 0.9f64, 1.0f64);
     let dx = depth / n as f64;
     let c = 10.0 * (g * depth).sqrt();
@@ -575,7 +596,11 @@ pub fn hydrostatic(n: usize, wall: &str, t_end: f64) -> String {
         pair(0.0, -g)
     );
     let _ = writeln!(s, "[time]\ndt = {}\nsteps = {steps}\n", f(dt));
-    s.push_str(&wall_block(wall, (dx, dx), (5.0 * g * depth, dx / 2.0)));
+    let mut wb = wall_block(wall, (dx, dx), (5.0 * g * depth, dx / 2.0));
+    if generalised {
+        wb = wb.replacen("sources = true\n", "sources = true\nsums = \"generalised\"\n", 1);
+    }
+    s.push_str(&wb);
     let _ = writeln!(
         s,
         "[container]\nmin = {}\nmax = {}\n",
