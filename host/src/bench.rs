@@ -94,6 +94,10 @@ pub struct BenchRow {
     pub status: String,
 }
 
+/// The bench's wall columns: the two wall models, and the collision wall with the accuracy
+/// ingredients.
+pub const BENCH_WALLS: [&str; 3] = ["collision", "lennard-jones", "collision+accurate"];
+
 /// Runs `wcsph bench`.
 pub fn run(a: &Args) -> Result<()> {
     if a.perf {
@@ -140,7 +144,10 @@ pub fn run(a: &Args) -> Result<()> {
     let pts = validate::paper_points();
     let mut rows = Vec::new();
     for c in &cases {
-        for wall in ["collision", "lennard-jones"] {
+        // `collision+accurate`: the accuracy ingredients (docs/accuracy.md) under the collision
+        // wall: the cavities' accurate configurations, the generalised wall in the channel
+        for wall in BENCH_WALLS {
+            let accurate = wall == "collision+accurate";
             for &n in &sizes {
                 eprintln!("bench: {c} {wall} {n} ...");
                 let (scene, err, metric, o_steps, o_wall, o_bytes, pairs, status) = match c.as_str()
@@ -148,18 +155,22 @@ pub fn run(a: &Args) -> Result<()> {
                     "cavity-re1" | "cavity-re100" => {
                         let (cav, reference) = if c == "cavity-re1" {
                             (
-                                gen::Cavity {
-                                    wall: wall.into(),
-                                    ..gen::Cavity::paper_layers(n)
+                                if accurate {
+                                    gen::Cavity::paper_accurate(n)
+                                } else {
+                                    gen::Cavity {
+                                        wall: wall.into(),
+                                        ..gen::Cavity::paper_layers(n)
+                                    }
                                 },
                                 &ref1,
                             )
                         } else {
                             (
                                 gen::Cavity {
-                                    wall: wall.into(),
+                                    wall: if accurate { "collision".into() } else { wall.into() },
                                     t_end: 2.0,
-                                    ..gen::Cavity::re100(n)
+                                    ..if accurate { gen::Cavity::re100_accurate(n) } else { gen::Cavity::re100(n) }
                                 },
                                 &ref100,
                             )
@@ -194,7 +205,8 @@ pub fn run(a: &Args) -> Result<()> {
                         )
                     }
                     "poiseuille" => {
-                        let r = validate::channel_run(Channel::Poiseuille, n, wall, 0.225)?;
+                        let w = if accurate { "collision+generalised" } else { wall };
+                        let r = validate::channel_run(Channel::Poiseuille, n, w, 0.225)?;
                         let o = &r.outcome;
                         let err = if o.ok() {
                             o.samples.last().map_or(f64::NAN, |s| s.1 .1)
@@ -269,7 +281,7 @@ pub fn run(a: &Args) -> Result<()> {
     let mut series = Vec::new();
     let mut k = 0;
     for c in &cases {
-        for wall in ["collision", "lennard-jones"] {
+        for wall in BENCH_WALLS {
             k += 1;
             series.push(plot::Series {
                 label: format!("{c} {wall}"),
