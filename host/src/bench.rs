@@ -288,7 +288,7 @@ pub fn run(a: &Args) -> Result<()> {
                 points: rows
                     .iter()
                     .filter(|r| &r.case == c && r.wall == wall)
-                    .map(|r| (r.particles as f64 * r.steps as f64, r.error))
+                    .map(|r| (r.wall_s, r.error))
                     .collect(),
                 mark: plot::Mark::LineDots,
                 color: plot::PALETTE[k % plot::PALETTE.len()],
@@ -297,8 +297,8 @@ pub fn run(a: &Args) -> Result<()> {
     }
     plot::line_chart(
         &a.out.join("bench.png"),
-        "Error against cost",
-        "particle-steps",
+        "Error against wall time",
+        "wall s (one thread)",
         "error",
         &series,
         (true, true),
