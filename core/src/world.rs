@@ -1094,8 +1094,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                 }
             }
         }
-        let c = &self.consts;
-        // the velocity the viscous terms see
+        // the velocity the viscous terms see (the selections of `viscous_velocity` and
+        // `transport_shift`, written out: those methods borrow the whole world)
         let (gvx, gvy) = if c.generalised {
             (&self.gvx[..n], &self.gvy[..n])
         } else {
@@ -1398,10 +1398,10 @@ mod tests {
                     exx: &self.exx[..n],
                     exy: &self.exy[..n],
                     eyy: &self.eyy[..n],
-                    gvx: if self.consts.generalised { &self.gvx[..n] } else { &self.vpx[..n] },
-                    gvy: if self.consts.generalised { &self.gvy[..n] } else { &self.vpy[..n] },
-                    tvx: if self.consts.transport_on { &self.tvx[..n] } else { &[] },
-                    tvy: if self.consts.transport_on { &self.tvy[..n] } else { &[] },
+                    gvx: self.viscous_velocity().0,
+                    gvy: self.viscous_velocity().1,
+                    tvx: self.transport_shift().0,
+                    tvy: self.transport_shift().1,
                 },
             }
         }
