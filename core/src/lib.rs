@@ -47,8 +47,8 @@ pub mod world;
 pub use exec::{Executor, Serial, Stage};
 pub use kernel::KernelKind;
 pub use params::{
-    Aabb, Barriers, DensityMethod, Domain, Eos, Param, ParamError, Params, Viscosity, WallSums,
-    MAX_SOLIDS,
+    Aabb, Barriers, DensityMethod, DiffusionForm, Domain, Eos, Param, ParamError, Params, Shifting,
+    Viscosity, WallSums, MAX_SOLIDS,
 };
 pub use real::Real;
 pub use report::{DtLimits, StepReport};

@@ -64,6 +64,55 @@ pub enum WallSums {
     },
 }
 
+/// Form of the density diffusion term ([`Params::density_diffusion`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DiffusionForm {
+    /// Molteni & Colagrossi (2009):
+    /// `D_i = 2 δ h c Σ_j (ρ_j - ρ_i + ρ0 g·x_ij / c²) (-∂W/∂r / r) m_j/ρ_j`, with the
+    /// linearised hydrostatic correction of Fourtakas et al. (2019).
+    #[default]
+    MolteniColagrossi,
+    /// δ-SPH (Antuono et al. 2010, Comput. Phys. Commun. 181:532; Marrone et al. 2011,
+    /// Comput. Methods Appl. Mech. Engrg. 200:1526, their Eqs. 8-9):
+    /// `D_i = δ h c Σ_j ψ_ij·∇_i W_ij m_j/ρ_j`,
+    /// `ψ_ij = 2 (ρ_j - ρ_i) x_ji / r_ij² - (⟨∇ρ⟩_i^L + ⟨∇ρ⟩_j^L)`, with the renormalised
+    /// density gradient `⟨∇ρ⟩_i^L = L_i Σ_j (ρ_j - ρ_i) ∇_i W_ij m_j/ρ_j`,
+    /// `L_i = (Σ_j x_ji ⊗ ∇_i W_ij m_j/ρ_j)^-1`. The sums run over fluid neighbours (the
+    /// diffusion acts between fluid particles, as the Molteni–Colagrossi term here does), so
+    /// the gradient is exact for a linear density field wherever the fluid neighbours span the
+    /// plane, and the term vanishes pair by pair on it: a hydrostatic column does not diffuse,
+    /// near walls and the free surface too, without the Fourtakas correction. Where `L_i`
+    /// is singular (fewer than two independent neighbour directions) the gradient is 0. Needs
+    /// the world's auxiliary arrays.
+    DeltaSph,
+}
+
+/// δ⁺-SPH particle shifting (Sun, Colagrossi, Marrone & Zhang 2017, Comput. Methods Appl.
+/// Mech. Engrg. 315:25, their Eqs. 20-22, with the free-surface detection of Marrone et al.
+/// 2010, J. Comput. Phys. 229:3652).
+///
+/// After each drift fluid particle i moves by
+/// `δr_i = -factor · CFL · Ma · s² Σ_j [1 + R (W_ij / W(Δx))^n] ∇_i W_ij m_j/ρ_j`, with `R =
+/// 0.2`, `n = 4`, `s` the kernel support (their `2h`: Wendland C2 of support 2h), `CFL · Ma =
+/// U dt / (s/2)` and U the largest fluid speed of the step's evaluation, so
+/// `δr_i = -2 factor U dt s Σ_j [...]`. The sum runs over every source neighbour (walls
+/// included, so that shifting does not push fluid into a wall).
+///
+/// Free surface: `λ_i`, the smaller eigenvalue of `Σ_j x_ji ⊗ ∇_i W_ij m_j/ρ_j` over the same
+/// neighbours, is about 1 inside the fluid and about 0.5 on the free surface. For
+/// `λ_i < 0.4` (a surface or splashed particle) the shift is 0; for `0.4 ≤ λ_i ≤ 0.75` (the
+/// surface's neighbourhood) only its component tangent to the surface is kept,
+/// `(I - n⊗n) δr_i`, with the normal `n ∝ -L_i Σ_j ∇_i W_ij m_j/ρ_j`; inside, `δr_i` is applied
+/// as it is. (Sun et al. also mark, by a scan region, particles within the support of a
+/// surface particle; the λ band stands for it here.) Needs the world's auxiliary arrays.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Shifting {
+    /// Multiple of Sun et al.'s shift (0 = off, 1 = theirs).
+    pub factor: f64,
+    /// The particle spacing Δx of `W(Δx)` (m).
+    pub dx: f64,
+}
+
 /// Viscous term of the momentum equation.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum Viscosity {
@@ -161,6 +210,10 @@ pub struct Params {
     /// takes out the hydrostatic density difference of the pair (Fourtakas et al. 2019,
     /// linearised), so that a column at rest does not diffuse. Needs the continuity density.
     pub density_diffusion: f64,
+    /// Form of the density diffusion. Default [`DiffusionForm::MolteniColagrossi`].
+    pub diffusion_form: DiffusionForm,
+    /// δ⁺-SPH particle shifting (`factor = 0` = off, the default).
+    pub shifting: Shifting,
     /// Wall reaction-force model.
     pub wall: WallModel,
     /// How wall particles enter the SPH sums. Default [`WallSums::Fixed`]. The generalised
@@ -203,6 +256,8 @@ impl Params {
         xsph: 0.0,
         body_force: [0.0, 0.0],
         density_diffusion: 0.0,
+        diffusion_form: DiffusionForm::MolteniColagrossi,
+        shifting: Shifting { factor: 0.0, dx: 0.0 },
         wall: WallModel::None,
         wall_sums: WallSums::Fixed,
         transport_pressure: 0.0,
@@ -256,6 +311,10 @@ impl Params {
         non_negative(self.xsph, Param::Xsph)?;
         non_negative(self.density_diffusion, Param::DensityDiffusion)?;
         non_negative(self.transport_pressure, Param::TransportPressure)?;
+        non_negative(self.shifting.factor, Param::Shifting)?;
+        if self.shifting.factor > 0.0 {
+            positive(self.shifting.dx, Param::ShiftingDx)?;
+        }
         if let Eos::Affine { p0 } = self.eos {
             if !p0.is_finite() {
                 return Err(E::NotFinite { what: Param::P0, index: 0, value: p0 });
@@ -359,6 +418,8 @@ pub enum Param {
     WallExponents,
     P0,
     TransportPressure,
+    Shifting,
+    ShiftingDx,
 }
 
 impl Param {
@@ -382,6 +443,8 @@ impl Param {
             Param::WallExponents => "wall.n1/n2",
             Param::P0 => "p0",
             Param::TransportPressure => "transport_pressure",
+            Param::Shifting => "shifting",
+            Param::ShiftingDx => "dx",
         }
     }
 }

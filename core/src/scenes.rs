@@ -125,6 +125,8 @@ pub fn paper_cavity(per_side: u32, wall: WallModel) -> Params {
         xsph: 0.0,
         body_force: [0.0, 0.0],
         density_diffusion: 0.0,
+        diffusion_form: crate::params::DiffusionForm::MolteniColagrossi,
+        shifting: crate::params::Shifting { factor: 0.0, dx: 0.0 },
         wall,
         wall_sums: crate::params::WallSums::Fixed,
         transport_pressure: 0.0,

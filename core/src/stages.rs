@@ -9,7 +9,7 @@
 use crate::batch::{grad_select, lane, scan, Lane, Near, Pairs, BATCH};
 use crate::grid::{for_each_near, Bins, Grid};
 use crate::kernel::{CubicSpline, Kernel, KernelConsts, KernelKind, Quintic, WendlandC2};
-use crate::params::{Eos, Params, Viscosity, WallSums};
+use crate::params::{DiffusionForm, Eos, Params, Viscosity, WallSums};
 use crate::real::{powi, Real};
 use crate::wall::WallConsts;
 
@@ -79,6 +79,14 @@ pub(crate) struct Consts<R> {
     /// `ρ0 g / c²`: the hydrostatic density difference `ρ0 g·x_ij / c²` of a pair, which the
     /// diffusion leaves alone (Fourtakas et al.'s correction, linearised).
     pub hydro: [R; 2],
+    /// The δ-SPH form of the density diffusion ([`DiffusionForm::DeltaSph`]): its pairs add
+    /// `½ (⟨∇ρ⟩_i + ⟨∇ρ⟩_j)·∇W m_j/ρ_j` (and `hydro` is 0).
+    pub delta_sph: bool,
+    /// δ⁺ shifting ([`crate::params::Shifting`]): `-2 factor dt s` (s the support), to be
+    /// multiplied by the step's largest fluid speed; and `1/W(Δx)`.
+    pub shift: R,
+    pub shift_on: bool,
+    pub inv_wdx: R,
     pub wall: WallConsts<R>,
     pub wall_r2: R,
     /// Measured wall particles `lo..hi` (empty when none).
@@ -118,6 +126,10 @@ impl<R: Real> Consts<R> {
         diffusion: R::ZERO,
         diffusion_on: false,
         hydro: [R::ZERO; 2],
+        delta_sph: false,
+        shift: R::ZERO,
+        shift_on: false,
+        inv_wdx: R::ZERO,
         wall: WallConsts::None,
         wall_r2: R::ZERO,
         measured: (0, 0),
@@ -157,6 +169,17 @@ impl<R: Real> Consts<R> {
             },
         };
         let r0 = p.wall.range();
+        let delta_sph = p.density_diffusion > 0.0 && p.diffusion_form == DiffusionForm::DeltaSph;
+        // W(Δx) of the shifting, in f64
+        let wdx = match p.kernel {
+            KernelKind::Quintic => KernelConsts::<f64>::new::<Quintic>(p.h).eval::<Quintic>(p.shifting.dx).0,
+            KernelKind::CubicSpline => {
+                KernelConsts::<f64>::new::<CubicSpline>(p.h).eval::<CubicSpline>(p.shifting.dx).0
+            }
+            KernelKind::WendlandC2 => {
+                KernelConsts::<f64>::new::<WendlandC2>(p.h).eval::<WendlandC2>(p.shifting.dx).0
+            }
+        };
         Self {
             kernel,
             dt: R::from_f64(p.dt),
@@ -182,10 +205,18 @@ impl<R: Real> Consts<R> {
             sources: p.walls_are_sources,
             diffusion: R::from_f64(-2.0 * p.density_diffusion * p.h * p.c),
             diffusion_on: p.density_diffusion > 0.0,
-            hydro: [
-                R::from_f64(p.rho0 * p.body_force[0] / (p.c * p.c)),
-                R::from_f64(p.rho0 * p.body_force[1] / (p.c * p.c)),
-            ],
+            hydro: if delta_sph {
+                [R::ZERO; 2]
+            } else {
+                [
+                    R::from_f64(p.rho0 * p.body_force[0] / (p.c * p.c)),
+                    R::from_f64(p.rho0 * p.body_force[1] / (p.c * p.c)),
+                ]
+            },
+            delta_sph,
+            shift: R::from_f64(-2.0 * p.shifting.factor * p.dt * p.support()),
+            shift_on: p.shifting.factor > 0.0,
+            inv_wdx: R::from_f64(if wdx > 0.0 { 1.0 / wdx } else { 0.0 }),
             wall: WallConsts::new(&p.wall, p.dt),
             wall_r2: R::from_f64(r0 * r0),
             measured: p.measured_walls.unwrap_or((0, 0)),
@@ -198,7 +229,8 @@ impl<R: Real> Consts<R> {
         let mut v = [
             k.inv_h, k.norm, k.norm_dr, k.support, k.support2, self.dt, self.half_dt, self.rho0,
             self.c2, self.tait_b, self.eta2, self.body[0], self.body[1], self.xsph, self.wall_r2,
-            self.diffusion, self.hydro[0], self.hydro[1], self.p0, self.transport,
+            self.diffusion, self.hydro[0], self.hydro[1], self.p0, self.transport, self.shift,
+            self.inv_wdx,
         ]
         .iter()
         .all(|x| x.is_finite());
@@ -269,6 +301,11 @@ pub(crate) struct Fields<'a, R> {
     /// `ṽ - v` of the transport-velocity formulation (empty when off).
     pub tvx: &'a [R],
     pub tvy: &'a [R],
+    /// The renormalised density gradient of δ-SPH (empty when off).
+    pub grx: &'a [R],
+    pub gry: &'a [R],
+    /// `λ` of the free-surface detection (δ⁺ shifting; empty when off).
+    pub lam: &'a [R],
 }
 
 /// What the wall-state pass gives particle i: its pressure and density for the fluid's sums,
@@ -281,6 +318,11 @@ pub(crate) struct WallState<R> {
     pub gvy: R,
     pub tvx: R,
     pub tvy: R,
+    /// The renormalised density gradient (δ-SPH).
+    pub grx: R,
+    pub gry: R,
+    /// `λ_i` of the free-surface detection (δ⁺ shifting).
+    pub lam: R,
 }
 
 /// What a stage reads: constants, grid, bins and fields.
@@ -401,9 +443,15 @@ impl<R: Real> Ctx<'_, R> {
     ///   viscous velocity `2 v_w - Σ v_f W / Σ W` (no-slip) or `Σ v_f W / Σ W` (free-slip). A
     ///   wall particle with no fluid neighbour keeps `ρ0`, `EOS(ρ0)` and its own velocity (no
     ///   fluid particle sees it).
-    /// - A fluid particle with the transport velocity (Adami, Hu & Adams 2013, Eq. 13):
-    ///   `ṽ - v = -p_b (dt/2) Σ_j m_j (1/ρ_i² + 1/ρ_j²) ∇_i W_ij` over every source neighbour
-    ///   (the half-step kick of the background pressure, as in the paper's integrator).
+    /// - A fluid particle, from the same pass over its neighbours:
+    ///   - with the transport velocity (Adami, Hu & Adams 2013, Eq. 13):
+    ///     `ṽ - v = -p_b (dt/2) Σ_j m_j (1/ρ_i² + 1/ρ_j²) ∇_i W_ij` over every source neighbour
+    ///     (the half-step kick of the background pressure, as in the paper's integrator);
+    ///   - with δ-SPH diffusion ([`DiffusionForm::DeltaSph`]), the renormalised density
+    ///     gradient `L_i Σ_f (ρ_f - ρ_i) ∇_i W_if V_f` over fluid neighbours;
+    ///   - with shifting ([`crate::params::Shifting`]), `λ_i`, the smaller eigenvalue of
+    ///     `Σ_j x_ji ⊗ ∇_i W_ij V_j` over every source neighbour (Marrone et al. 2010), which
+    ///     [`Ctx::shift`] reads.
     ///
     /// Everything else keeps its values. Sums run in the grid's pair order.
     pub(crate) fn wall_state<K: Kernel>(&self, i: usize) -> WallState<R> {
@@ -414,8 +462,7 @@ impl<R: Real> Ctx<'_, R> {
             rho: f.rho[i],
             gvx: f.vx[i],
             gvy: f.vy[i],
-            tvx: R::ZERO,
-            tvy: R::ZERO,
+            ..WallState::default()
         };
         if f.kind[i] == Kind::Wall && c.generalised {
             let (mut sw, mut sp, mut srx, mut sry, mut svx, mut svy) =
@@ -449,22 +496,127 @@ impl<R: Real> Ctx<'_, R> {
                 out.rho = c.rho0;
                 out.p = c.pressure(c.rho0);
             }
-        } else if f.kind[i] == Kind::Fluid && c.transport_on {
+        } else if f.kind[i] == Kind::Fluid && (c.transport_on || c.delta_sph || c.shift_on) {
+            let (transport, delta, shifting) = (c.transport_on, c.delta_sph, c.shift_on);
             let rhoi = f.rho[i];
             let inv_i = R::ONE / (rhoi * rhoi);
-            let (mut sx, mut sy) = (R::ZERO, R::ZERO);
+            let z = R::ZERO;
+            // transport: Σ m_j (1/ρ_i² + 1/ρ_j²) ∇W
+            let (mut sx, mut sy) = (z, z);
+            // δ-SPH: Σ x_ji ⊗ ∇W V_j (symmetric: xx, xy, yy) and Σ (ρ_j - ρ_i) ∇W V_j, fluid j
+            let (mut fxx, mut fxy, mut fyy, mut bx, mut by) = (z, z, z, z, z);
+            // shifting: the same matrix over every source (for λ)
+            let (mut mxx, mut mxy, mut myy) = (z, z, z);
             self.for_each_pair::<K, _>(i, |j, xij, yij, r, _w, dw| {
-                if r > R::ZERO {
+                if r <= R::ZERO {
+                    return;
+                }
+                if transport {
                     let rhoj = f.rho[j];
                     let s = f.m[j] * (inv_i + R::ONE / (rhoj * rhoj)) * (dw / r);
                     sx += s * xij;
                     sy += s * yij;
                 }
+                if delta || shifting {
+                    let vol = f.m[j] / f.rho[j];
+                    let sv = (dw / r) * vol;
+                    // x_ji ⊗ ∇_i W V_j = -x_ij x_ij^T (dW/dr / r) V_j
+                    let (axx, axy, ayy) = (sv * xij * xij, sv * xij * yij, sv * yij * yij);
+                    let (gx, gy) = (sv * xij, sv * yij);
+                    if delta && f.kind[j] == Kind::Fluid {
+                        fxx -= axx;
+                        fxy -= axy;
+                        fyy -= ayy;
+                        let d = f.rho[j] - rhoi;
+                        bx += d * gx;
+                        by += d * gy;
+                    }
+                    if shifting {
+                        mxx -= axx;
+                        mxy -= axy;
+                        myy -= ayy;
+                    }
+                }
             });
-            out.tvx = c.transport * sx;
-            out.tvy = c.transport * sy;
+            if transport {
+                out.tvx = c.transport * sx;
+                out.tvy = c.transport * sy;
+            }
+            if delta {
+                // the gradient where the matrix is well conditioned (det > 1e-3 (tr/2)²), else 0
+                let det = fxx * fyy - fxy * fxy;
+                let tr = fxx + fyy;
+                if tr > z && det > R::from_f64(0.25e-3) * (tr * tr) {
+                    out.grx = (fyy * bx - fxy * by) / det;
+                    out.gry = (fxx * by - fxy * bx) / det;
+                }
+            }
+            if shifting {
+                out.lam = min_eigenvalue(mxx, mxy, myy);
+            }
         }
         out
+    }
+
+    /// The δ⁺ shift `δr_i` of fluid particle i ([`crate::params::Shifting`]; 0 for walls), after
+    /// the wall-state pass has given every particle its `λ` (`f.lam`); `shift` is
+    /// `-2 factor dt s U` (U the step's largest fluid speed).
+    ///
+    /// `δr_i = shift Σ_j [1 + R (W_ij / W(Δx))^4] ∇_i W_ij V_j` over every source neighbour
+    /// (R = 0.2), then: 0 where `λ_i < 0.4`; near the free surface, where `λ_i < 0.75` or a
+    /// fluid neighbour inside the support has `λ_j < 0.75`, only the tangential part
+    /// `(I - n⊗n) δr_i`, with the normal `n ∝ -L_i Σ_j ∇_i W_ij V_j` (0 where that vanishes);
+    /// elsewhere `δr_i` itself.
+    pub(crate) fn shift<K: Kernel>(&self, i: usize, shift: R) -> (R, R) {
+        let f = &self.f;
+        let c = self.c;
+        let z = R::ZERO;
+        if f.kind[i] != Kind::Fluid {
+            return (z, z);
+        }
+        let lam = f.lam[i];
+        let (surface, interior) = (R::from_f64(0.4), R::from_f64(0.75));
+        if lam < surface {
+            return (z, z);
+        }
+        let r_coeff = R::from_f64(0.2);
+        let mut near = lam < interior;
+        let (mut mxx, mut mxy, mut myy, mut kx, mut ky, mut hx, mut hy) = (z, z, z, z, z, z, z);
+        self.for_each_pair::<K, _>(i, |j, xij, yij, r, w, dw| {
+            if r <= R::ZERO {
+                return;
+            }
+            near |= f.kind[j] == Kind::Fluid && f.lam[j] < interior;
+            let vol = f.m[j] / f.rho[j];
+            let sv = (dw / r) * vol;
+            let (gx, gy) = (sv * xij, sv * yij);
+            mxx -= sv * xij * xij;
+            mxy -= sv * xij * yij;
+            myy -= sv * yij * yij;
+            kx += gx;
+            ky += gy;
+            let q = w * c.inv_wdx;
+            let q2 = q * q;
+            let fac = R::ONE + r_coeff * (q2 * q2);
+            hx += fac * gx;
+            hy += fac * gy;
+        });
+        let (mut dx, mut dy) = (shift * hx, shift * hy);
+        if near {
+            // the outward normal ∝ -L Σ ∇W V, L = M^-1 (M is positive definite here: λ >= 0.4
+            // bounds its smaller eigenvalue; its determinant's sign is taken out)
+            let (nx, ny) = (mxy * ky - myy * kx, mxy * kx - mxx * ky);
+            let nn = (nx * nx + ny * ny).sqrt();
+            if nn > z {
+                let (nx, ny) = (nx / nn, ny / nn);
+                let dn = dx * nx + dy * ny;
+                dx -= dn * nx;
+                dy -= dn * ny;
+            } else {
+                (dx, dy) = (z, z);
+            }
+        }
+        (dx, dy)
     }
 
     /// Strain rate (Eq. 11, Liu & Liu's `int_force`), for every particle:
@@ -626,7 +778,12 @@ impl<R: Real> Ctx<'_, R> {
                 }
                 if diffusion && f.kind[j] == Kind::Fluid && r > R::ZERO {
                     let d = (rhoj - rhoi) + (c.hydro[0] * xij + c.hydro[1] * yij);
-                    diff += d * (dw / r) * (mj / rhoj);
+                    if c.delta_sph {
+                        let (grx, gry) = (f.grx[i] + f.grx[j], f.gry[i] + f.gry[j]);
+                        diff += (d * (dw / r) + half * (grx * gx + gry * gy)) * (mj / rhoj);
+                    } else {
+                        diff += d * (dw / r) * (mj / rhoj);
+                    }
                 }
                 if measured {
                     bx += mj * fx;
@@ -680,6 +837,9 @@ struct Gathered<R> {
     gvy: Lane<R>,
     tvx: Lane<R>,
     tvy: Lane<R>,
+    /// The renormalised density gradient (δ-SPH).
+    grx: Lane<R>,
+    gry: Lane<R>,
     /// The pair is summed (a source neighbour; in the force loop, not i itself).
     src: [bool; BATCH],
     /// The neighbour is fluid (the density diffusion's pairs).
@@ -702,6 +862,8 @@ impl<R: Real> Gathered<R> {
             gvy: lane(),
             tvx: lane(),
             tvy: lane(),
+            grx: lane(),
+            gry: lane(),
             src: [false; BATCH],
             fluid: [false; BATCH],
         }
@@ -785,6 +947,9 @@ struct ForceI<R> {
     /// `ṽ - v` over ρ (transport velocity; zero when off).
     tx: R,
     ty: R,
+    /// The renormalised density gradient (δ-SPH; zero when off).
+    grx: R,
+    gry: R,
 }
 
 /// The sums of the force stage, in pair order.
@@ -961,6 +1126,8 @@ impl<R: Real> Ctx<'_, R> {
             tyy,
             tx: if c.transport_on { f.tvx[i] * (R::ONE / rhoi) } else { R::ZERO },
             ty: if c.transport_on { f.tvy[i] * (R::ONE / rhoi) } else { R::ZERO },
+            grx: if c.delta_sph { f.grx[i] } else { R::ZERO },
+            gry: if c.delta_sph { f.gry[i] } else { R::ZERO },
         };
         let mut sums = ForceSums::default();
         let ForceScratch { b, g, t } = w;
@@ -1030,6 +1197,8 @@ impl<R: Real> Ctx<'_, R> {
         let (gvx, gvy) = (&f.gvx[..len], &f.gvy[..len]);
         let transport = c.transport_on;
         let (tvx, tvy) = if transport { (&f.tvx[..len], &f.tvy[..len]) } else { (&[][..], &[][..]) };
+        let delta = c.delta_sph && with_continuity;
+        let (grx, gry) = if delta { (&f.grx[..len], &f.gry[..len]) } else { (&[][..], &[][..]) };
         for k in 0..n {
             let j = sorted.get(b.k[k] as usize).map_or(len, |&j| j as usize);
             g.src[k] = false;
@@ -1056,6 +1225,10 @@ impl<R: Real> Ctx<'_, R> {
             if transport {
                 g.tvx[k] = tvx[j];
                 g.tvy[k] = tvy[j];
+            }
+            if delta {
+                g.grx[k] = grx[j];
+                g.gry[k] = gry[j];
             }
             if stress {
                 g.exx[k] = exx[j];
@@ -1201,7 +1374,13 @@ impl<R: Real> Ctx<'_, R> {
             if DIFF {
                 // i itself and coincident pairs (r = 0) have no direction: +0, as in the gradient
                 let d = (rhoj - fi.rho) + (c.hydro[0] * xij + c.hydro[1] * yij);
-                t.diff[k] = keep(r > R::ZERO, d * (dw / r) * (mj / rhoj));
+                let term = if c.delta_sph {
+                    let (grx, gry) = (fi.grx + g.grx[k], fi.gry + g.gry[k]);
+                    (d * (dw / r) + half * (grx * gx + gry * gy)) * (mj / rhoj)
+                } else {
+                    d * (dw / r) * (mj / rhoj)
+                };
+                t.diff[k] = keep(r > R::ZERO, term);
             }
             if AUX {
                 t.du[k] = half * mj * pp * dot;
@@ -1221,6 +1400,14 @@ struct PairIn<R> {
     gx: R,
     gy: R,
     rhoj: R,
+}
+
+/// The smaller eigenvalue of the symmetric matrix `[[xx, xy], [xy, yy]]`.
+#[inline]
+fn min_eigenvalue<R: Real>(xx: R, xy: R, yy: R) -> R {
+    let half = R::from_f64(0.5);
+    let (a, d) = (half * (xx + yy), half * (xx - yy));
+    a - (d * d + xy * xy).sqrt()
 }
 
 /// `(∂W/∂x, ∂W/∂y)` from `dW/dr`, 0 at r = 0.

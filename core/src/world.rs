@@ -9,7 +9,7 @@
 use crate::exec::{self, Executor, Optional, Serial, Stage};
 use crate::grid::{self, Bins, Grid, NO_CELL};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, Quintic, WendlandC2};
-use crate::params::{Aabb, DensityMethod, ParamError, Params, WallSums};
+use crate::params::{Aabb, DensityMethod, DiffusionForm, ParamError, Params, WallSums};
 use crate::real::Real;
 use crate::report::{DtLimits, StepReport};
 use crate::wall::{Contacts, ImpulseConsts};
@@ -224,6 +224,13 @@ pub struct World<R: Real, const N: usize, const C: usize, const A: usize = 0, co
     tvy: [R; A],
     wp: [R; A],
     wrho: [R; A],
+    /// The renormalised density gradient (δ-SPH); `λ` of the free-surface detection and the
+    /// shift `δr` (δ⁺ shifting).
+    grx: [R; A],
+    gry: [R; A],
+    lam: [R; A],
+    shx: [R; A],
+    shy: [R; A],
     start: [u32; C],
     sorted: [u32; N],
     /// Positions in cell order (`xs[k] = x[sorted[k]]`), for the pair scans, when `S >= n`.
@@ -271,6 +278,11 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             tvy: [R::ZERO; A],
             wp: [R::ZERO; A],
             wrho: [R::ZERO; A],
+            grx: [R::ZERO; A],
+            gry: [R::ZERO; A],
+            lam: [R::ZERO; A],
+            shx: [R::ZERO; A],
+            shy: [R::ZERO; A],
             start: [0; C],
             sorted: [0; N],
             xs: [R::ZERO; S],
@@ -284,7 +296,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
     }
 
     /// Does the scene need the auxiliary arrays (energy, XSPH, a measured wall, the
-    /// generalised wall or the transport velocity)?
+    /// generalised wall, the transport velocity, δ-SPH diffusion or shifting)?
     fn aux(&self) -> bool {
         self.params.energy
             || self.params.xsph > 0.0
@@ -294,7 +306,10 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
 
     /// Does the step run the wall-state pass ([`Ctx::wall_state`])?
     fn wall_state_on(&self) -> bool {
-        matches!(self.params.wall_sums, WallSums::Generalised { .. }) || self.params.transport_pressure > 0.0
+        matches!(self.params.wall_sums, WallSums::Generalised { .. })
+            || self.params.transport_pressure > 0.0
+            || (self.params.density_diffusion > 0.0 && self.params.diffusion_form == DiffusionForm::DeltaSph)
+            || self.params.shifting.factor > 0.0
     }
 
     /// Length of the auxiliary slices in use.
@@ -416,6 +431,11 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             self.tvy[i] = R::ZERO;
             self.wp[i] = R::ZERO;
             self.wrho[i] = R::ZERO;
+            self.grx[i] = R::ZERO;
+            self.gry[i] = R::ZERO;
+            self.lam[i] = R::ZERO;
+            self.shx[i] = R::ZERO;
+            self.shy[i] = R::ZERO;
         }
         self.n += 1;
         Ok(index)
@@ -519,6 +539,36 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             (&[], &[])
         }
     }
+
+    /// The renormalised density gradient of δ-SPH diffusion at the last evaluation (empty when
+    /// off; zero for walls and where the renormalisation matrix is singular).
+    pub fn density_gradient(&self) -> (&[R], &[R]) {
+        if self.consts.delta_sph {
+            (&self.grx[..self.n], &self.gry[..self.n])
+        } else {
+            (&[], &[])
+        }
+    }
+
+    /// `λ` of the free-surface detection at the last evaluation (δ⁺ shifting; empty when off;
+    /// zero for walls): about 1 inside the fluid, about 0.5 on a free surface.
+    pub fn surface_lambda(&self) -> &[R] {
+        if self.consts.shift_on {
+            &self.lam[..self.n]
+        } else {
+            &[]
+        }
+    }
+
+    /// The δ⁺ shift `δr` of the last step's drift (empty when off; zero for walls).
+    pub fn shift(&self) -> (&[R], &[R]) {
+        if self.consts.shift_on {
+            (&self.shx[..self.n], &self.shy[..self.n])
+        } else {
+            (&[], &[])
+        }
+    }
+
     /// Masses.
     pub fn mass(&self) -> &[R] {
         &self.m[..self.n]
@@ -895,7 +945,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
     }
 
     /// Moves fluid particle i over the step with its velocity, plus `ṽ - v` with the
-    /// transport velocity.
+    /// transport velocity, plus the shift `δr` with shifting.
     #[inline(always)]
     fn drift(&mut self, i: usize) {
         let dt = self.consts.dt;
@@ -904,8 +954,13 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             vx += self.tvx[i];
             vy += self.tvy[i];
         }
-        self.x[i] = self.grid.wrap(self.x[i] + dt * vx, 0);
-        self.y[i] = self.grid.wrap(self.y[i] + dt * vy, 1);
+        let (mut x, mut y) = (self.x[i] + dt * vx, self.y[i] + dt * vy);
+        if self.consts.shift_on {
+            x += self.shx[i];
+            y += self.shy[i];
+        }
+        self.x[i] = self.grid.wrap(x, 0);
+        self.y[i] = self.grid.wrap(y, 1);
     }
 
     /// The collision wall's impulse ([`crate::wall`]): the new velocities of the fluid
@@ -1032,6 +1087,9 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                     gvy: none,
                     tvx: none,
                     tvy: none,
+                    grx: none,
+                    gry: none,
+                    lam: none,
                 },
             };
             // into `drho` first so that every sum sees the previous densities
@@ -1075,16 +1133,39 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                     gvy: none,
                     tvx: none,
                     tvy: none,
+                    grx: none,
+                    gry: none,
+                    lam: none,
                 },
             };
             let out = (
                 ((&mut self.wp[..n], &mut self.wrho[..n]), (&mut self.gvx[..n], &mut self.gvy[..n])),
-                (&mut self.tvx[..n], &mut self.tvy[..n]),
+                ((&mut self.tvx[..n], &mut self.tvy[..n]), ((&mut self.grx[..n], &mut self.gry[..n]), &mut self.lam[..n])),
             );
             exec::fill(exec, 0, out, n, &|i| {
                 let w: WallState<R> = ctx.wall_state::<K>(i);
-                ((((w.p, w.rho), (w.gvx, w.gvy)), (w.tvx, w.tvy)), ())
+                ((((w.p, w.rho), (w.gvx, w.gvy)), ((w.tvx, w.tvy), ((w.grx, w.gry), w.lam))), ())
             });
+            if c.shift_on {
+                // the shift's scale: the largest fluid speed of the evaluation (serial, in index
+                // order; a max is exact whatever the order)
+                let mut u2 = R::ZERO;
+                for i in 0..n {
+                    if self.kind[i] == Kind::Fluid {
+                        u2 = u2.max(self.vpx[i] * self.vpx[i] + self.vpy[i] * self.vpy[i]);
+                    }
+                }
+                let shift = c.shift * u2.sqrt();
+                let ctx = Ctx {
+                    c,
+                    grid,
+                    bins: bins(),
+                    near,
+                    f: Fields { lam: &self.lam[..n], ..ctx.f },
+                };
+                let out = (&mut self.shx[..n], &mut self.shy[..n]);
+                exec::fill(exec, 0, out, n, &|i| (ctx.shift::<K>(i, shift), ()));
+            }
             if c.generalised {
                 for i in 0..n {
                     if self.kind[i] == Kind::Wall {
@@ -1102,6 +1183,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             (&self.vpx[..n], &self.vpy[..n])
         };
         let (tvx, tvy) = if c.transport_on { (&self.tvx[..n], &self.tvy[..n]) } else { (none, none) };
+        let (grx, gry) = if c.delta_sph { (&self.grx[..n], &self.gry[..n]) } else { (none, none) };
         // the continuity rate is summed with the force loop's pairs (see `Ctx::forces`), except
         // with the stress viscosity, whose strain-rate pass sums it instead; density diffusion
         // (summed with the force loop's pairs) and the generalised wall (whose strain rate reads
@@ -1132,6 +1214,9 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                     gvy: none,
                     tvx: none,
                     tvy: none,
+                    grx: none,
+                    gry: none,
+                    lam: none,
                 },
             };
             let out = (
@@ -1170,6 +1255,9 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                 gvy,
                 tvx,
                 tvy,
+                grx,
+                gry,
+                lam: none,
             },
         };
         let na = if self.aux() { n } else { 0 };
@@ -1402,6 +1490,9 @@ mod tests {
                     gvy: self.viscous_velocity().1,
                     tvx: self.transport_shift().0,
                     tvy: self.transport_shift().1,
+                    grx: self.density_gradient().0,
+                    gry: self.density_gradient().1,
+                    lam: self.surface_lambda(),
                 },
             }
         }
@@ -1523,9 +1614,14 @@ mod tests {
             p.body_force = [3e-3, -1e-2];
             p.walls_are_sources = v % 2 == 0;
             p.xsph = if v == 1 { 0.3 } else { 0.0 };
-            compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 256>(&p, 6);
-            compared += batched_loops_match_the_scalar_ones::<f64, Quintic, 256>(&p, 2);
-            compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 0>(&p, 2);
+            // the δ-SPH form (with shifting in two scenes, which moves the particles off the lattice)
+            for form in [DiffusionForm::MolteniColagrossi, DiffusionForm::DeltaSph] {
+                p.diffusion_form = form;
+                p.shifting = crate::params::Shifting { factor: if v >= 2 { 1.0 } else { 0.0 }, dx: 2.5e-5 };
+                compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 256>(&p, 6);
+                compared += batched_loops_match_the_scalar_ones::<f64, Quintic, 256>(&p, 2);
+                compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 0>(&p, 2);
+            }
         }
         for kernel in [KernelKind::CubicSpline, KernelKind::WendlandC2] {
             let mut p = paper_cavity(12, walls[1]);

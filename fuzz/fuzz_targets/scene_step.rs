@@ -106,6 +106,10 @@ struct Extra {
     generalised: Option<bool>,
     /// Transport velocity, `p_b` in `ρ0 c²`.
     transport: Option<Num>,
+    /// δ-SPH density diffusion, δ in [0, 0.5] (with the continuity density only).
+    delta_sph: Option<Num>,
+    /// δ⁺ shifting, the factor in [0, 4].
+    shifting: Option<Num>,
 }
 
 fn frac_box(f: [u16; 4], d: &Aabb) -> Aabb {
@@ -192,6 +196,15 @@ fn params(inp: &Input) -> Params {
         }
         if let Some(pb) = e.transport {
             p.transport_pressure = pb.lin(0.0, 20.0) * pc;
+        }
+        if let Some(d) = e.delta_sph {
+            if matches!(p.density, wcsph_core::DensityMethod::Continuity) {
+                p.density_diffusion = d.lin(0.0, 0.5);
+                p.diffusion_form = wcsph_core::DiffusionForm::DeltaSph;
+            }
+        }
+        if let Some(k) = e.shifting {
+            p.shifting = wcsph_core::Shifting { factor: k.lin(0.0, 4.0), dx: p.h };
         }
     }
     let mut min = [0.0; 2];

@@ -10,7 +10,8 @@
 //!   clearly outside the domain box (non-periodic axes) is among them; one clearly inside is not;
 //! - `report.penetrations` and `report.nonpositive_density` equal a recount;
 //! - nothing is dropped: every fluid particle moved by exactly `x + dt v` (wrapped on periodic
-//!   axes) with `v` its new velocity (plus the transport velocity's shift `ṽ - v` when on), and (without XSPH) that velocity is exactly the old one
+//!   axes) with `v` its new velocity (plus the transport velocity's shift `ṽ - v` when on; plus
+//!   the δ⁺ shift `δr` when on), and (without XSPH) that velocity is exactly the old one
 //!   plus `kdt a`; a fluid particle that was out of the domain felt the body force only; wall
 //!   particles did not move and kept their velocity;
 //! - on a periodic axis, a particle that was inside and moved less than half a period is
@@ -272,8 +273,14 @@ pub fn check_step<R: Real, const N: usize, const C: usize, const A: usize>(
             (Some(&a), Some(&b)) => (vx[i] + a, vy[i] + b),
             _ => (vx[i], vy[i]),
         };
-        let xe = g.wrap(b.x[i] + dt * sx, 0);
-        let ye = g.wrap(b.y[i] + dt * sy, 1);
+        // with shifting the drift adds `δr` after `x + dt v`
+        let (shx, shy) = w.shift();
+        let (xe, ye) = match (shx.get(i), shy.get(i)) {
+            (Some(&a), Some(&b2)) => (b.x[i] + dt * sx + a, b.y[i] + dt * sy + b2),
+            _ => (b.x[i] + dt * sx, b.y[i] + dt * sy),
+        };
+        let xe = g.wrap(xe, 0);
+        let ye = g.wrap(ye, 1);
         if !(same(x[i], xe) && same(y[i], ye)) {
             return Err(format!(
                 "fluid particle {i} at ({:?}, {:?}), expected ({xe:?}, {ye:?}) from x + dt v",

@@ -48,8 +48,14 @@
 //! beta = 0.0                        # artificial only: default 0, an error otherwise
 //! energy = false                    # integrate the internal energy, default false
 //! xsph = 0.0                        # XSPH ε, default 0
-//! density_diffusion = 0.0           # δ of Molteni & Colagrossi's density diffusion (0.1 usual),
-//!                                   # default 0 (off); needs density = "continuity"
+//! density_diffusion = 0.0           # δ of the density diffusion (0.1 usual), default 0 (off);
+//!                                   # needs density = "continuity"
+//! diffusion_form = "molteni-colagrossi" # "molteni-colagrossi" (default; with the hydrostatic
+//!                                   # correction) | "delta-sph" (Antuono et al. 2010 with the
+//!                                   # renormalised density gradient); needs density_diffusion > 0
+//! shifting = 0.0                    # δ⁺-SPH particle shifting (Sun et al. 2017) with free-
+//!                                   # surface detection: the multiple of their shift, default 0
+//!                                   # (off), 1 = theirs; W(Δx) uses fluid.dx
 //! transport_pressure = 0.0          # background pressure p_b (Pa) of the transport-velocity
 //!                                   # formulation (Adami et al. 2013), default 0 (off)
 //! body_force = [0.0, 0.0]           # m/s², default 0
@@ -163,8 +169,8 @@ use serde::de::Error as _;
 use serde::{Deserialize, Deserializer};
 use toml::de::{DeTable, DeValue};
 use wcsph_core::{
-    Aabb, Barriers, CollisionForm, DensityMethod, Domain, Eos, KernelKind, ParamError, Params,
-    Viscosity, WallModel, WallSums, MAX_SOLIDS,
+    Aabb, Barriers, CollisionForm, DensityMethod, DiffusionForm, Domain, Eos, KernelKind, ParamError,
+    Params, Shifting, Viscosity, WallModel, WallSums, MAX_SOLIDS,
 };
 
 use crate::scene::{Kind, LineProbe, Output, ParticleSpec, Scene, WallChoices};
@@ -621,8 +627,18 @@ struct RawSph {
     density_diffusion: f64,
     #[serde(default)]
     transport_pressure: f64,
+    diffusion_form: Option<RawDiffusionForm>,
+    #[serde(default)]
+    shifting: f64,
     #[serde(default)]
     body_force: V2,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+enum RawDiffusionForm {
+    MolteniColagrossi,
+    DeltaSph,
 }
 
 #[derive(Deserialize)]
@@ -951,6 +967,16 @@ impl Builder<'_, '_> {
                 no_slip: raw.wall.slip.unwrap_or(RawSlip::NoSlip) == RawSlip::NoSlip,
             },
         };
+        if raw.sph.diffusion_form.is_some() && !(raw.sph.density_diffusion > 0.0) {
+            return Err(doc.err(
+                "sph.diffusion_form",
+                "`diffusion_form` is only used with density_diffusion > 0",
+            ));
+        }
+        let diffusion_form = match raw.sph.diffusion_form.unwrap_or(RawDiffusionForm::MolteniColagrossi) {
+            RawDiffusionForm::MolteniColagrossi => DiffusionForm::MolteniColagrossi,
+            RawDiffusionForm::DeltaSph => DiffusionForm::DeltaSph,
+        };
         let kernel = match raw.sph.kernel.unwrap_or(RawKernel::Quintic) {
             RawKernel::Quintic => KernelKind::Quintic,
             RawKernel::CubicSpline => KernelKind::CubicSpline,
@@ -1074,6 +1100,8 @@ impl Builder<'_, '_> {
             energy: raw.sph.energy,
             xsph: raw.sph.xsph,
             density_diffusion: raw.sph.density_diffusion,
+            diffusion_form,
+            shifting: Shifting { factor: raw.sph.shifting, dx },
             body_force: raw.sph.body_force.0,
             wall,
             wall_sums,
@@ -1575,11 +1603,12 @@ fn source_of(sources: &[Source], i: usize) -> (String, usize) {
 /// The case-file key of a core parameter (by its [`wcsph_core::Param::name`]).
 fn param_key(name: &str, wall_block: &str) -> String {
     match name {
-        "h" | "xsph" | "density_diffusion" | "transport_pressure" | "body_force" | "alpha" | "beta" => {
+        "h" | "xsph" | "density_diffusion" | "transport_pressure" | "shifting" | "body_force" | "alpha"
+        | "beta" => {
             format!("sph.{name}")
         }
         "dt" => "time.dt".to_string(),
-        "rho0" | "c" | "nu" | "gamma" | "p0" => format!("fluid.{name}"),
+        "rho0" | "c" | "nu" | "gamma" | "p0" | "dx" => format!("fluid.{name}"),
         "wall.d" => "wall.lennard_jones.d".to_string(),
         "wall.n1/n2" => "wall.lennard_jones.n1".to_string(),
         "wall.d_p" => "wall.collision.d_p".to_string(),

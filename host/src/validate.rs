@@ -773,7 +773,11 @@ fn tg_run(n: usize, t_end: f64, form: gen::Form) -> Result<TgRun> {
     })
 }
 
-/// Taylor–Green, Re = 100: the standard formulation and the transport-velocity one, at 25²
+/// The δ⁺-SPH formulation of the Taylor–Green rows: δ-SPH diffusion δ = 0.1 and Sun et al.'s
+/// shift.
+const TG_DELTA_PLUS: gen::Form = gen::Form::DeltaPlus { delta: 0.1, shift: 1.0 };
+
+/// Taylor–Green, Re = 100: the standard formulation, the transport-velocity one and δ⁺-SPH, at 25²
 /// (quick) and 25², 50², 100² (full), with the decay-rate errors of max|u| (Adami et al.'s
 /// measure) and of the mode amplitude, the velocity error, and whether the errors fall with
 /// resolution.
@@ -781,7 +785,7 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
     let t_end = 1.0;
     let sizes: &[usize] = if ctx.quick { &[25] } else { &[25, 50, 100] };
     let mut runs = Vec::new();
-    for form in [gen::Form::Standard, gen::Form::transport(1.0, 10.0)] {
+    for form in [gen::Form::Standard, gen::Form::transport(1.0, 10.0), TG_DELTA_PLUS] {
         for &n in sizes {
             // the standard formulation is shown where it still holds together (25², 50²)
             if form == gen::Form::Standard && n > 50 {
@@ -816,7 +820,7 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
     for r in &runs {
         let res = format!("{0}x{0}", r.n);
-        let accurate = matches!(r.form, gen::Form::Transport { .. });
+        let accurate = r.form != gen::Form::Standard;
         // the issue's target (1 %) at 50² and finer; 25² keeps the standard's earlier 2 %
         let target = if r.n >= 50 { Target::AtMost(0.01) } else { Target::AtMost(0.02) };
         let speed = format!(
@@ -824,7 +828,11 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
             r.particle_steps / r.seconds.max(1e-9),
             r.seconds
         );
-        let wall = if accurate { "none (periodic), TVF".to_string() } else { "none (periodic)".to_string() };
+        let wall = match r.form {
+            gen::Form::Standard => "none (periodic)".to_string(),
+            gen::Form::Transport { .. } => "none (periodic), TVF".to_string(),
+            gen::Form::DeltaPlus { .. } => "none (periodic), δ⁺".to_string(),
+        };
         rows.push(Row {
             case: "taylor-green".into(),
             wall: wall.clone(),
@@ -862,8 +870,9 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
             note: r.form.name(),
         });
     }
-    // convergence of the transport-velocity formulation: both errors fall 25² → 50² → 100²
-    let tvf: Vec<&TgRun> = runs.iter().filter(|r| matches!(r.form, gen::Form::Transport { .. })).collect();
+    // convergence of the accurate formulations: both errors fall 25² → 50² → 100²
+    for (form, label) in [(gen::Form::transport(1.0, 10.0), "TVF"), (TG_DELTA_PLUS, "δ⁺")] {
+    let tvf: Vec<&TgRun> = runs.iter().filter(|r| r.form == form).collect();
     if tvf.len() >= 3 {
         let amp: Vec<f64> = tvf.iter().map(|r| ((r.amp_rate - TG_B) / TG_B).abs()).collect();
         let l1: Vec<f64> = tvf.iter().map(|r| r.l1).collect();
@@ -871,7 +880,7 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
         for (metric, v) in [("decay-rate error of the mode amplitude falls 25² → 50² → 100²", &amp), ("velocity error falls 25² → 50² → 100²", &l1)] {
             rows.push(Row {
                 case: "taylor-green".into(),
-                wall: "none (periodic), TVF".into(),
+                wall: format!("none (periodic), {label}"),
                 resolution: "25, 50, 100".into(),
                 metric: metric.into(),
                 value: if falls(v) { 1.0 } else { 0.0 },
@@ -880,6 +889,7 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
                 note: v.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(" → "),
             });
         }
+    }
     }
     Ok(rows)
 }
@@ -903,7 +913,8 @@ fn hydrostatic(ctx: &Ctx) -> Result<Vec<Row>> {
     let ys = [0.25 * depth, 0.5 * depth, 0.75 * depth];
     let mut rows = Vec::new();
     let mut series = Vec::new();
-    for (k, wall) in ["none", "lennard-jones", "collision", "collision+generalised"]
+    for (k, wall) in
+        ["none", "lennard-jones", "collision", "collision+generalised", "collision+delta-sph", "collision+generalised+delta-sph", "collision+delta-plus", "collision+generalised+delta-plus"]
         .into_iter()
         .enumerate()
     {
@@ -949,8 +960,8 @@ fn hydrostatic(ctx: &Ctx) -> Result<Vec<Row>> {
             ),
             value: err,
             reference: "rho g (H - y)".into(),
-            // the generalised wall's target is issue 13's 0.5 %
-            target: Target::AtMost(if wall.ends_with("+generalised") { 0.005 } else { 0.02 }),
+            // the accurate configurations' target is issue 13's 0.5 %
+            target: Target::AtMost(if wall.contains('+') { 0.005 } else { 0.02 }),
             note: o.failure.clone().unwrap_or_default(),
         });
         rows.push(Row {

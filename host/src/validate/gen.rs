@@ -379,6 +379,9 @@ impl Cavity {
                     "p = c² (rho - rho0), quintic kernel h = dx, {} density, morris viscosity",
                     if self.continuity { "continuity" } else { "summation" }
                 ),
+                Form::DeltaPlus { .. } => {
+                    "p = c² (rho - rho0), quintic kernel h = dx, continuity density, morris viscosity".to_string()
+                }
             },
             u = self.u,
             nu = self.nu,
@@ -396,12 +399,13 @@ impl Cavity {
         );
         let (eos, density, viscosity, extra) = match self.form {
             Form::Standard => ("linear", "continuity", self.viscosity.as_str(), String::new()),
-            Form::Transport { pb } => (
+            Form::Transport { .. } => (
                 "affine",
                 if self.continuity { "continuity" } else { "summation" },
                 "morris",
-                format!("transport_pressure = {}\n", f(pb)),
+                self.form.sph_lines(),
             ),
+            Form::DeltaPlus { .. } => ("affine", "continuity", "morris", self.form.sph_lines()),
         };
         if self.form != Form::Standard || self.generalised {
             let _ = writeln!(
@@ -501,6 +505,14 @@ pub enum Form {
         /// Background pressure.
         pb: f64,
     },
+    /// δ⁺-SPH (Sun et al. 2017): `p = c² (ρ - ρ0)`, continuity density, Morris viscosity,
+    /// δ-SPH density diffusion with the renormalised gradient, and particle shifting.
+    DeltaPlus {
+        /// Diffusion δ.
+        delta: f64,
+        /// Multiple of Sun et al.'s shift.
+        shift: f64,
+    },
 }
 
 impl Form {
@@ -515,6 +527,20 @@ impl Form {
         match self {
             Form::Standard => "standard".into(),
             Form::Transport { pb } => format!("TVF p_b = {pb}"),
+            Form::DeltaPlus { delta, shift } => format!("δ⁺ (δ = {delta}, shift × {shift})"),
+        }
+    }
+
+    /// The `[sph]` lines of the form's extra terms.
+    fn sph_lines(&self) -> String {
+        match *self {
+            Form::Standard => String::new(),
+            Form::Transport { pb } => format!("transport_pressure = {}\n", f(pb)),
+            Form::DeltaPlus { delta, shift } => format!(
+                "density_diffusion = {}\ndiffusion_form = \"delta-sph\"\nshifting = {}\n",
+                f(delta),
+                f(shift)
+            ),
         }
     }
 }
@@ -533,8 +559,15 @@ pub fn taylor_green_form(n: usize, t_end: f64, form: Form) -> String {
             "affine",
             "summation",
             "morris",
-            format!("transport_pressure = {}\n", f(pb)),
+            form.sph_lines(),
             format!("# Transport-velocity formulation, background pressure p_b = {pb} Pa.\n"),
+        ),
+        Form::DeltaPlus { .. } => (
+            "affine",
+            "continuity",
+            "morris",
+            form.sph_lines(),
+            format!("# {}: delta-SPH diffusion and particle shifting (Sun et al. 2017).\n", form.name()),
         ),
     };
     format!(
@@ -555,8 +588,17 @@ pub fn taylor_green_form(n: usize, t_end: f64, form: Form) -> String {
 /// quintic kernel h = dx, `n` particle layers over the depth, three wall layers, run to
 /// `t_end`. The initial density is set hydrostatic by the validation case.
 ///
-/// `wall` may end in `+generalised`: the generalised wall (Adami et al. 2012) under that model.
+/// `wall` may end in `+generalised`: the generalised wall (Adami et al. 2012) under that model;
+/// then in `+delta-sph` (δ-SPH diffusion, δ = 0.1) or `+delta-plus` (that and δ⁺ shifting).
 pub fn hydrostatic(n: usize, wall: &str, t_end: f64) -> String {
+    // `+delta-sph`: δ-SPH diffusion (δ = 0.1); `+delta-plus`: that and particle shifting
+    let (wall, sph_extra) = if let Some(m) = wall.strip_suffix("+delta-plus") {
+        (m, "density_diffusion = 0.1\ndiffusion_form = \"delta-sph\"\nshifting = 1.0\n")
+    } else if let Some(m) = wall.strip_suffix("+delta-sph") {
+        (m, "density_diffusion = 0.1\ndiffusion_form = \"delta-sph\"\n")
+    } else {
+        (wall, "")
+    };
     let (wall, generalised) = match wall.strip_suffix("+generalised") {
         Some(m) => (m, true),
         None => (wall, false),
@@ -591,7 +633,7 @@ pub fn hydrostatic(n: usize, wall: &str, t_end: f64) -> String {
     let _ = writeln!(
         s,
         "[sph]\nkernel = \"quintic\"\nh = {}\ndensity = \"continuity\"\nviscosity = \"artificial\"\n\
-         alpha = 0.1\nbody_force = {}\n",
+         alpha = 0.1\nbody_force = {}\n{sph_extra}",
         f(dx),
         pair(0.0, -g)
     );
