@@ -6,6 +6,8 @@
 #     PEERS_VENV=/tmp/pysph-venv scripts/peers.sh   # reuse an environment that has pysph
 #     WCSPH=path/to/wcsph scripts/peers.sh          # a given binary (default target/release/wcsph)
 #     FRONT=1 scripts/peers.sh            # also the surge-front error of both in the same set-up
+#     CAVITY=1 scripts/peers.sh           # also PySPH's Re = 100 cavity (TVF, EDAC, 50²) beside
+#                                         # wcsph's accurate cavities: sigma and wall time
 #
 # PySPH is not a dependency of wcsph: without PEERS_VENV the script makes a temporary venv,
 # `pip install cython numpy mako pysph` into it (PyPI must be reachable; PySPH builds C
@@ -51,6 +53,7 @@ venv=${PEERS_VENV:-$work/venv}
 
 pysph_rate="failed"
 pysph_note=""
+pysph_ok=1
 if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import pysph" 2>/dev/null; then
     echo "peers: installing PySPH into $venv (several minutes) ..." >&2
     if ! { "$PY" -m venv "$venv" &&
@@ -58,6 +61,7 @@ if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import pysph" 2>/dev/
            "$venv/bin/pip" install -q cython numpy mako &&
            "$venv/bin/pip" install -q pysph; } >"$work/pip.log" 2>&1; then
         pysph_note="pip install failed: $(tail -n 3 "$work/pip.log" | tr '\n' ' ')"
+        pysph_ok=0
     fi
 fi
 
@@ -152,6 +156,41 @@ if [ "${FRONT:-0}" = 1 ]; then
             cd - >/dev/null
             echo "  PySPH: the run failed: $(tail -n 3 "$work/front.txt" | tr '\n' ' ')"
         fi
+    fi
+fi
+
+# 4. (CAVITY=1) the Re = 100 lid-driven cavity at 50², t = 10 L/U, against Ghia et al. (1982):
+# PySPH's own example (TVF and EDAC, its defaults) beside wcsph's accurate configurations
+# (`wcsph validate --case cavity-re100-accurate` and `--case cavity-re100-delta-plus`), all
+# serial; σ of each measured the same way (scripts/peers_cavity.py for PySPH), wall time of
+# each run (PySPH: "Run took", without its code generation; wcsph: the run's stepping time).
+if [ "${CAVITY:-0}" = 1 ]; then
+    echo "lid-driven cavity Re = 100, 50², t = 10, one thread each, against Ghia (sigma_u sigma_v):"
+    for case in cavity-re100-accurate cavity-re100-delta-plus; do
+        "$BIN" validate --case "$case" --out "$work/$case" >/dev/null 2>&1 || true
+        "$PY" - "$case" "$work/$case/validation.csv" <<'PYEOF'
+import csv, re, sys
+case, path = sys.argv[1], sys.argv[2]
+rows = [r for r in csv.DictReader(open(path)) if r["case"] == case and r["metric"].startswith("sigma")]
+secs = re.search(r"\(([0-9.]+) s\)", rows[0]["note"]).group(1) if rows else "-"
+sig = " ".join(format(float(r["value"]), ".4f") for r in rows)
+print(f"  wcsph {case:<26} sigma {sig}  {secs} s")
+PYEOF
+    done
+    if [ "$pysph_ok" = 1 ]; then
+        "$venv/bin/pip" install -q matplotlib >/dev/null 2>&1 || true
+        for scheme in tvf edac; do
+            cd "$work"
+            if "$venv/bin/python" -m pysph.examples.cavity --nx 50 --scheme "$scheme" \
+                -d "$work/cavity_$scheme" >"$work/cavity_$scheme.txt" 2>&1; then
+                cd - >/dev/null
+                secs=$(sed -n 's/.*Run took: \([0-9.]*\) secs.*/\1/p' "$work/cavity_$scheme.txt" | tail -n 1)
+                echo "  PySPH 1.0b2 cavity --scheme $scheme       sigma $("$venv/bin/python" scripts/peers_cavity.py "$work/cavity_$scheme")  $secs s"
+            else
+                cd - >/dev/null
+                echo "  PySPH cavity --scheme $scheme: the run failed: $(tail -n 3 "$work/cavity_$scheme.txt" | tr '\n' ' ')"
+            fi
+        done
     fi
 fi
 

@@ -10,10 +10,11 @@
 //! | case | scene | metric | target |
 //! |---|---|---|---|
 //! | `poiseuille`, `couette` | [`gen::channel`], 40 across (quick: 20) | relative L2 error of v_x over all fluid particles against the analytic series at t = 0.0225, 0.045, 0.1125, 0.225, 1 s | ≤ 1 % at t = 1 s (steady) |
-//! | `taylor-green` | [`gen::taylor_green`], 50² (quick: 25²), t = 1 | decay rate of max\|u\| (least squares of ln max\|u\| over t ∈ [0.1, 1]) against b = -8π²/Re | ≤ 2 % |
-//! | `hydrostatic` | [`gen::hydrostatic`], 18 layers (quick: 9), t = 20 (quick: 10), each wall model | relative L2 of the fluid pressure at x = 1, y/H = 0.25, 0.5, 0.75 (averaged over the last quarter) against ρ g (H - y); most penetrated particles at any step | ≤ 2 %; 0 |
+//! | `taylor-green` | [`gen::taylor_green_form`]: standard, TVF and δ⁺-SPH; 25², 50², 100² (quick: 25²), t = 1 | decay rate of max\|u\| and of the mode amplitude (least squares of the log over t ∈ [0.1, 1]) against b = -8π²/Re; velocity error; convergence | ≤ 2 % at 25², ≤ 1 % at 50² and finer; errors fall |
+//! | `hydrostatic` | [`gen::hydrostatic`], 18 layers (quick: 9), t = 20 (quick: 10), each wall model, and the collision wall with the generalised wall, δ-SPH and δ⁺ | relative L2 of the fluid pressure at x = 1, y/H = 0.25, 0.5, 0.75 (averaged over the last quarter) against ρ g (H - y); most penetrated particles at any step | ≤ 2 % (the accurate configurations: ≤ 0.5 %); 0 |
 //! | `cavity-re100` | `cases/cavity_re100.toml` (50²), t = 10 | σ of u on x = 0.5 and v on y = 0.5 against Ghia's 15 interior points, profiles averaged over the last 5 outputs (t = 8 ... 10) | below PySPH EDAC: σ_u < 0.0071, σ_v < 0.0101 |
 //! | `cavity-re100-100` | 100², t = 10 (not in `--quick`) | as above | reference PySPH TVF at 100²: 0.0039 / 0.0019 (no target) |
+//! | `cavity-re100-accurate`, `cavity-re100-delta-plus` | [`gen::Cavity::re100_accurate`] (TVF), [`gen::Cavity::re100_delta_plus`] (δ⁺-SPH), 50², generalised wall | as above | as `cavity-re100` |
 //! | `paper-literal` | `cases/cavity_paper.toml` (collision in the impulse and the literal form, Lennard-Jones) | completes with 0 penetrations; σ(v_y) horizontal, σ(v_x) vertical against the grid reference at Re = 1, t = 0.15 | completes, 0; the paper's Table 1 σ |
 //! | `paper-3layer` | [`gen::Cavity::paper_layers`] (collision, Lennard-Jones) | as above | as above |
 //! | `paper-liu` | `cases/cavity_liu.toml` | σ against the grid reference | the Liu & Liu Fortran code's 0.0285 / 0.0175 |
@@ -196,7 +197,7 @@ pub struct Ctx {
 type CaseFn = fn(&Ctx) -> Result<Vec<Row>>;
 
 /// The validation cases: name, in `--quick`, function.
-pub const CASES: [(&str, bool, CaseFn); 10] = [
+pub const CASES: [(&str, bool, CaseFn); 11] = [
     ("poiseuille", true, poiseuille),
     ("couette", true, couette),
     ("taylor-green", true, taylor_green),
@@ -207,6 +208,7 @@ pub const CASES: [(&str, bool, CaseFn); 10] = [
     ("paper-accurate", false, paper_accurate),
     ("cavity-re100", false, cavity_re100),
     ("cavity-re100-accurate", false, cavity_re100_accurate),
+    ("cavity-re100-delta-plus", false, cavity_re100_delta_plus),
 ];
 
 /// Also run by the full `validate` (not `--quick`): tens of minutes each.
@@ -1228,6 +1230,11 @@ fn cavity_re100_100(ctx: &Ctx) -> Result<Vec<Row>> {
 
 fn cavity_re100_accurate(ctx: &Ctx) -> Result<Vec<Row>> {
     cavity_accurate(ctx, 50)
+}
+
+fn cavity_re100_delta_plus(ctx: &Ctx) -> Result<Vec<Row>> {
+    let scene = parse_case(&gen::Cavity::re100_delta_plus(50).toml(), "generated cavity case")?;
+    cavity_ghia_rows(ctx, scene, 50, "cavity-re100-delta-plus", ", δ⁺, generalised wall")
 }
 
 fn cavity_re100_accurate_100(ctx: &Ctx) -> Result<Vec<Row>> {

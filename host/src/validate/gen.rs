@@ -296,6 +296,20 @@ impl Cavity {
         }
     }
 
+    /// [`Cavity::re100`] with δ⁺-SPH ([`Form::DeltaPlus`]: δ-SPH diffusion δ = 0.1 and Sun et
+    /// al.'s shift), the generalised no-slip wall with the collision wall on top, and both fluid
+    /// and wall particles on the cell centres.
+    pub fn re100_delta_plus(n: usize) -> Cavity {
+        Cavity {
+            name: format!("cavity_re100_delta_plus_{n}"),
+            cell_walls: true,
+            form: Form::DeltaPlus { delta: 0.1, shift: 1.0 },
+            generalised: true,
+            continuity: true,
+            ..Cavity::re100(n)
+        }
+    }
+
     /// The paper's cavity (SPEC §5.1: L = 1e-3 m, U = 1e-3 m/s, ν = 1e-6, c = 0.01, Re = 1,
     /// t = 0.15 s, dt = 5e-5 at n = 40) with three wall layers instead of the paper's one.
     pub fn paper_layers(n: usize) -> Cavity {
