@@ -14,6 +14,7 @@
 //! | `hydrostatic` | [`gen::hydrostatic`], 18 layers (quick: 9), t = 20 (quick: 10), each wall model, and the collision wall with the generalised wall, δ-SPH and δ⁺ | relative L2 of the fluid pressure at x = 1, y/H = 0.25, 0.5, 0.75 (averaged over the last quarter) against ρ g (H - y); most penetrated particles at any step | ≤ 2 % (the accurate configurations: ≤ 0.5 %); 0 |
 //! | `cavity-re100` | `cases/cavity_re100.toml` (50²), t = 10 | σ of u on x = 0.5 and v on y = 0.5 against Ghia's 15 interior points, profiles averaged over the last 5 outputs (t = 8 ... 10) | below PySPH EDAC: σ_u < 0.0071, σ_v < 0.0101 |
 //! | `cavity-re100-100` | 100², t = 10 (not in `--quick`) | as above | reference PySPH TVF at 100²: 0.0039 / 0.0019 (no target) |
+//! | `cavity-re400`, `cavity-re1000` | [`gen::Cavity::re100_accurate`] with ν = 1/Re, 100², t = 10 (not in `--quick`) | σ of u on x = 0.5 and v on y = 0.5 at 15 interior points against the grid reference at 128², the same time | ≤ 0.02 |
 //! | `cavity-re100-accurate`, `cavity-re100-delta-plus` | [`gen::Cavity::re100_accurate`] (TVF), [`gen::Cavity::re100_delta_plus`] (δ⁺-SPH), 50², generalised wall | as above | as `cavity-re100` |
 //! | `paper-literal` | `cases/cavity_paper.toml` (collision in the impulse and the literal form, Lennard-Jones) | completes with 0 penetrations; σ(v_y) horizontal, σ(v_x) vertical against the grid reference at Re = 1, t = 0.15 | completes, 0; the paper's Table 1 σ |
 //! | `paper-3layer` | [`gen::Cavity::paper_layers`] (collision, Lennard-Jones) | as above | as above |
@@ -212,9 +213,11 @@ pub const CASES: [(&str, bool, CaseFn); 11] = [
 ];
 
 /// Also run by the full `validate` (not `--quick`): tens of minutes each.
-pub const SLOW_CASES: [(&str, CaseFn); 4] = [
+pub const SLOW_CASES: [(&str, CaseFn); 6] = [
     ("cavity-re100-100", cavity_re100_100),
     ("cavity-re100-accurate-100", cavity_re100_accurate_100),
+    ("cavity-re400", cavity_re400),
+    ("cavity-re1000", cavity_re1000),
     ("dam-break", dam_break),
     ("cylinder", cylinder),
 ];
@@ -989,7 +992,7 @@ fn hydrostatic(ctx: &Ctx) -> Result<Vec<Row>> {
                 .map(|i| (s.y[i], s.p[i]))
                 .collect(),
             mark: Mark::Dots,
-            color: PALETTE[k + 1],
+            color: PALETTE[(k + 1) % PALETTE.len()],
         });
     }
     series.insert(
@@ -1235,6 +1238,67 @@ fn cavity_re100_accurate(ctx: &Ctx) -> Result<Vec<Row>> {
 fn cavity_re100_delta_plus(ctx: &Ctx) -> Result<Vec<Row>> {
     let scene = parse_case(&gen::Cavity::re100_delta_plus(50).toml(), "generated cavity case")?;
     cavity_ghia_rows(ctx, scene, 50, "cavity-re100-delta-plus", ", δ⁺, generalised wall")
+}
+
+/// The accurate configuration ([`gen::Cavity::re100_accurate`]: TVF, generalised wall) at
+/// Re = `re` (ν = 1/re), 100², to t = 10 L/U, against the grid reference (128², the same
+/// time): σ of u on x = 0.5 and of v on y = 0.5 at 15 interior points, from the final state.
+fn cavity_re_grid(ctx: &Ctx, re: f64) -> Result<Vec<Row>> {
+    let n = 100;
+    let mut cav = gen::Cavity::re100_accurate(n);
+    cav.nu = 1.0 / re;
+    cav.name = format!("cavity_re{re:.0}_accurate_{n}");
+    let scene = parse_case(&cav.toml(), "generated cavity case")?;
+    let steps = scene.steps;
+    let t_end = scene.params.dt * steps as f64;
+    let pts: Vec<f64> = (1..=15).map(|k| k as f64 / 16.0).collect();
+    let wall = format!("{}, TVF, generalised wall", scene.params.wall.name());
+    let grid = grid_reference(re, t_end, 128)?;
+    let run = cavity_run(scene, &[steps], pts.clone(), pts.clone())?;
+    let (mu, mv) = run.mean();
+    let ok = run.outcome.ok() && run.outcome.samples.len() == 1;
+    let gu: Vec<f64> = pts.iter().map(|&y| grid.velocity(0.5, y).0).collect();
+    let gv: Vec<f64> = pts.iter().map(|&x| grid.velocity(x, 0.5).1).collect();
+    let (su, sv) = if ok { (drive::sigma(&mu, &gu), drive::sigma(&mv, &gv)) } else { (f64::NAN, f64::NAN) };
+    let note = format!(
+        "{}; {:.2e} particle-steps/s ({:.0} s)",
+        fail_note(&run.outcome),
+        run.outcome.particles as f64 * run.outcome.steps as f64 / run.outcome.wall_seconds.max(1e-9),
+        run.outcome.wall_seconds
+    );
+    let case = format!("cavity-re{re:.0}");
+    let reference = format!("grid 128², t = {t_end:.1}");
+    let _ = ctx;
+    Ok(vec![
+        Row {
+            case: case.clone(),
+            wall: wall.clone(),
+            resolution: format!("{n}x{n}"),
+            metric: "sigma u, x = 0.5 vs grid".into(),
+            value: su,
+            reference: reference.clone(),
+            target: Target::AtMost(0.02),
+            note: note.clone(),
+        },
+        Row {
+            case,
+            wall,
+            resolution: format!("{n}x{n}"),
+            metric: "sigma v, y = 0.5 vs grid".into(),
+            value: sv,
+            reference,
+            target: Target::AtMost(0.02),
+            note,
+        },
+    ])
+}
+
+fn cavity_re400(ctx: &Ctx) -> Result<Vec<Row>> {
+    cavity_re_grid(ctx, 400.0)
+}
+
+fn cavity_re1000(ctx: &Ctx) -> Result<Vec<Row>> {
+    cavity_re_grid(ctx, 1000.0)
 }
 
 fn cavity_re100_accurate_100(ctx: &Ctx) -> Result<Vec<Row>> {
