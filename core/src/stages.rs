@@ -308,6 +308,42 @@ pub(crate) struct Fields<'a, R> {
     pub lam: &'a [R],
 }
 
+impl<'a, R> Fields<'a, R> {
+    /// The fields every pass reads — kinds, positions, the velocity it sees, densities, masses
+    /// — with the others empty (set what a pass needs with struct-update syntax).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn base(
+        kind: &'a [Kind],
+        x: &'a [R],
+        y: &'a [R],
+        vx: &'a [R],
+        vy: &'a [R],
+        rho: &'a [R],
+        m: &'a [R],
+    ) -> Self {
+        Fields {
+            kind,
+            x,
+            y,
+            vx,
+            vy,
+            rho,
+            p: &[],
+            m,
+            exx: &[],
+            exy: &[],
+            eyy: &[],
+            gvx: &[],
+            gvy: &[],
+            tvx: &[],
+            tvy: &[],
+            grx: &[],
+            gry: &[],
+            lam: &[],
+        }
+    }
+}
+
 /// What the wall-state pass gives particle i: its pressure and density for the fluid's sums,
 /// the velocity its viscous terms see, and its transport-velocity correction `ṽ - v`.
 #[derive(Clone, Copy, Debug, Default)]

@@ -1071,26 +1071,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                 grid,
                 bins: bins(),
                 near,
-                f: Fields {
-                    kind: &self.kind[..n],
-                    x: &self.x[..n],
-                    y: &self.y[..n],
-                    vx: &self.vpx[..n],
-                    vy: &self.vpy[..n],
-                    rho: &self.rhoe[..n],
-                    p: none,
-                    m: &self.m[..n],
-                    exx: none,
-                    exy: none,
-                    eyy: none,
-                    gvx: none,
-                    gvy: none,
-                    tvx: none,
-                    tvy: none,
-                    grx: none,
-                    gry: none,
-                    lam: none,
-                },
+                f: Fields::base(&self.kind[..n], &self.x[..n], &self.y[..n], &self.vpx[..n], &self.vpy[..n], &self.rhoe[..n], &self.m[..n]),
             };
             // into `drho` first so that every sum sees the previous densities
             exec::fill(exec, 0, &mut self.drho[..n], n, &|i| {
@@ -1117,26 +1098,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                 grid,
                 bins: bins(),
                 near,
-                f: Fields {
-                    kind: &self.kind[..n],
-                    x: &self.x[..n],
-                    y: &self.y[..n],
-                    vx: &self.vpx[..n],
-                    vy: &self.vpy[..n],
-                    rho: &self.rhoe[..n],
-                    p: &self.p[..n],
-                    m: &self.m[..n],
-                    exx: none,
-                    exy: none,
-                    eyy: none,
-                    gvx: none,
-                    gvy: none,
-                    tvx: none,
-                    tvy: none,
-                    grx: none,
-                    gry: none,
-                    lam: none,
-                },
+                f: Fields { p: &self.p[..n], ..Fields::base(&self.kind[..n], &self.x[..n], &self.y[..n], &self.vpx[..n], &self.vpy[..n], &self.rhoe[..n], &self.m[..n]) },
             };
             let out = (
                 ((&mut self.wp[..n], &mut self.wrho[..n]), (&mut self.gvx[..n], &mut self.gvy[..n])),
@@ -1198,26 +1160,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                 grid,
                 bins: bins(),
                 near,
-                f: Fields {
-                    kind: &self.kind[..n],
-                    x: &self.x[..n],
-                    y: &self.y[..n],
-                    vx: gvx,
-                    vy: gvy,
-                    rho: &self.rhoe[..n],
-                    p: none,
-                    m: &self.m[..n],
-                    exx: none,
-                    exy: none,
-                    eyy: none,
-                    gvx: none,
-                    gvy: none,
-                    tvx: none,
-                    tvy: none,
-                    grx: none,
-                    gry: none,
-                    lam: none,
-                },
+                f: Fields::base(&self.kind[..n], &self.x[..n], &self.y[..n], gvx, gvy, &self.rhoe[..n], &self.m[..n]),
             };
             let out = (
                 ((&mut self.exx[..n], &mut self.exy[..n]), &mut self.eyy[..n]),
@@ -1240,14 +1183,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             bins: bins(),
             near,
             f: Fields {
-                kind: &self.kind[..n],
-                x: &self.x[..n],
-                y: &self.y[..n],
-                vx: &self.vpx[..n],
-                vy: &self.vpy[..n],
-                rho: &self.rhoe[..n],
                 p: &self.p[..n],
-                m: &self.m[..n],
                 exx: &self.exx[..n],
                 exy: &self.exy[..n],
                 eyy: &self.eyy[..n],
@@ -1257,7 +1193,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                 tvy,
                 grx,
                 gry,
-                lam: none,
+                ..Fields::base(&self.kind[..n], &self.x[..n], &self.y[..n], &self.vpx[..n], &self.vpy[..n], &self.rhoe[..n], &self.m[..n])
             },
         };
         let na = if self.aux() { n } else { 0 };
@@ -1475,14 +1411,7 @@ mod tests {
                     Near::Indexed { x: &self.x[..n], y: &self.y[..n] }
                 },
                 f: Fields {
-                    kind: &self.kind[..n],
-                    x: &self.x[..n],
-                    y: &self.y[..n],
-                    vx: &self.vpx[..n],
-                    vy: &self.vpy[..n],
-                    rho: &self.rhoe[..n],
                     p: &self.p[..n],
-                    m: &self.m[..n],
                     exx: &self.exx[..n],
                     exy: &self.exy[..n],
                     eyy: &self.eyy[..n],
@@ -1493,6 +1422,7 @@ mod tests {
                     grx: self.density_gradient().0,
                     gry: self.density_gradient().1,
                     lam: self.surface_lambda(),
+                    ..Fields::base(&self.kind[..n], &self.x[..n], &self.y[..n], &self.vpx[..n], &self.vpy[..n], &self.rhoe[..n], &self.m[..n])
                 },
             }
         }
