@@ -22,4 +22,14 @@ fn digest_is_the_same_for_1_2_and_4_threads() {
         assert_eq!(digests[0], digests[1], "{name}: 1 vs 2 threads");
         assert_eq!(digests[0], digests[2], "{name}: 1 vs 4 threads");
     }
+    // δ-SPH and δ⁺ shifting (with its serial largest-speed reduction) under a free surface
+    let text = wcsph::validate::gen::hydrostatic(9, "collision+generalised+delta-plus", 1.0);
+    let mut s = case::parse(&text, "tank").expect("case");
+    s.steps = 300;
+    let digests: Vec<String> = [1, 2, 4]
+        .iter()
+        .map(|&t| run(&s, &RunOptions { threads: t, ..RunOptions::default() }).expect("run").final_digest)
+        .collect();
+    assert_eq!(digests[0], digests[1], "δ⁺ tank: 1 vs 2 threads");
+    assert_eq!(digests[0], digests[2], "δ⁺ tank: 1 vs 4 threads");
 }
