@@ -95,8 +95,9 @@ pub struct BenchRow {
 }
 
 /// The bench's wall columns: the two wall models, and the collision wall with the accuracy
-/// ingredients.
-pub const BENCH_WALLS: [&str; 3] = ["collision", "lennard-jones", "collision+accurate"];
+/// ingredients: the transport velocity (`accurate`) and δ⁺-SPH (`delta-plus`), each with the
+/// generalised wall.
+pub const BENCH_WALLS: [&str; 4] = ["collision", "lennard-jones", "collision+accurate", "collision+delta-plus"];
 
 /// Runs `wcsph bench`.
 pub fn run(a: &Args) -> Result<()> {
@@ -148,6 +149,8 @@ pub fn run(a: &Args) -> Result<()> {
         // wall: the cavities' accurate configurations, the generalised wall in the channel
         for wall in BENCH_WALLS {
             let accurate = wall == "collision+accurate";
+            let delta_plus = wall == "collision+delta-plus";
+            let dp_form = gen::Form::DeltaPlus { delta: 0.1, shift: 1.0 };
             for &n in &sizes {
                 eprintln!("bench: {c} {wall} {n} ...");
                 let (scene, err, metric, o_steps, o_wall, o_bytes, pairs, status) = match c.as_str()
@@ -157,6 +160,8 @@ pub fn run(a: &Args) -> Result<()> {
                             (
                                 if accurate {
                                     gen::Cavity::paper_accurate(n)
+                                } else if delta_plus {
+                                    gen::Cavity { form: dp_form, ..gen::Cavity::paper_accurate(n) }
                                 } else {
                                     gen::Cavity {
                                         wall: wall.into(),
@@ -168,9 +173,15 @@ pub fn run(a: &Args) -> Result<()> {
                         } else {
                             (
                                 gen::Cavity {
-                                    wall: if accurate { "collision".into() } else { wall.into() },
+                                    wall: if accurate || delta_plus { "collision".into() } else { wall.into() },
                                     t_end: 2.0,
-                                    ..if accurate { gen::Cavity::re100_accurate(n) } else { gen::Cavity::re100(n) }
+                                    ..if accurate {
+                                        gen::Cavity::re100_accurate(n)
+                                    } else if delta_plus {
+                                        gen::Cavity::re100_delta_plus(n)
+                                    } else {
+                                        gen::Cavity::re100(n)
+                                    }
                                 },
                                 &ref100,
                             )
@@ -205,7 +216,13 @@ pub fn run(a: &Args) -> Result<()> {
                         )
                     }
                     "poiseuille" => {
-                        let w = if accurate { "collision+generalised" } else { wall };
+                        let w = if accurate {
+                            "collision+generalised"
+                        } else if delta_plus {
+                            "collision+generalised+delta-plus"
+                        } else {
+                            wall
+                        };
                         let r = validate::channel_run(Channel::Poiseuille, n, w, 0.225)?;
                         let o = &r.outcome;
                         let err = if o.ok() {

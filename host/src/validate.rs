@@ -577,7 +577,7 @@ pub fn channel_run(kind: Channel, n: usize, wall: &str, t_end: f64) -> Result<Ch
         .collect();
     let dx = gen::morris::L / n as f64;
     // rows at k L/(n+1) (fixed walls) or at (k + 1/2) L/n (generalised walls)
-    let half = if wall.ends_with("+generalised") { 0.5 } else { 0.0 };
+    let half = if wall.contains("+generalised") { 0.5 } else { 0.0 };
     let outcome = drive(&scene, &at, |s: &Snapshot| {
         let t = s.step as f64 * dt;
         let e = drive::l2_relative(s, |y| drive::channel_analytic(kind, y, t));

@@ -84,6 +84,18 @@ pub mod morris {
     pub const V0: f64 = 2.5e-5;
 }
 
+/// Splits a trailing `+delta-sph` (δ-SPH diffusion, δ = 0.1) or `+delta-plus` (that and δ⁺
+/// shifting) off a wall name: the rest, and the `[sph]` lines it asks for.
+fn delta_suffix(wall: &str) -> (&str, &'static str) {
+    if let Some(m) = wall.strip_suffix("+delta-plus") {
+        (m, "density_diffusion = 0.1\ndiffusion_form = \"delta-sph\"\nshifting = 1.0\n")
+    } else if let Some(m) = wall.strip_suffix("+delta-sph") {
+        (m, "density_diffusion = 0.1\ndiffusion_form = \"delta-sph\"\n")
+    } else {
+        (wall, "")
+    }
+}
+
 /// A channel case: `n` fluid rows across the gap (at `y = dx ... L - dx`, `dx = L/(n + 1)`;
 /// the walls' first rows lie on the plates) `L = 1e-3 m`, periodic in x over
 /// `max(n/2, 8)` columns, three wall layers on each side, `c = 10 v0`, `p = c² ρ`, quintic
@@ -93,9 +105,11 @@ pub mod morris {
 /// `wall` is a wall model name, or a name followed by `+generalised`: then the walls are the
 /// generalised no-slip wall (Adami et al. 2012) under that model, and fluid and wall rows sit on
 /// the cell centres of `dx = L/n` (fluid at `dx/2 ... L - dx/2`, walls from `dx/2` outside the
-/// plates), the layout in which its extrapolation puts the no-slip line on the plates.
+/// plates), the layout in which its extrapolation puts the no-slip line on the plates. Then
+/// `+delta-sph` or `+delta-plus` may follow (δ-SPH diffusion; with δ⁺ shifting).
 pub fn channel(kind: Channel, n: usize, wall: &str, t_end: f64) -> String {
     use morris::*;
+    let (wall, sph_extra) = delta_suffix(wall);
     let (wall, generalised) = match wall.strip_suffix("+generalised") {
         Some(m) => (m, true),
         None => (wall, false),
@@ -147,7 +161,7 @@ pub fn channel(kind: Channel, n: usize, wall: &str, t_end: f64) -> String {
     let _ = writeln!(
         s,
         "[sph]\nkernel = \"quintic\"\nh = {}\ndensity = \"continuity\"\nviscosity = \"morris\"\n\
-         body_force = {}\n",
+         body_force = {}\n{sph_extra}",
         f(dx),
         pair(force, 0.0)
     );
@@ -605,14 +619,7 @@ pub fn taylor_green_form(n: usize, t_end: f64, form: Form) -> String {
 /// `wall` may end in `+generalised`: the generalised wall (Adami et al. 2012) under that model;
 /// then in `+delta-sph` (δ-SPH diffusion, δ = 0.1) or `+delta-plus` (that and δ⁺ shifting).
 pub fn hydrostatic(n: usize, wall: &str, t_end: f64) -> String {
-    // `+delta-sph`: δ-SPH diffusion (δ = 0.1); `+delta-plus`: that and particle shifting
-    let (wall, sph_extra) = if let Some(m) = wall.strip_suffix("+delta-plus") {
-        (m, "density_diffusion = 0.1\ndiffusion_form = \"delta-sph\"\nshifting = 1.0\n")
-    } else if let Some(m) = wall.strip_suffix("+delta-sph") {
-        (m, "density_diffusion = 0.1\ndiffusion_form = \"delta-sph\"\n")
-    } else {
-        (wall, "")
-    };
+    let (wall, sph_extra) = delta_suffix(wall);
     let (wall, generalised) = match wall.strip_suffix("+generalised") {
         Some(m) => (m, true),
         None => (wall, false),
