@@ -1101,7 +1101,8 @@ impl Builder<'_, '_> {
             xsph: raw.sph.xsph,
             density_diffusion: raw.sph.density_diffusion,
             diffusion_form,
-            shifting: Shifting { factor: raw.sph.shifting, dx },
+            // Δx of W(Δx) only where shifting is on (a scene without it has the default)
+            shifting: Shifting { factor: raw.sph.shifting, dx: if raw.sph.shifting > 0.0 { dx } else { 0.0 } },
             body_force: raw.sph.body_force.0,
             wall,
             wall_sums,

@@ -133,6 +133,13 @@ impl Scene {
         p.c /= vel;
         p.nu /= l * l / t;
         p.body_force = [p.body_force[0] / (l / (t * t)), p.body_force[1] / (l / (t * t))];
+        // pressures: density × velocity²
+        let pressure = m / (l * l) * vel * vel;
+        if let wcsph_core::Eos::Affine { p0 } = p.eos {
+            p.eos = wcsph_core::Eos::Affine { p0: p0 / pressure };
+        }
+        p.transport_pressure /= pressure;
+        p.shifting.dx /= l;
         p.domain.bounds = bx(p.domain.bounds);
         p.barriers.container = p.barriers.container.map(bx);
         for b in p.barriers.solids.iter_mut().flatten() {

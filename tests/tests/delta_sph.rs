@@ -181,3 +181,43 @@ fn shifting_does_not_push_particles_out_of_a_free_surface() {
         }
     }
 }
+
+/// A scene rewritten in natural units (`Scene::scaled`) computes the same flow with every
+/// ingredient on — the affine EOS's rest pressure, the transport velocity's background pressure,
+/// δ-SPH and shifting's Δx scale with it: a Taylor–Green vortex (periodic, no walls, whose
+/// contact tests would branch on round-off at lattice distances) in h = 0.01 m units against the
+/// same in natural units, after 40 steps in f64, agrees to 1e-9 of the flow speed.
+#[test]
+fn a_scaled_scene_with_the_ingredients_computes_the_same_flow() {
+    let form = wcsph::validate::gen::Form::DeltaPlus { delta: 0.1, shift: 1.0 };
+    let text = wcsph::validate::gen::taylor_green_form(20, 0.1, form)
+        .replace("rho0 = 1.0\n", "rho0 = 1000.0\n")
+        .replace("eos = \"affine\"\n", "eos = \"affine\"\np0 = 50.0\n")
+        .replace("[sph]\n", "[sph]\ntransport_pressure = 2e4\n");
+    // ρ0 = 1000 so that the unit of pressure, ρ0 U², is not 1
+    assert!(text.contains("rho0 = 1000.0") && text.contains("p0 = 50.0") && text.contains("shifting = "), "the generated case has changed");
+    let mut si = wcsph::case::parse(&text, "taylor-green").expect("case");
+    wcsph::validate::taylor_green_init(&mut si);
+    let units = wcsph::scene::Units::natural(&si);
+    assert!((units.length - si.params.h).abs() < 1e-15 && units.length != 1.0);
+    let nat = si.scaled(units);
+    let run = |s: &wcsph::scene::Scene| {
+        let mut w = Box::new(World::<f64, 4096, 8192, 4096>::new());
+        w.configure(&s.params).expect("configure");
+        for p in &s.particles {
+            let init = ParticleInit { x: p.x, v: p.v, rho: p.rho, mass: p.mass };
+            w.push_fluid(&init).expect("push");
+        }
+        for _ in 0..40 {
+            w.step().expect("step");
+        }
+        (w.vx().to_vec(), w.vy().to_vec(), w.shift().0.iter().map(|v| v.abs()).fold(0.0f64, f64::max))
+    };
+    let (a, b) = (run(&si), run(&nat));
+    assert!(a.2 > 0.0, "the shift acts");
+    let vel = units.length / units.time;
+    let worst = (0..a.0.len())
+        .map(|i| ((a.0[i] - b.0[i] * vel).abs()).max((a.1[i] - b.1[i] * vel).abs()))
+        .fold(0.0f64, f64::max);
+    assert!(worst < 1e-9, "largest velocity difference {worst:e} (U = 1)");
+}
