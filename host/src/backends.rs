@@ -79,7 +79,7 @@ pub fn run_backend<R: Real + Send>(name: &'static str, scene: &Scene, units: Uni
         let find = |name: &str| s.probes.iter().find(|p| p.name == name);
         let sample = |name: &str| {
             find(name).map(|p| {
-                probe::sample(p, &snap, s.params.kernel, s.params.h)
+                probe::sample(p, &snap, &s.params)
                     .into_iter()
                     .map(|q| Sample {
                         s: q.s * units.length,

@@ -24,7 +24,8 @@ use anyhow::{Context, Result};
 
 use crate::case;
 use crate::validate::gen::{self, Channel};
-use crate::validate::{self, drive, plot};
+use crate::plot;
+use crate::validate::{self, drive};
 
 /// Arguments of `wcsph bench`.
 #[derive(clap::Args, Debug)]

@@ -121,11 +121,19 @@
 //! from = [5e-4, 0.0]
 //! to = [5e-4, 1e-3]
 //! points = 41                       # >= 2, ends included
+//! average_from = 60.0               # optional: time-average from this time (s) instead of
+//! sample_every = 50                 #   the final state, sampling every this many steps (default 1)
 //!
 //! [output]                          # optional
 //! every = 500                       # default 0: final state only
 //! vtk = false                       # default false
 //! u_ref = 1e-3                      # velocity scale of probe output, default 1
+//! forces = false                    # wall_force.csv: the force on the measured wall box, every step
+//!
+//! [control]                         # optional: hold the fluid's mean x-velocity with a PI body
+//! mean_speed = 1.0                  #   force (m/s); sph.body_force's x part is the feed-forward
+//! time_constant = 1.0               # s
+//! ramp = 5.0                        # s: the target ramps from 0 (default 0: no ramp)
 //! ```
 //!
 //! # Decisions where the physics leaves a choice
@@ -173,7 +181,7 @@ use wcsph_core::{
     Params, Shifting, Viscosity, WallModel, WallSums, MAX_SOLIDS,
 };
 
-use crate::scene::{Kind, LineProbe, Output, ParticleSpec, Scene, WallChoices};
+use crate::scene::{Average, Control, Kind, LineProbe, Output, ParticleSpec, Scene, WallChoices};
 
 /// The case-file version this build reads.
 pub const VERSION: i64 = 1;
@@ -545,6 +553,16 @@ struct RawCase {
     probe: Vec<RawProbe>,
     #[serde(default)]
     output: RawOutput,
+    control: Option<RawControl>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawControl {
+    mean_speed: f64,
+    #[serde(default)]
+    ramp: f64,
+    time_constant: f64,
 }
 
 #[derive(Deserialize)]
@@ -789,6 +807,8 @@ struct RawProbe {
     from: V2,
     to: V2,
     points: usize,
+    average_from: Option<f64>,
+    sample_every: Option<u64>,
 }
 
 #[derive(Deserialize)]
@@ -800,6 +820,8 @@ struct RawOutput {
     vtk: bool,
     #[serde(default = "one")]
     u_ref: f64,
+    #[serde(default)]
+    forces: bool,
 }
 
 impl Default for RawOutput {
@@ -808,6 +830,7 @@ impl Default for RawOutput {
             every: 0,
             vtk: false,
             u_ref: 1.0,
+            forces: false,
         }
     }
 }
@@ -1165,13 +1188,49 @@ impl Builder<'_, '_> {
                     format!("probe points must be in 2..=1000000, got {}", p.points),
                 ));
             }
+            let average = match (p.average_from, p.sample_every) {
+                (None, None) => None,
+                (None, Some(_)) => {
+                    return Err(doc.err(
+                        &format!("{key}.sample_every"),
+                        "sample_every needs average_from (the start of the averaging window, s)",
+                    ))
+                }
+                (Some(from), every) => {
+                    if !(from.is_finite() && from >= 0.0) {
+                        return Err(doc.err(
+                            &format!("{key}.average_from"),
+                            format!("must be a finite time >= 0 s, got {from}"),
+                        ));
+                    }
+                    let every = every.unwrap_or(1);
+                    if every == 0 {
+                        return Err(doc.err(&format!("{key}.sample_every"), "must be at least 1 step"));
+                    }
+                    Some(Average { from, every })
+                }
+            };
             probes.push(LineProbe {
                 name: p.name.clone(),
                 from: p.from.0,
                 to: p.to.0,
                 points: p.points,
+                average,
             });
         }
+
+        // --- the mean-speed controller
+        let control = match &raw.control {
+            None => None,
+            Some(c) => {
+                self.positive("control.mean_speed", c.mean_speed)?;
+                self.positive("control.time_constant", c.time_constant)?;
+                if !(c.ramp.is_finite() && c.ramp >= 0.0) {
+                    return Err(doc.err("control.ramp", format!("must be a finite time >= 0 s, got {}", c.ramp)));
+                }
+                Some(Control { mean_speed: c.mean_speed, ramp: c.ramp, time_constant: c.time_constant })
+            }
+        };
 
         // --- particles
         let (particles, sources) = self.particles(rho0, dx)?;
@@ -1191,6 +1250,12 @@ impl Builder<'_, '_> {
                 .find(|s| s.first > first)
                 .map_or(particles.len(), |s| s.first);
             params.measured_walls = Some((first as u32, end as u32));
+        }
+        if raw.output.forces && params.measured_walls.is_none() {
+            return Err(doc.err(
+                "output.forces",
+                "forces = true needs a measured wall box (`measure = true` on one [[wall_box]])",
+            ));
         }
         self.check_positions(&particles, &sources, &params)?;
         self.check_overlaps(&particles, &sources, &domain, OVERLAP_FRACTION * dx)?;
@@ -1213,12 +1278,14 @@ impl Builder<'_, '_> {
             output: Output {
                 every: raw.output.every,
                 vtk: raw.output.vtk,
+                forces: raw.output.forces,
             },
             u_ref: raw.output.u_ref,
             wall_choices: WallChoices {
                 lennard_jones,
                 collision,
             },
+            control,
         })
     }
 
@@ -1765,7 +1832,8 @@ mod tests {
             s.output,
             Output {
                 every: 500,
-                vtk: false
+                vtk: false,
+                forces: false
             }
         );
         assert_eq!(s.u_ref, 1e-3);
@@ -1851,7 +1919,8 @@ mod tests {
             s.output,
             Output {
                 every: 100,
-                vtk: true
+                vtk: true,
+                forces: false
             }
         );
     }
@@ -1956,7 +2025,8 @@ max = [1e-3, 1e-3]
             s.output,
             Output {
                 every: 0,
-                vtk: false
+                vtk: false,
+                forces: false
             }
         );
         assert_eq!(s.u_ref, 1.0);

@@ -60,20 +60,103 @@ pub struct Origin {
 /// Run statistics carried across a restart.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Progress {
-    /// Most penetrations at a step.
-    pub max_penetrations: u32,
-    /// Most out-of-domain particles at a step.
-    pub max_out_of_domain: u32,
-    /// Largest neighbour count.
-    pub max_neighbours: u32,
-    /// Steps over a stability limit.
-    pub unstable_steps: u64,
-    /// Smallest limits: cfl, viscous, force.
-    pub min_limits: [f64; 3],
-    /// Seconds spent stepping.
-    pub stepping_seconds: f64,
+    /// The loop's statistics (its fields sit at the top level of the header).
+    #[serde(flatten, with = "stats_json")]
+    pub stats: crate::engine::RunStats,
     /// `ids[i]`: original index of the particle stored at i.
     pub ids: Vec<u32>,
+    /// Each observer's state, by its name.
+    #[serde(default)]
+    pub observers: std::collections::BTreeMap<String, serde_json::Value>,
+}
+
+/// JSON has no infinities (a limit that never bit is +inf): non-finite numbers of the
+/// statistics are written as the strings "inf", "-inf" and "nan".
+mod stats_json {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    use serde_json::Value;
+
+    use crate::engine::RunStats;
+
+    fn enc(v: f64) -> Value {
+        if v.is_finite() {
+            serde_json::json!(v)
+        } else if v.is_nan() {
+            Value::from("nan")
+        } else if v > 0.0 {
+            Value::from("inf")
+        } else {
+            Value::from("-inf")
+        }
+    }
+
+    fn dec(v: &Value) -> Result<f64, String> {
+        match v {
+            Value::Number(n) => n.as_f64().ok_or_else(|| format!("bad number {n}")),
+            Value::String(s) if s == "inf" => Ok(f64::INFINITY),
+            Value::String(s) if s == "-inf" => Ok(f64::NEG_INFINITY),
+            Value::String(s) if s == "nan" => Ok(f64::NAN),
+            other => Err(format!("expected a number, got {other}")),
+        }
+    }
+
+    /// The float fields of the statistics, by key.
+    fn floats(s: &RunStats) -> [(&'static str, Vec<f64>); 4] {
+        [
+            ("min_limits", s.min_limits.to_vec()),
+            ("stepping_seconds", vec![s.stepping_seconds]),
+            ("rho_range", s.rho_range.to_vec()),
+            ("max_speed", vec![s.max_speed]),
+        ]
+    }
+
+    pub fn serialize<S: Serializer>(s: &RunStats, ser: S) -> Result<S::Ok, S::Error> {
+        // serde_json writes non-finite floats as null: encode them first
+        let mut v = serde_json::to_value(s).map_err(serde::ser::Error::custom)?;
+        for (k, vals) in floats(s) {
+            v[k] = if k == "min_limits" || k == "rho_range" {
+                Value::Array(vals.into_iter().map(enc).collect())
+            } else {
+                enc(vals[0])
+            };
+        }
+        v.serialize(ser)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(de: D) -> Result<RunStats, D::Error> {
+        let v = Value::deserialize(de)?;
+        let e = serde::de::Error::custom;
+        let num = |k: &str| -> Result<Option<f64>, String> { v.get(k).map(dec).transpose() };
+        let arr = |k: &str, n: usize| -> Result<Option<Vec<f64>>, String> {
+            match v.get(k) {
+                None => Ok(None),
+                Some(Value::Array(a)) if a.len() == n => a.iter().map(dec).collect::<Result<_, _>>().map(Some),
+                Some(other) => Err(format!("{k} must hold {n} numbers, got {other}")),
+            }
+        };
+        let u = |k: &str| v.get(k).and_then(Value::as_u64).unwrap_or(0);
+        let mut s = RunStats {
+            max_penetrations: u("max_penetrations") as u32,
+            max_out_of_domain: u("max_out_of_domain") as u32,
+            max_neighbours: u("max_neighbours") as u32,
+            max_coincident_pairs: u("max_coincident_pairs") as u32,
+            unstable_steps: u("unstable_steps"),
+            ..RunStats::default()
+        };
+        if let Some(l) = arr("min_limits", 3).map_err(e)? {
+            s.min_limits = [l[0], l[1], l[2]];
+        }
+        if let Some(l) = arr("rho_range", 2).map_err(e)? {
+            s.rho_range = [l[0], l[1]];
+        }
+        if let Some(x) = num("stepping_seconds").map_err(e)? {
+            s.stepping_seconds = x;
+        }
+        if let Some(x) = num("max_speed").map_err(e)? {
+            s.max_speed = x;
+        }
+        Ok(s)
+    }
 }
 
 #[derive(Serialize, Deserialize)]

@@ -103,33 +103,6 @@ struct RunArgs {
     checkpoint_every: u64,
 }
 
-/// The scene of a run: the case text with the command-line overrides applied.
-fn scene_of(o: &Origin, path: Option<&std::path::Path>) -> Result<crate::scene::Scene> {
-    let mut scene = match path {
-        // a fresh run reads the file (so errors name it and its lines)
-        Some(p) => crate::refine::load(p, o.refine)?,
-        // a resumed run uses the text stored in the checkpoint
-        None => {
-            let text = crate::refine::refine_text(&o.case_text, o.refine)?;
-            crate::case::parse(&text, &o.case_path).map_err(|e| anyhow::anyhow!("{e}"))?
-        }
-    };
-    if let Some(w) = &o.wall {
-        scene.set_wall(w).map_err(anyhow::Error::msg).context("--wall")?;
-    }
-    if let Some(s) = o.steps {
-        anyhow::ensure!(s > 0, "--steps must be at least 1");
-        scene.steps = s;
-    }
-    if let Some(e) = o.output_every {
-        scene.output.every = e;
-    }
-    if o.vtk {
-        scene.output.vtk = true;
-    }
-    Ok(scene)
-}
-
 fn execute(
     scene: &crate::scene::Scene,
     origin: &Origin,
@@ -199,14 +172,14 @@ pub fn main_with(cli: Cli) -> Result<()> {
                 sort_every: a.sort_every,
                 checkpoint_every: a.checkpoint_every,
             };
-            let scene = scene_of(&origin, Some(&a.case))?;
+            let scene = crate::engine::scene_of(&origin, Some(&a.case))?;
             let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
             execute(&scene, &origin, out, a.threads, a.json, None)
         }
         Command::Resume { dir, threads, json } => {
             let ck = crate::checkpoint::read(&dir)?;
             let origin = ck.origin.clone();
-            let scene = scene_of(&origin, None)?;
+            let scene = crate::engine::scene_of(&origin, None)?;
             execute(&scene, &origin, dir, threads, json, Some(ck))
         }
         Command::Info(a) => crate::info::run(&a),

@@ -32,7 +32,7 @@ use anyhow::{Context, Result};
 use rayon::prelude::*;
 use wcsph_core::{CollisionForm, Eos, KernelKind, Real, Viscosity};
 
-use crate::validate::plot;
+use crate::plot;
 use crate::walls::{
     lj_potential, min_image, periods, world_of, Geometry, Model, Spec, WallScene,
 };

@@ -2,6 +2,7 @@
 //! `wcsph-core` kernel.
 
 pub mod backends;
+pub mod analysis;
 pub mod bench;
 pub mod case;
 pub mod checkpoint;
@@ -9,11 +10,13 @@ pub mod cli;
 pub mod compare;
 pub mod cylinder;
 pub mod dambreak;
+pub mod engine;
 pub mod envelope;
 pub mod info;
 pub mod output;
 pub mod paper;
 pub mod perf;
+pub mod plot;
 pub mod probe;
 pub mod reference;
 pub mod refine;

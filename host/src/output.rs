@@ -58,6 +58,29 @@ pub fn write_particles(path: &Path, s: &Snapshot) -> Result<()> {
     })
 }
 
+/// Reads a particle dump written by [`write_particles`] back into a snapshot (step and time 0).
+pub fn read_particles(path: &Path) -> Result<Snapshot> {
+    let mut r = csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut s = Snapshot::default();
+    for (row, rec) in r.records().enumerate() {
+        let rec = rec.with_context(|| format!("{}: row {}", path.display(), row + 2))?;
+        let g = |k: usize| -> Result<f64> {
+            let v = rec.get(k).ok_or_else(|| anyhow::anyhow!("{}: row {} is short", path.display(), row + 2))?;
+            v.trim().parse::<f64>().with_context(|| format!("{}: row {}: {v:?}", path.display(), row + 2))
+        };
+        s.kind.push(if rec.get(1) == Some("fluid") { Kind::Fluid } else { Kind::Wall });
+        s.x.push(g(2)?);
+        s.y.push(g(3)?);
+        s.vx.push(g(4)?);
+        s.vy.push(g(5)?);
+        s.rho.push(g(6)?);
+        s.p.push(g(7)?);
+        s.mass.push(g(8)?);
+        s.tau_xy.push(g(9)?);
+    }
+    Ok(s)
+}
+
 /// Shortest text that reads back to the same `f64` (and so to the same `f32`).
 pub fn fmt(v: f64) -> String {
     format!("{v:e}")

@@ -25,10 +25,11 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use crate::cylinder::{fit_log, sigma_against, LogFit};
+use crate::analysis::signal::{fit_log, sigma_against, LogFit};
 use crate::reference::channel;
 use crate::scene::Kind;
-use crate::validate::{self, plot, PaperResult, PAPER_TABLE1};
+use crate::plot;
+use crate::validate::{self, PaperResult, PAPER_TABLE1};
 
 /// Arguments of `wcsph paper`.
 #[derive(clap::Args, Debug)]
@@ -89,7 +90,7 @@ fn cylinder_tables(a: &Args) -> Result<()> {
         .and_then(channel::read_forces_summary);
     let mut rows = Vec::new();
     for dir in &a.cylinder {
-        let path = dir.join("summary.json");
+        let path = dir.join("cylinder.json");
         let text = fs::read_to_string(&path)
             .with_context(|| format!("reading {} (a `wcsph cylinder` output?)", path.display()))?;
         let v: serde_json::Value =

@@ -1,17 +1,14 @@
 //! The run loop: check the time step, step, write outputs, summarise.
 
 use std::fs;
-use std::io::IsTerminal;
+
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 use wcsph_core::{DtLimits, StepReport};
 
-use crate::output::{self, Log};
-use crate::probe;
+use crate::output;
 use crate::scene::Scene;
 use crate::sim::{self, Engine};
 
@@ -105,6 +102,10 @@ pub struct Summary {
     pub kinetic_energy: f64,
     /// Final largest speed.
     pub max_speed: f64,
+    /// Smallest and largest fluid density over all steps.
+    pub rho_range_over_run: [f64; 2],
+    /// Largest fluid speed over all steps.
+    pub max_speed_over_run: f64,
     /// Threads used.
     pub threads: usize,
     /// "completed" or the reason the run stopped.
@@ -150,169 +151,69 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
     }
 }
 
-fn file(dir: &Path, name: &str) -> PathBuf {
-    dir.join(name)
-}
-
 fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary> {
+    use crate::engine::{self, observers, Checkpointing, Observer, Policy, Resume};
     let dt = scene.params.dt;
     let threads = sim::Threads::new(opts.threads)?;
-    let initial = e.initial_limits().map_err(|err| anyhow::anyhow!("{err}"))?;
-    if !opts.allow_unstable && opts.resume.is_none() {
-        check_dt(dt, &initial)?;
-    }
-    let mut progress = crate::checkpoint::Progress {
-        min_limits: [initial.cfl, initial.viscous, initial.force],
-        ids: (0..scene.particles.len() as u32).collect(),
-        ..Default::default()
+    let mut policy = Policy {
+        end_step: scene.steps,
+        dt,
+        check_dt: !opts.allow_unstable,
+        extra_limits: Vec::new(),
+        sort_every: opts.sort_every,
+        checkpoint: None,
     };
-    if let Some(ck) = &opts.resume {
-        anyhow::ensure!(
-            ck.scalar_bytes as usize == e.scalar_bytes(),
-            "the checkpoint was written by a {}-byte scalar world",
-            ck.scalar_bytes
-        );
-        anyhow::ensure!(ck.step < scene.steps, "the run had already finished ({} steps)", ck.step);
-        e.restore_arrays(&scene.params, ck.step, &ck.arrays)?;
-        progress = ck.progress.clone();
+    if let Some(c) = &scene.control {
+        // the limits at the start see fluid at rest: check the CFL limit of the flow to come
+        let v = 2.5 * c.mean_speed;
+        policy.extra_limits.push((
+            format!("developed-flow CFL (0.25 h/(c + 2.5 U), U = control.mean_speed = {})", c.mean_speed),
+            0.25 * scene.params.h / (scene.params.c + v),
+        ));
     }
-    // only now, with the scene valid, touch the output directory
+    if let (Some(dir), Some(origin)) = (&opts.out, &opts.origin) {
+        if opts.checkpoint_every > 0 {
+            policy.checkpoint =
+                Some(Checkpointing { dir: dir.clone(), every: opts.checkpoint_every, origin: origin.clone() });
+        }
+    }
+    let resume = opts.resume.clone().map(|checkpoint| Resume { checkpoint });
     let out = opts.out.as_deref();
-    let mut log = None;
-    if let (Some(dir), Some(ck)) = (out, &opts.resume) {
-        log = Some(Log::resume(&file(dir, "log.csv"), ck.step)?);
-    } else if let Some(dir) = out {
-        fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        for entry in fs::read_dir(dir)? {
-            let p = entry?.path();
-            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
-            let ours = (name.starts_with("particles_") || name.starts_with("line_"))
-                && (name.ends_with(".csv") || name.ends_with(".vtk"))
-                || name == "log.csv"
-                || name == "summary.json";
-            if ours {
-                fs::remove_file(&p).with_context(|| format!("removing old {}", p.display()))?;
-            }
-        }
-        log = Some(Log::create(&file(dir, "log.csv"))?);
-    }
-    let every = scene.output.every;
-    let mut ids: Vec<u32> = std::mem::take(&mut progress.ids);
-    let dump = |e: &dyn Engine, ids: &[u32], tag: &str| -> Result<()> {
-        if let Some(dir) = out {
-            let snap = e.snapshot().unpermuted(ids);
-            output::write_particles(&file(dir, &format!("particles_{tag}.csv")), &snap)?;
-            if scene.output.vtk {
-                output::write_vtk(&file(dir, &format!("particles_{tag}.vtk")), &snap, &scene.name)?;
-            }
-        }
-        Ok(())
+    // the output directory is touched only once the time step is accepted: observers that
+    // write files are made after the check, so build them lazily
+    let mut outputs = out.map(|d| observers::Outputs::new(scene, d, opts.resume.as_ref().map(|c| c.step)));
+    let mut progress = observers::Progress::new(scene.steps, opts.progress);
+    let mut control = scene.control.map(|c| observers::Controller::new(&c, dt, scene.params.body_force, out));
+    let mut forces = match out {
+        Some(d) if scene.output.forces => Some(observers::WallForce::new(d, dt)),
+        _ => None,
     };
-    if every > 0 && opts.resume.is_none() {
-        dump(e, &ids, "000000")?;
+    let mut averaged = out.map(|d| observers::AveragedProbes::new(scene, d));
+    let mut prepare =
+        PrepareDir { dir: out.map(Path::to_path_buf), resumed: opts.resume.is_some(), origin: opts.origin.clone() };
+    let mut list: Vec<&mut dyn Observer> = vec![&mut prepare];
+    if let Some(c) = control.as_mut() {
+        list.push(c);
     }
-
-    let bar = if opts.progress && std::io::stderr().is_terminal() {
-        let b = ProgressBar::with_draw_target(Some(scene.steps), ProgressDrawTarget::stderr());
-        if let Ok(style) =
-            ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {per_sec}  eta {eta}  {msg}")
-        {
-            b.set_style(style);
-        }
-        b
-    } else {
-        ProgressBar::hidden()
-    };
-
-    let n = scene.particles.len();
-    let [cfl, viscous, force] = progress.min_limits;
-    let mut min_lim = DtLimits { cfl, viscous, force };
-    let mut unstable = progress.unstable_steps;
-    let mut max_pen = progress.max_penetrations;
-    let mut max_ood = progress.max_out_of_domain;
-    let mut max_nb = progress.max_neighbours;
-    let mut max_coincident = 0;
-    let mut last = StepReport::default();
-    let mut status = String::from("completed");
-    let mut stepping = progress.stepping_seconds;
-    let first = e.step_count();
-    bar.set_position(first);
-    for k in first..scene.steps {
-        let t0 = Instant::now();
-        if opts.sort_every > 0 && k % opts.sort_every == 0 {
-            e.sort_by_cell(&mut ids).map_err(|err| anyhow::anyhow!("{err}"))?;
-        }
-        let r = e.step_on(&threads).map_err(|err| anyhow::anyhow!("{err}"))?;
-        stepping += t0.elapsed().as_secs_f64();
-        min_lim.cfl = min_lim.cfl.min(r.limits.cfl);
-        min_lim.viscous = min_lim.viscous.min(r.limits.viscous);
-        min_lim.force = min_lim.force.min(r.limits.force);
-        if r.limits.min().0 < dt {
-            unstable += 1;
-        }
-        max_pen = max_pen.max(r.penetrations);
-        max_ood = max_ood.max(r.out_of_domain);
-        max_nb = max_nb.max(r.max_neighbours);
-        max_coincident = max_coincident.max(r.coincident_pairs);
-        last = r;
-        bar.inc(1);
-        if r.non_finite > 0 {
-            status = format!(
-                "the run blew up: stopped at step {} with {} non-finite values (first at particle {})",
-                r.step,
-                r.non_finite,
-                r.first_non_finite.map_or("none".into(), |i| i.to_string())
-            );
-            break;
-        }
-        if r.nonpositive_density > 0 {
-            status = format!(
-                "the run blew up: stopped at step {} with {} fluid particles at density <= 0",
-                r.step, r.nonpositive_density
-            );
-            break;
-        }
-        if every > 0 && r.step % every == 0 {
-            if let Some(l) = log.as_mut() {
-                l.row(&r, e.digest())?;
-            }
-            dump(e, &ids, &format!("{:06}", r.step))?;
-        }
-        if let (Some(dir), Some(origin)) = (out, &opts.origin) {
-            if opts.checkpoint_every > 0 && r.step % opts.checkpoint_every == 0 && r.step < scene.steps {
-                let p = crate::checkpoint::Progress {
-                    max_penetrations: max_pen,
-                    max_out_of_domain: max_ood,
-                    max_neighbours: max_nb,
-                    unstable_steps: unstable,
-                    min_limits: [min_lim.cfl, min_lim.viscous, min_lim.force],
-                    stepping_seconds: stepping,
-                    ids: ids.clone(),
-                };
-                crate::checkpoint::write(dir, e.scalar_bytes() as u32, r.step, origin, &p, &e.state_arrays())?;
-            }
-        }
+    if let Some(o) = outputs.as_mut() {
+        list.push(o);
     }
-    bar.finish_and_clear();
-
-    let snap = e.snapshot().unpermuted(&ids);
-    if let Some(dir) = out {
-        if every == 0 || last.step % every != 0 || status != "completed" {
-            if let Some(l) = log.as_mut() {
-                l.row(&last, e.digest())?;
-            }
-        }
-        output::write_particles(&file(dir, "particles_final.csv"), &snap)?;
-        if scene.output.vtk {
-            output::write_vtk(&file(dir, "particles_final.vtk"), &snap, &scene.name)?;
-        }
-        for p in &scene.probes {
-            let samples = probe::sample(p, &snap, scene.params.kernel, scene.params.h);
-            probe::write(&file(dir, &format!("line_{}.csv", p.name)), &samples)?;
-        }
+    if let Some(f) = forces.as_mut() {
+        list.push(f);
+    }
+    if let Some(a) = averaged.as_mut() {
+        list.push(a);
+    }
+    list.push(&mut progress);
+    let outcome = engine::drive(e, &scene.params, &threads, &policy, resume.as_ref(), &mut list)?;
+    drop(list);
+    if let engine::Stop::RefusedDt { .. } = outcome.stop {
+        bail!("{}", outcome.stop);
     }
     let (cap_n, cap_c) = e.capacity();
     let steps = e.step_count();
+    let n = scene.particles.len();
+    let last = outcome.last;
     let summary = Summary {
         name: scene.name.clone(),
         wall_model: scene.params.wall.name().to_string(),
@@ -325,38 +226,67 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         steps,
         dt,
         simulated_time: steps as f64 * dt,
-        wall_seconds: stepping,
-        particle_steps_per_second: if stepping > 0.0 {
-            (n as f64) * (steps - first) as f64 / (stepping - progress.stepping_seconds).max(1e-12)
-        } else {
-            0.0
-        },
+        wall_seconds: outcome.stats.stepping_seconds,
+        particle_steps_per_second: outcome.rate(n, steps),
         final_digest: format!("{:016x}", e.digest()),
         penetrations: last.penetrations,
-        max_penetrations: max_pen,
+        max_penetrations: outcome.stats.max_penetrations,
         out_of_domain: last.out_of_domain,
-        max_out_of_domain: max_ood,
+        max_out_of_domain: outcome.stats.max_out_of_domain,
         non_finite: last.non_finite,
-        max_neighbours: max_nb,
-        max_coincident_pairs: max_coincident,
-        dt_limits: min_lim.into(),
-        unstable_steps: unstable,
+        max_neighbours: outcome.stats.max_neighbours,
+        max_coincident_pairs: outcome.stats.max_coincident_pairs,
+        dt_limits: outcome.stats.limits().into(),
+        unstable_steps: outcome.stats.unstable_steps,
         rho_min: last.rho_min,
         rho_max: last.rho_max,
         kinetic_energy: last.kinetic_energy,
         max_speed: last.max_speed,
+        rho_range_over_run: outcome.stats.rho_range,
+        max_speed_over_run: outcome.stats.max_speed,
         threads: threads.count(),
-        status: status.clone(),
+        status: outcome.stop.to_string(),
     };
     if let Some(dir) = out {
-        output::write_atomic(&file(dir, "summary.json"), |w| {
+        output::write_atomic(&dir.join("summary.json"), |w| {
             serde_json::to_writer_pretty(&mut *w, &summary)?;
             w.write_all(b"\n")?;
             Ok(())
         })?;
     }
-    if status != "completed" {
-        bail!("{status}; outputs up to that step were written");
+    if !outcome.stop.completed() {
+        bail!("{}; outputs up to that step were written", outcome.stop);
     }
     Ok(summary)
+}
+
+/// Creates the output directory (removing a previous run's files) once the run is accepted:
+/// the first observer, so the others find the directory.
+struct PrepareDir {
+    dir: Option<PathBuf>,
+    resumed: bool,
+    origin: Option<crate::checkpoint::Origin>,
+}
+
+impl crate::engine::Observer for PrepareDir {
+    fn name(&self) -> &'static str {
+        "output_dir"
+    }
+    fn begin(&mut self, _e: &mut dyn Engine, _resumed: bool) -> Result<()> {
+        if let (Some(dir), false) = (&self.dir, self.resumed) {
+            fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            crate::engine::observers::clear_old_outputs(dir)?;
+            if let Some(o) = &self.origin {
+                output::write_atomic(&dir.join(crate::engine::ORIGIN_FILE), |w| {
+                    serde_json::to_writer_pretty(&mut *w, o)?;
+                    w.write_all(b"\n")?;
+                    Ok(())
+                })?;
+            }
+        }
+        Ok(())
+    }
+    fn step(&mut self, _e: &mut dyn Engine, _r: &StepReport, _ids: &[u32]) -> Result<()> {
+        Ok(())
+    }
 }

@@ -38,6 +38,30 @@ pub struct LineProbe {
     pub to: [f64; 2],
     /// Number of sample points, ends included (>= 2).
     pub points: usize,
+    /// Time-average the probe instead of sampling the final state.
+    pub average: Option<Average>,
+}
+
+/// Time averaging of a line probe.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Average {
+    /// Start of the averaging window (s).
+    pub from: f64,
+    /// Sample every this many steps (>= 1).
+    pub every: u64,
+}
+
+/// `[control]`: hold the fluid's mean x-velocity with a PI-controlled body force (see
+/// [`crate::engine::observers::SpeedController`]); the case's `sph.body_force` x-component is
+/// the feed-forward.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Control {
+    /// Target mean speed U (m/s).
+    pub mean_speed: f64,
+    /// The target ramps linearly from 0 to U over this time (s; 0: no ramp).
+    pub ramp: f64,
+    /// Time constant of the controller (s).
+    pub time_constant: f64,
 }
 
 /// Output settings.
@@ -47,6 +71,8 @@ pub struct Output {
     pub every: u64,
     /// Also write VTK files.
     pub vtk: bool,
+    /// Write the fluid's force on the measured wall box every step (`wall_force.csv`).
+    pub forces: bool,
 }
 
 /// A complete scene.
@@ -68,6 +94,8 @@ pub struct Scene {
     pub u_ref: f64,
     /// The parameters of each wall model, so `--wall` can switch model after loading.
     pub wall_choices: WallChoices,
+    /// The mean-speed controller, if the case asks for one.
+    pub control: Option<Control>,
 }
 
 /// The wall-model parameter sets a scene carries (from the case file, or defaults).
@@ -169,6 +197,14 @@ impl Scene {
         for pr in &mut s.probes {
             pr.from = [pr.from[0] / l, pr.from[1] / l];
             pr.to = [pr.to[0] / l, pr.to[1] / l];
+            if let Some(a) = pr.average.as_mut() {
+                a.from /= t;
+            }
+        }
+        if let Some(c) = s.control.as_mut() {
+            c.mean_speed /= vel;
+            c.ramp /= t;
+            c.time_constant /= t;
         }
         s.u_ref /= vel;
         s

@@ -247,6 +247,10 @@ pub trait Engine: Send {
     fn scalar_bytes(&self) -> usize;
     /// Steps taken.
     fn step_count(&self) -> u64;
+    /// Particles stored.
+    fn particle_count(&self) -> usize;
+    /// `(Σ m vx, Σ m)` over the fluid, in storage order, in f64.
+    fn fluid_momentum_x(&self) -> (f64, f64);
 }
 
 impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R, N, C, A> {
@@ -322,6 +326,19 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R
     }
     fn step_count(&self) -> u64 {
         World::step_count(self)
+    }
+    fn particle_count(&self) -> usize {
+        self.len()
+    }
+    fn fluid_momentum_x(&self) -> (f64, f64) {
+        let (mut m, mut mtot) = (0.0, 0.0);
+        for ((k, ms), v) in self.kinds().iter().zip(self.mass()).zip(self.vx()) {
+            if *k == CoreKind::Fluid {
+                m += ms.to_f64() * v.to_f64();
+                mtot += ms.to_f64();
+            }
+        }
+        (m, mtot)
     }
 }
 

@@ -18,7 +18,8 @@ use wcsph_core::WallModel;
 
 use crate::case;
 use crate::scene::Scene;
-use crate::validate::{self, drive, plot};
+use crate::plot;
+use crate::validate::{self, drive};
 
 /// Arguments of `wcsph sweep`.
 #[derive(clap::Args, Debug)]

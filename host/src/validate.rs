@@ -26,7 +26,7 @@
 
 pub mod drive;
 pub mod gen;
-pub mod plot;
+
 
 use std::fmt;
 use std::fs;
@@ -43,7 +43,7 @@ use crate::scene::{Kind, Scene};
 use crate::sim::Snapshot;
 use drive::{drive, Outcome};
 use gen::Channel;
-use plot::{Mark, Series, PALETTE};
+use crate::plot::{self, Mark, Series, PALETTE};
 
 /// Arguments of `wcsph validate`.
 #[derive(clap::Args, Debug)]
@@ -293,22 +293,11 @@ fn cylinder(ctx: &Ctx) -> Result<Vec<Row>> {
     for wall in ["collision", "lennard-jones"] {
         let mut scene = base.clone();
         scene.set_wall(wall).map_err(anyhow::Error::msg)?;
-        // the command line's defaults for everything else (`wcsph cylinder CASE --wall W --reference R`)
-        #[derive(clap::Parser)]
-        struct Cmd {
-            #[command(flatten)]
-            args: crate::cylinder::Args,
-        }
-        let args = <Cmd as clap::Parser>::try_parse_from([
-            "cylinder".as_ref(),
-            case.as_os_str(),
-            "--wall".as_ref(),
-            wall.as_ref(),
-            "--reference".as_ref(),
-            ref_dir.as_os_str(),
-        ])?
-        .args;
-        let s = crate::cylinder::simulate(&scene, &args, &ctx.out.join(format!("cylinder_{wall}")))?;
+        let opts = crate::run::RunOptions {
+            out: Some(ctx.out.join(format!("cylinder_{wall}"))),
+            ..Default::default()
+        };
+        let s = crate::cylinder::simulate(&scene, &opts, Some(&ref_dir))?;
         let note = if s.status == "completed" {
             format!("t = {:.0} L/U, {:.1} shedding periods in the window", s.t_end, s.forces.periods)
         } else {
@@ -1634,5 +1623,5 @@ pub fn probe_on(scene: &Scene, name: &str, snap: &Snapshot) -> Option<Vec<probe:
         .probes
         .iter()
         .find(|p| p.name == name)
-        .map(|p| probe::sample(p, snap, scene.params.kernel, scene.params.h))
+        .map(|p| probe::sample(p, snap, &scene.params))
 }

@@ -40,7 +40,7 @@ fn run_writes_every_output() {
     let log = fs::read_to_string(out.join("log.csv")).expect("log");
     assert_eq!(log.lines().count(), 3, "header and rows for steps 10 and 20");
     for probe in ["line_vertical.csv", "line_horizontal.csv"] {
-        assert_eq!(header(&out.join(probe)), "s,x,y,vx,vy,p,rho");
+        assert_eq!(header(&out.join(probe)), "s,x,y,vx,vy,p,rho,tau_xy");
         assert_eq!(fs::read_to_string(out.join(probe)).expect("probe").lines().count(), 42);
     }
     let s: serde_json::Value =

@@ -3,7 +3,10 @@
 //! and a short SPH run of the paper case.
 
 use wcsph::case;
-use wcsph::cylinder::{self, fit_log, force_stats, strouhal, Args, SpeedController};
+use wcsph::analysis::signal::{fit_log, force_stats, read_forces, strouhal};
+use wcsph::cylinder;
+use wcsph::engine::observers::SpeedController;
+use wcsph::run::RunOptions;
 use wcsph::reference::channel::{self, ChannelConfig, Layout};
 use wcsph_tests::repo;
 
@@ -148,29 +151,25 @@ fn lattice_channel_matches_sohankar_at_re_100() {
     assert!((cl / 0.153 - 1.0).abs() < 0.20, "Cl_rms {cl}");
 }
 
+/// The paper case with its averaged probes sampling from t = 0.2 L/U every 10 steps.
+fn short_case(steps: u64) -> wcsph::scene::Scene {
+    let mut scene = case::load(&repo("cases/square_cylinder_paper.toml")).expect("case");
+    scene.steps = steps;
+    for p in &mut scene.probes {
+        p.average = Some(wcsph::scene::Average { from: 0.2, every: 10 });
+    }
+    scene
+}
+
+fn options(dir: &std::path::Path) -> RunOptions {
+    RunOptions { out: Some(dir.to_path_buf()), threads: 1, ..Default::default() }
+}
+
 /// A short SPH run of the paper case writes a finite force history and the line files.
 #[test]
 fn short_sph_cylinder_run_writes_finite_forces() {
-    let scene = case::load(&repo("cases/square_cylinder_paper.toml")).expect("case");
-    let mut scene = scene;
-    scene.steps = 150;
+    let scene = short_case(150);
     let dir = tempfile::tempdir().expect("tmp");
-    let args = Args {
-        case: repo("cases/square_cylinder_paper.toml"),
-        wall: None,
-        out: None,
-        steps: None,
-        t_avg: Some(0.1),
-        ramp: 5.0,
-        control_tau: 1.0,
-        u: None,
-        sample: 0.1,
-        reference: None,
-        threads: 1,
-        f64: false,
-        allow_unstable: false,
-        json: false,
-    };
     let g = cylinder::geometry(&scene).expect("geometry");
     assert!(
         (g.side - 1.0).abs() < 1e-12
@@ -178,11 +177,11 @@ fn short_sph_cylinder_run_writes_finite_forces() {
             && (g.cylinder[3] - 3.0).abs() < 1e-12,
         "{g:?}"
     );
-    let s = cylinder::simulate(&scene, &args, dir.path()).expect("runs");
+    let s = cylinder::simulate(&scene, &options(dir.path()), None).expect("runs");
     assert_eq!(s.status, "completed");
     assert_eq!(s.penetrations[0], 0);
     assert!((s.re - 150.0).abs() < 1e-9);
-    let rows = cylinder::read_forces(&dir.path().join("forces.csv")).expect("forces.csv");
+    let rows = read_forces(&dir.path().join("forces.csv")).expect("forces.csv");
     assert_eq!(rows.len(), 150);
     assert!(rows.iter().flatten().all(|v| v.is_finite()));
     // the fluid starts at rest and accelerates: drag is positive by the end
@@ -190,11 +189,45 @@ fn short_sph_cylinder_run_writes_finite_forces() {
     for f in [
         "recovery.csv",
         "tau_xy.csv",
+        "cylinder.json",
         "summary.json",
+        "wall_force.csv",
+        "control.csv",
+        "line_recovery.csv",
+        "line_tau.csv",
         "velocity_final.png",
-        "velocity_mean.png",
     ] {
         assert!(dir.path().join(f).exists(), "{f} missing");
     }
+    // 150 steps from step 100 every 10: samples at 100, 110, ..., 150
+    let meta = std::fs::read_to_string(dir.path().join("line_recovery.json")).expect("json");
+    assert!(meta.contains("\"samples\": 6"), "{meta}");
     assert!(s.collision_factor[1] < 1.2, "{:?}", s.collision_factor);
+    // the controller's record: one row per step, mean speed rising under the ramp
+    let control = std::fs::read_to_string(dir.path().join("control.csv")).expect("control.csv");
+    assert_eq!(control.lines().count(), 151);
+}
+
+/// A cylinder run stopped after a checkpoint and resumed writes the uninterrupted run's bits:
+/// the state, the controller's force, the wall-force and control histories (rows written after
+/// the checkpoint are dropped, none duplicated) and the time-averaged probes.
+#[test]
+fn a_resumed_cylinder_run_has_the_uninterrupted_bits() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let full = wcsph::run::run(&short_case(300), &options(&a)).expect("uninterrupted run");
+    // the interrupted run: a checkpoint at step 150, then it went on to 200 and stopped
+    let origin = wcsph::checkpoint::Origin { refine: 1, ..Default::default() };
+    let first = RunOptions { checkpoint_every: 150, origin: Some(origin), ..options(&b) };
+    wcsph::run::run(&short_case(200), &first).expect("first part");
+    let ck = wcsph::checkpoint::read(&b).expect("checkpoint");
+    assert_eq!(ck.step, 150);
+    let rest = RunOptions { resume: Some(ck), ..options(&b) };
+    let resumed = wcsph::run::run(&short_case(300), &rest).expect("resumed part");
+    assert_eq!(resumed.final_digest, full.final_digest);
+    for f in ["wall_force.csv", "control.csv", "line_recovery.csv", "line_tau.csv", "particles_final.csv"] {
+        let (x, y) = (std::fs::read_to_string(a.join(f)).expect(f), std::fs::read_to_string(b.join(f)).expect(f));
+        assert_eq!(x.lines().count(), y.lines().count(), "{f}: row count");
+        assert!(x == y, "{f} differs after the resume");
+    }
 }

@@ -43,7 +43,7 @@ fn tables_2_and_3_from_cylinder_outputs() {
     fs::write(run.join("recovery.csv"), sph).expect("write");
     fs::write(grid.join("recovery.csv"), reference).expect("write");
     fs::write(
-        run.join("summary.json"),
+        run.join("cylinder.json"),
         r#"{"wall_model": "collision", "status": "completed",
             "forces": {"strouhal": 0.21, "cd_mean": 3.5, "cl_rms_filtered": 0.4}}"#,
     )
@@ -94,5 +94,5 @@ fn a_missing_cylinder_output_is_an_error_naming_it() {
         .assert()
         .failure();
     let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
-    assert!(err.contains("summary.json"), "{err}");
+    assert!(err.contains("cylinder.json"), "{err}");
 }

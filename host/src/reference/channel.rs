@@ -77,7 +77,8 @@ use anyhow::{ensure, Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::cylinder::{self, SpeedController};
+use crate::analysis::signal;
+use crate::engine::observers::SpeedController;
 use crate::output::{fmt, write_atomic};
 
 const C: [(i32, i32); 9] = [
@@ -625,7 +626,7 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
         .zip(&tau_acc)
         .map(|(y, a)| [*y, a * inv])
         .collect();
-    let stats = cylinder::force_stats(&forces, cfg.t_avg);
+    let stats = signal::force_stats(&forces, cfg.t_avg);
     Ok(ChannelSolution {
         config: cfg.clone(),
         nx,
@@ -736,7 +737,7 @@ impl Field<'_> {
 /// `summary.json` and the speed maps `velocity_mean.png`, `velocity_final.png` into `dir`.
 pub fn write(sol: &ChannelSolution, dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    cylinder::write_forces(&dir.join("forces.csv"), &sol.forces)?;
+    signal::write_forces(&dir.join("forces.csv"), &sol.forces)?;
     write_pairs(&dir.join("recovery.csv"), ["x", "u_over_U"], &sol.recovery)?;
     write_pairs(
         &dir.join("tau_xy.csv"),
@@ -757,7 +758,7 @@ pub fn write(sol: &ChannelSolution, dir: &Path) -> Result<()> {
         .copied()
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
-    cylinder::write_speed_map(
+    crate::plot::write_speed_map(
         &dir.join("velocity_mean.png"),
         &format!(
             "grid reference (LBM n={}): time-mean |u|/U, Re {}",
@@ -769,7 +770,7 @@ pub fn write(sol: &ChannelSolution, dir: &Path) -> Result<()> {
         vmax,
         c.obstacle,
     )?;
-    cylinder::write_speed_map(
+    crate::plot::write_speed_map(
         &dir.join("velocity_final.png"),
         &format!(
             "grid reference (LBM n={}): |u|/U at t = {} L/U",

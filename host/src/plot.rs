@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, ensure, Result};
 use plotters::prelude::*;
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
@@ -700,3 +700,147 @@ pub fn heatmap_panels(
     root.present().map_err(err)?;
     Ok(())
 }
+
+// ---------------------------------------------------------------------------------------------
+// Speed maps
+
+fn draw_text(img: &mut [u8], w: usize, h: usize, s: &str, x: usize, y: usize, scale: usize) {
+    for (k, ch) in s.chars().enumerate() {
+        let code = if ch.is_ascii() {
+            ch as usize
+        } else {
+            '?' as usize
+        };
+        let glyph = font8x8::legacy::BASIC_LEGACY[code];
+        for (row, bits) in glyph.iter().enumerate() {
+            for col in 0..8 {
+                if bits & (1 << col) == 0 {
+                    continue;
+                }
+                for a in 0..scale {
+                    for b in 0..scale {
+                        let (px, py) = (x + (k * 8 + col) * scale + a, y + row * scale + b);
+                        if px < w && py < h {
+                            let o = 3 * (py * w + px);
+                            img[o..o + 3].copy_from_slice(&[0, 0, 0]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Writes a speed map `values` (`dims[0] × dims[1]` cells over `extent = [x0, x1, y0, y1]`,
+/// row-major, bottom row first) as PNG with a colour bar from 0 to `vmax` and the obstacle
+/// `[x0, x1, y0, y1]` outlined.
+pub fn write_speed_map(
+    path: &Path,
+    title: &str,
+    dims: [usize; 2],
+    values: &[f64],
+    extent: [f64; 4],
+    vmax: f64,
+    obstacle: [f64; 4],
+) -> Result<()> {
+    let [mx, my] = dims;
+    ensure!(
+        mx > 0 && my > 0 && values.len() == mx * my,
+        "map of {} values for {mx} × {my} cells",
+        values.len()
+    );
+    let px = (1400 / mx).max(1);
+    let (pw, ph) = (mx * px, my * px);
+    let (left, top, bar) = (40usize, 30usize, 60usize);
+    let (w, h) = (left + pw + 20 + bar, top + ph + 40);
+    let mut img = vec![255u8; w * h * 3];
+    let vmax = if vmax > 0.0 && vmax.is_finite() {
+        vmax
+    } else {
+        1.0
+    };
+    for b in 0..my {
+        for a in 0..mx {
+            let c = sequential(values[b * mx + a] / vmax);
+            for yy in 0..px {
+                for xx in 0..px {
+                    let (x, y) = (left + a * px + xx, top + (my - 1 - b) * px + yy);
+                    let o = 3 * (y * w + x);
+                    img[o..o + 3].copy_from_slice(&[c.0, c.1, c.2]);
+                }
+            }
+        }
+    }
+    // obstacle outline
+    let to_px = |x: f64, y: f64| {
+        let fx = (x - extent[0]) / (extent[1] - extent[0]) * pw as f64;
+        let fy = (extent[3] - y) / (extent[3] - extent[2]) * ph as f64;
+        (left as f64 + fx, top as f64 + fy)
+    };
+    let (a0, b0) = to_px(obstacle[0], obstacle[3]);
+    let (a1, b1) = to_px(obstacle[1], obstacle[2]);
+    for x in a0.round() as usize..=(a1.round() as usize).min(w - 1) {
+        for y in [b0.round() as usize, (b1.round() as usize).min(h - 1)] {
+            let o = 3 * (y * w + x);
+            img[o..o + 3].copy_from_slice(&[255, 255, 255]);
+        }
+    }
+    for y in b0.round() as usize..=(b1.round() as usize).min(h - 1) {
+        for x in [a0.round() as usize, (a1.round() as usize).min(w - 1)] {
+            let o = 3 * (y * w + x);
+            img[o..o + 3].copy_from_slice(&[255, 255, 255]);
+        }
+    }
+    // colour bar
+    let bx = left + pw + 20;
+    for y in 0..ph {
+        let c = sequential(1.0 - y as f64 / (ph - 1).max(1) as f64);
+        for x in bx..bx + 15 {
+            let o = 3 * ((top + y) * w + x);
+            img[o..o + 3].copy_from_slice(&[c.0, c.1, c.2]);
+        }
+    }
+    draw_text(&mut img, w, h, &format!("{vmax:.2}"), bx + 17, top, 1);
+    draw_text(&mut img, w, h, "0", bx + 17, top + ph - 8, 1);
+    draw_text(&mut img, w, h, title, 4, 8, 1);
+    for k in 0..=4 {
+        let xv = extent[0] + (extent[1] - extent[0]) * k as f64 / 4.0;
+        let (x, _) = to_px(xv, extent[2]);
+        draw_text(
+            &mut img,
+            w,
+            h,
+            &format!("{xv:.0}"),
+            (x as usize).saturating_sub(4),
+            top + ph + 6,
+            1,
+        );
+    }
+    draw_text(&mut img, w, h, &format!("{:.0}", extent[3]), 4, top, 1);
+    draw_text(
+        &mut img,
+        w,
+        h,
+        &format!("{:.0}", extent[2]),
+        4,
+        top + ph - 8,
+        1,
+    );
+    let root = BitMapBackend::new(path, (w as u32, h as u32)).into_drawing_area();
+    let de = |e: plotters::drawing::DrawingAreaErrorKind<_>| {
+        anyhow::anyhow!("drawing {}: {e}", path.display())
+    };
+    for y in 0..h {
+        for x in 0..w {
+            let o = 3 * (y * w + x);
+            root.draw_pixel(
+                (x as i32, y as i32),
+                &RGBColor(img[o], img[o + 1], img[o + 2]),
+            )
+            .map_err(de)?;
+        }
+    }
+    root.present().map_err(de)?;
+    Ok(())
+}
+

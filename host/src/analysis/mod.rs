@@ -1,0 +1,3 @@
+//! The analysis layer: what the commands compute from a run's outputs.
+
+pub mod signal;

@@ -1,0 +1,391 @@
+//! The engine layer: the one stepping loop ([`drive`]) and the observers that watch it.
+//!
+//! Every command that steps a world goes through [`drive`]: it checks the time step, steps,
+//! keeps the run statistics, stops with a typed [`Stop`] when the state leaves the physics
+//! (non-finite values, density ≤ 0), calls each [`Observer`] after every step, and writes
+//! checkpoints that carry the observers' state, so that a resumed run of any command finishes
+//! with the bits of an uninterrupted one.
+
+pub mod observers;
+
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use wcsph_core::{DtLimits, StepReport};
+
+use crate::checkpoint::{self, Origin};
+use crate::sim::{Engine, Threads};
+
+/// The record of how a run's scene was made, written into its output directory at the start
+/// (the [`Origin`] as JSON), so that analyses of the directory rebuild the same scene.
+pub const ORIGIN_FILE: &str = "case.json";
+
+/// The scene of a run: the case text with the command-line overrides applied.
+pub fn scene_of(o: &Origin, path: Option<&std::path::Path>) -> Result<crate::scene::Scene> {
+    let mut scene = match path {
+        // a fresh run reads the file (so errors name it and its lines)
+        Some(p) => crate::refine::load(p, o.refine)?,
+        // a resumed run uses the text stored in the checkpoint
+        None => {
+            let text = crate::refine::refine_text(&o.case_text, o.refine)?;
+            crate::case::parse(&text, &o.case_path).map_err(|e| anyhow::anyhow!("{e}"))?
+        }
+    };
+    if let Some(w) = &o.wall {
+        scene.set_wall(w).map_err(anyhow::Error::msg).context("--wall")?;
+    }
+    if let Some(s) = o.steps {
+        anyhow::ensure!(s > 0, "--steps must be at least 1");
+        scene.steps = s;
+    }
+    if let Some(e) = o.output_every {
+        scene.output.every = e;
+    }
+    if o.vtk {
+        scene.output.vtk = true;
+    }
+    Ok(scene)
+}
+
+/// Why a run stopped.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "stop", rename_all = "snake_case")]
+pub enum Stop {
+    /// Every step ran.
+    Completed,
+    /// The time step exceeds a stability limit at the start (nothing was stepped).
+    RefusedDt {
+        /// The case's dt (s).
+        dt: f64,
+        /// The limit it exceeds (s).
+        limit: f64,
+        /// Which limit: `cfl`, `viscous`, `force`, or a command's own (e.g. the developed
+        /// flow's CFL limit).
+        name: String,
+    },
+    /// Non-finite values after a step.
+    NonFinite {
+        /// The step.
+        step: u64,
+        /// How many values.
+        count: u32,
+        /// The first particle with one.
+        first: Option<u32>,
+    },
+    /// Fluid particles at density ≤ 0 after a step.
+    NonPositiveDensity {
+        /// The step.
+        step: u64,
+        /// How many particles.
+        count: u32,
+    },
+}
+
+impl Stop {
+    /// Whether the run completed.
+    pub fn completed(&self) -> bool {
+        *self == Stop::Completed
+    }
+    /// Whether the run blew up (as opposed to completing or being refused).
+    pub fn blew_up(&self) -> bool {
+        matches!(self, Stop::NonFinite { .. } | Stop::NonPositiveDensity { .. })
+    }
+    /// The step the run stopped at (`None` when it completed or never started).
+    pub fn step(&self) -> Option<u64> {
+        match self {
+            Stop::NonFinite { step, .. } | Stop::NonPositiveDensity { step, .. } => Some(*step),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stop::Completed => write!(f, "completed"),
+            Stop::RefusedDt { dt, limit, name } => write!(
+                f,
+                "time step dt = {dt:e} s exceeds the {name} stability limit {limit:e} s by a factor {:.3} \
+                 (use a smaller dt, or --allow-unstable to run anyway)",
+                dt / limit
+            ),
+            Stop::NonFinite { step, count, first } => write!(
+                f,
+                "the run blew up: stopped at step {step} with {count} non-finite values (first at particle {})",
+                first.map_or("none".into(), |i| i.to_string())
+            ),
+            Stop::NonPositiveDensity { step, count } => write!(
+                f,
+                "the run blew up: stopped at step {step} with {count} fluid particles at density <= 0"
+            ),
+        }
+    }
+}
+
+/// Statistics of a run, carried across checkpoints.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunStats {
+    /// Most penetrations at a step.
+    pub max_penetrations: u32,
+    /// Most out-of-domain particles at a step.
+    pub max_out_of_domain: u32,
+    /// Largest neighbour count.
+    pub max_neighbours: u32,
+    /// Most coincident fluid–wall pairs skipped by Lennard-Jones in one step.
+    #[serde(default)]
+    pub max_coincident_pairs: u32,
+    /// Steps over a stability limit.
+    pub unstable_steps: u64,
+    /// Smallest limits: cfl, viscous, force.
+    pub min_limits: [f64; 3],
+    /// Seconds spent stepping.
+    pub stepping_seconds: f64,
+    /// Smallest and largest fluid density over all steps.
+    #[serde(default = "empty_range")]
+    pub rho_range: [f64; 2],
+    /// Largest fluid speed over all steps.
+    #[serde(default)]
+    pub max_speed: f64,
+}
+
+fn empty_range() -> [f64; 2] {
+    [f64::INFINITY, f64::NEG_INFINITY]
+}
+
+impl Default for RunStats {
+    fn default() -> Self {
+        RunStats {
+            max_penetrations: 0,
+            max_out_of_domain: 0,
+            max_neighbours: 0,
+            max_coincident_pairs: 0,
+            unstable_steps: 0,
+            min_limits: [f64::INFINITY; 3],
+            stepping_seconds: 0.0,
+            rho_range: empty_range(),
+            max_speed: 0.0,
+        }
+    }
+}
+
+impl RunStats {
+    /// Statistics before the first step, with the initial limits.
+    pub fn start(initial: &DtLimits) -> Self {
+        RunStats { min_limits: [initial.cfl, initial.viscous, initial.force], ..Default::default() }
+    }
+    /// The smallest limits as [`DtLimits`].
+    pub fn limits(&self) -> DtLimits {
+        let [cfl, viscous, force] = self.min_limits;
+        DtLimits { cfl, viscous, force }
+    }
+    fn add(&mut self, r: &StepReport, dt: f64) {
+        self.min_limits[0] = self.min_limits[0].min(r.limits.cfl);
+        self.min_limits[1] = self.min_limits[1].min(r.limits.viscous);
+        self.min_limits[2] = self.min_limits[2].min(r.limits.force);
+        if r.limits.min().0 < dt {
+            self.unstable_steps += 1;
+        }
+        self.max_penetrations = self.max_penetrations.max(r.penetrations);
+        self.max_out_of_domain = self.max_out_of_domain.max(r.out_of_domain);
+        self.max_neighbours = self.max_neighbours.max(r.max_neighbours);
+        self.max_coincident_pairs = self.max_coincident_pairs.max(r.coincident_pairs);
+    }
+    fn add_state(&mut self, r: &StepReport) {
+        self.rho_range[0] = self.rho_range[0].min(r.rho_min);
+        self.rho_range[1] = self.rho_range[1].max(r.rho_max);
+        self.max_speed = self.max_speed.max(r.max_speed);
+    }
+}
+
+/// What [`drive`] returns.
+#[derive(Clone, Debug)]
+pub struct RunOutcome {
+    /// Why it stopped.
+    pub stop: Stop,
+    /// The statistics (of the whole run, a resumed part included).
+    pub stats: RunStats,
+    /// The last step's report (the default when no step ran).
+    pub last: StepReport,
+    /// The step the loop started from (0, or a checkpoint's step).
+    pub first_step: u64,
+    /// Seconds spent stepping in this process (for the rate).
+    pub session_seconds: f64,
+    /// `ids[i]`: original index of the particle stored at i (sorting permutes the storage).
+    pub ids: Vec<u32>,
+}
+
+impl RunOutcome {
+    /// Particle-steps per second of this process's steps.
+    pub fn rate(&self, particles: usize, steps: u64) -> f64 {
+        let done = steps.saturating_sub(self.first_step);
+        if self.session_seconds > 0.0 {
+            particles as f64 * done as f64 / self.session_seconds.max(1e-12)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Something that watches the loop. Observers are called in the order given, after the
+/// engine's own checks.
+pub trait Observer {
+    /// Key of this observer's state in a checkpoint (unique within a run).
+    fn name(&self) -> &'static str;
+    /// Before the first step (of a fresh run or after a resume: `resumed`). An observer that
+    /// drives the engine (a controller) applies its state here.
+    fn begin(&mut self, _e: &mut dyn Engine, _resumed: bool) -> Result<()> {
+        Ok(())
+    }
+    /// After each completed step (not after one that stopped the run).
+    fn step(&mut self, e: &mut dyn Engine, r: &StepReport, ids: &[u32]) -> Result<()>;
+    /// After the loop, whatever the stop.
+    fn end(&mut self, _e: &mut dyn Engine, _outcome: &RunOutcome) -> Result<()> {
+        Ok(())
+    }
+    /// State to carry in a checkpoint (flush what was written so far first).
+    fn save(&mut self) -> Result<serde_json::Value> {
+        Ok(serde_json::Value::Null)
+    }
+    /// Restores what [`Observer::save`] returned, before [`Observer::begin`].
+    fn restore(&mut self, _state: &serde_json::Value, _step: u64) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// Where and how often to write checkpoints.
+#[derive(Clone, Debug)]
+pub struct Checkpointing {
+    /// Output directory (`checkpoint.bin` goes there).
+    pub dir: std::path::PathBuf,
+    /// Every this many steps (0: never).
+    pub every: u64,
+    /// How to rebuild the scene.
+    pub origin: Origin,
+}
+
+/// How to run.
+#[derive(Clone, Debug, Default)]
+pub struct Policy {
+    /// Step to run to.
+    pub end_step: u64,
+    /// Time step (s), to count steps over the limits.
+    pub dt: f64,
+    /// Check dt against the initial limits (and `extra_limits`) before a fresh start.
+    pub check_dt: bool,
+    /// More limits to check before the start: `(name, limit)`.
+    pub extra_limits: Vec<(String, f64)>,
+    /// Re-sort fluid particles into cell order every this many steps (0: never).
+    pub sort_every: u64,
+    /// Checkpoints.
+    pub checkpoint: Option<Checkpointing>,
+}
+
+/// A run to continue: the checkpoint's step and carried state.
+#[derive(Clone, Debug)]
+pub struct Resume {
+    /// The checkpoint.
+    pub checkpoint: checkpoint::Checkpoint,
+}
+
+/// The one stepping loop. Starts fresh, or from `resume` (whose state arrays it restores).
+/// Errors are for what is not the physics' fault (I/O, a bad checkpoint); the physics' own
+/// stops come back as [`RunOutcome::stop`].
+pub fn drive(
+    e: &mut dyn Engine,
+    params: &wcsph_core::Params,
+    threads: &Threads,
+    policy: &Policy,
+    resume: Option<&Resume>,
+    observers: &mut [&mut dyn Observer],
+) -> Result<RunOutcome> {
+    let dt = policy.dt;
+    let initial = e.initial_limits().map_err(|err| anyhow::anyhow!("{err}"))?;
+    let mut stats = RunStats::start(&initial);
+    let mut ids: Vec<u32> = (0..e.particle_count() as u32).collect();
+    let refused = |dt: f64, limit: f64, name: &str| RunOutcome {
+        stop: Stop::RefusedDt { dt, limit, name: name.to_string() },
+        stats: RunStats::start(&initial),
+        last: StepReport::default(),
+        first_step: 0,
+        session_seconds: 0.0,
+        ids: Vec::new(),
+    };
+    match resume {
+        Some(r) => {
+            let ck = &r.checkpoint;
+            anyhow::ensure!(
+                ck.scalar_bytes as usize == e.scalar_bytes(),
+                "the checkpoint was written by a {}-byte scalar world",
+                ck.scalar_bytes
+            );
+            anyhow::ensure!(ck.step < policy.end_step, "the run had already finished ({} steps)", ck.step);
+            e.restore_arrays(params, ck.step, &ck.arrays)?;
+            stats = ck.progress.stats.clone();
+            ids = ck.progress.ids.clone();
+            for o in observers.iter_mut() {
+                let state = ck.progress.observers.get(o.name()).cloned().unwrap_or_default();
+                o.restore(&state, ck.step)
+                    .with_context(|| format!("restoring the {} state from the checkpoint", o.name()))?;
+            }
+        }
+        None if policy.check_dt => {
+            let (lim, name) = initial.min();
+            if dt > lim {
+                return Ok(refused(dt, lim, name));
+            }
+            for (name, lim) in &policy.extra_limits {
+                if dt > *lim {
+                    return Ok(refused(dt, *lim, name));
+                }
+            }
+        }
+        None => {}
+    }
+    for o in observers.iter_mut() {
+        o.begin(e, resume.is_some())?;
+    }
+    let first = e.step_count();
+    let mut session = 0.0;
+    let mut last = StepReport::default();
+    let mut stop = Stop::Completed;
+    for k in first..policy.end_step {
+        let t0 = Instant::now();
+        if policy.sort_every > 0 && k % policy.sort_every == 0 {
+            e.sort_by_cell(&mut ids).map_err(|err| anyhow::anyhow!("{err}"))?;
+        }
+        let r = e.step_on(threads).map_err(|err| anyhow::anyhow!("{err}"))?;
+        let spent = t0.elapsed().as_secs_f64();
+        session += spent;
+        stats.stepping_seconds += spent;
+        stats.add(&r, dt);
+        last = r;
+        if r.non_finite > 0 {
+            stop = Stop::NonFinite { step: r.step, count: r.non_finite, first: r.first_non_finite };
+            break;
+        }
+        if r.nonpositive_density > 0 {
+            stop = Stop::NonPositiveDensity { step: r.step, count: r.nonpositive_density };
+            break;
+        }
+        stats.add_state(&r);
+        for o in observers.iter_mut() {
+            o.step(e, &r, &ids)?;
+        }
+        if let Some(c) = &policy.checkpoint {
+            if c.every > 0 && r.step % c.every == 0 && r.step < policy.end_step {
+                let mut states = std::collections::BTreeMap::new();
+                for o in observers.iter_mut() {
+                    states.insert(o.name().to_string(), o.save()?);
+                }
+                let p = checkpoint::Progress { stats: stats.clone(), ids: ids.clone(), observers: states };
+                checkpoint::write(&c.dir, e.scalar_bytes() as u32, r.step, &c.origin, &p, &e.state_arrays())?;
+            }
+        }
+    }
+    let outcome = RunOutcome { stop, stats, last, first_step: first, session_seconds: session, ids };
+    for o in observers.iter_mut() {
+        o.end(e, &outcome)?;
+    }
+    Ok(outcome)
+}

@@ -1,0 +1,168 @@
+#!/usr/bin/env python3
+"""Writes the square-cylinder case files (SPEC §5.2) for a resolution series.
+
+    python3 scripts/cylinder_cases.py            # rewrites cases/square_cylinder_*.toml
+
+Channel 20 L x 5 L periodic in x, cylinder [7.5, 8.5] x [2, 3], L = U = rho0 = 1,
+nu = 1/150 (Re = 150), c = 10 U, quintic kernel h = dx, three wall rows top and bottom.
+`standard`: the paper's formulation (p = c^2 rho, continuity density, stress viscosity).
+`delta-plus`: delta-SPH diffusion (0.1) with shifting, p = c^2 (rho - rho0), Morris viscosity,
+generalised walls (Adami et al. 2012) under the wall model.
+"""
+import os
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+CASES = os.path.join(HERE, "..", "cases")
+
+
+def g(v):
+    return repr(float(v))
+
+
+def case(name, n, form, t_end, t_avg, comment):
+    dx = 1.0 / n
+    dt = 0.016 / n  # 0.8 of the CFL limit 0.25 h / (c + 2.5 U)
+    steps = round(t_end / dt)
+    every = max(1, round(0.1 / dt))
+    margin = 4 * dx
+    if form == "standard":
+        fluid = 'eos = "linear"'
+        sph = 'density = "continuity"\nviscosity = "stress"'
+        sums = ""
+        what = "p = c^2 rho (Eq. 17, as the paper), stress viscosity, continuity density"
+    else:
+        fluid = 'eos = "affine"'
+        sph = ('density = "continuity"\nviscosity = "morris"\ndensity_diffusion = 0.1\n'
+               'diffusion_form = "delta-sph"\nshifting = 1.0')
+        sums = 'sums = "generalised"\n'
+        what = ("delta+-SPH: p = c^2 (rho - rho0), continuity density with delta-SPH diffusion "
+                "(0.1) and shifting, Morris viscosity, generalised walls (tau_xy is not output)")
+    rec_from = 8.5 + dx / 2
+    rec_points = round((20.0 - rec_from) / (dx / 2)) + 1
+    text = f"""# Flow past a square cylinder (SPEC §5.2, paper §5.2), Re = U L / nu = 150, dx = L/{n}.
+# {comment}
+# Channel 20 L x 5 L, periodic in x, walls at y = 0 and y = 5 L, cylinder [7.5, 8.5] x [2, 3] L.
+# Units: L = 1, U = 1 (output.u_ref), rho0 = 1, so every output is non-dimensional.
+# Fluid particles at the centres of the dx x dx cells that tile the fluid region; wall particles
+# at the centres of the cells that tile the solid: 3 rows below y = 0 and above y = 5 L, and the
+# cylinder as a filled box of wall particles (its faces lie half-way between wall and fluid).
+# c = 10 U, {what}.
+# dt = 0.8 x the CFL limit 0.25 h/(c + 2.5 U) of the developed flow.
+# [control] holds the mean speed at U (PI body force, target ramped over 5 L/U; the body force
+# below, 12 nu U / H^2, is its feed-forward); wall_force.csv has the force on the cylinder;
+# the probes `recovery` (y = 2.5 L behind the cylinder) and `tau` (x = 12 L) are time-averaged
+# from t = {t_avg:g} L/U. Written by scripts/cylinder_cases.py.
+# Run: wcsph cylinder cases/{name}.toml --wall collision (or lennard-jones) [--checkpoint-every N]
+version = 1
+name = "{name}"
+
+[domain]
+min = [0.0, {g(-margin)}]
+max = [20.0, {g(5.0 + margin)}]
+periodic = [true, false]
+
+[fluid]
+rho0 = 1.0
+c = 10.0
+nu = 0.006666666666666667
+{fluid}
+dx = {g(dx)}
+
+[sph]
+kernel = "quintic"
+h = {g(dx)}
+{sph}
+body_force = [0.0032, 0.0]
+
+[time]
+dt = {g(dt)}
+steps = {steps}
+
+[wall]
+model = "collision"
+sources = true
+{sums}[wall.collision]
+r0 = {g(dx)}
+d_p = {g(dx)}
+[wall.lennard_jones]
+d = 10.0
+r0 = {g(dx / 2)}
+n1 = 12
+n2 = 4
+
+[container]
+min = [0.0, 0.0]
+max = [20.0, 5.0]
+
+[[fluid_block]]         # upstream of the cylinder
+min = [0.0, 0.0]
+max = [7.5, 5.0]
+
+[[fluid_block]]         # below the cylinder
+min = [7.5, 0.0]
+max = [8.5, 2.0]
+
+[[fluid_block]]         # above the cylinder
+min = [7.5, 3.0]
+max = [8.5, 5.0]
+
+[[fluid_block]]         # downstream
+min = [8.5, 0.0]
+max = [20.0, 5.0]
+
+[[wall_box]]            # lower wall, 3 rows
+min = [{g(dx / 2)}, {g(-2.5 * dx)}]
+max = [{g(20 - dx / 2)}, {g(-dx / 2)}]
+spacing = {g(dx)}
+solid = false
+
+[[wall_box]]            # upper wall, 3 rows
+min = [{g(dx / 2)}, {g(5 + dx / 2)}]
+max = [{g(20 - dx / 2)}, {g(5 + 2.5 * dx)}]
+spacing = {g(dx)}
+solid = false
+
+[[wall_box]]            # the cylinder: force measured
+min = [{g(7.5 + dx / 2)}, {g(2 + dx / 2)}]
+max = [{g(8.5 - dx / 2)}, {g(3 - dx / 2)}]
+spacing = {g(dx)}
+solid = true
+measure = true
+
+[control]
+mean_speed = 1.0
+time_constant = 1.0
+ramp = 5.0
+
+[[probe]]               # wake recovery along the mid-line (Tables 2-3)
+name = "recovery"
+from = [{g(rec_from)}, 2.5]
+to = [20.0, 2.5]
+points = {rec_points}
+average_from = {g(t_avg)}
+sample_every = {every}
+
+[[probe]]               # shear stress across the channel
+name = "tau"
+from = [12.0, 0.0]
+to = [12.0, 5.0]
+points = {10 * n + 1}
+average_from = {g(t_avg)}
+sample_every = {every}
+
+[output]
+every = 0
+u_ref = 1.0
+forces = true
+"""
+    with open(os.path.join(CASES, name + ".toml"), "w") as f:
+        f.write(text)
+
+
+case("square_cylinder_paper", 8, "standard", 120, 60,
+     "The paper's formulation at the paper's resolution: 6336 fluid + 1024 wall particles, 60 000 steps.")
+case("square_cylinder_fine", 20, "standard", 120, 60,
+     "The paper's formulation, fine: 39 600 fluid + 2 800 wall particles, 150 000 steps (6.4e9 particle-steps).")
+for n in (8, 16, 32):
+    case(f"square_cylinder_dplus_{n}", n, "delta-plus", 60, 30,
+         f"The resolution series with the accuracy ingredients, t = 60 L/U.")
