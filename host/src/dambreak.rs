@@ -20,8 +20,15 @@
 //!   from the left wall. A fluid particle is connected when at least [`MIN_NEIGHBOURS`] other
 //!   fluid particles lie within [`NEIGHBOUR_RADIUS`] dx of it; this ignores isolated spray and
 //!   single droplets ahead of the tongue. Z = z/a against T = t sqrt(2g/a).
-//! - **Residual column height** η: the largest y among connected fluid particles within a/10 of
-//!   the left wall, plus dx/2, above the floor. H = η/(2a) against τ = t sqrt(g/a).
+//! - **Residual column height** η ([`bulk_height`]): the strip within a/10 (at least 4 dx) of
+//!   the left wall is cut into rows dx high; η is the height of the first row, from the floor up, that holds
+//!   fewer than half the particles of a full row. H = η/(2a) against τ = t sqrt(g/a). The
+//!   history also has `H_top`: the largest y among connected fluid particles in the strip, plus
+//!   dx/2 — with a film of fluid left clinging to the wall above the column (the collision wall
+//!   leaves one) this is the film's top, not the column's.
+//! - **Wall pressure** `p_wall`: Shepard interpolation of the fluid pressure at half a spacing
+//!   inside the right wall's face, y = 0.2 a, divided by ρ0 g a (no reference; it shows the
+//!   impact's noise).
 //! - **Errors** against the published series: the simulated history is interpolated linearly at
 //!   each reference time; for each series we give the largest and the RMS relative error
 //!   |Z_sph - Z_ref|/Z_ref over the reference points with T <= 2.5 (the target: within
@@ -35,13 +42,11 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use anyhow::{anyhow, Context, Result};
 use plotters::prelude::*;
 
 use crate::output::{self, fmt, write_atomic};
-use crate::run::check_dt;
 use crate::scene::{Kind, Scene};
 use crate::sim::{self, Snapshot, Threads};
 
@@ -56,8 +61,13 @@ pub const T_TARGET: f64 = 2.5;
 /// Arguments of `wcsph dambreak`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Case file (TOML), e.g. cases/dam_break.toml.
-    pub case: PathBuf,
+    /// Case file (TOML), e.g. cases/dam_break.toml (not with --n).
+    #[arg(required_unless_present = "n")]
+    pub case: Option<PathBuf>,
+    /// A resolution series instead of a case file: the dam-break case with N particles across
+    /// the column (repeatable, e.g. --n 20 --n 40 --n 80), each in OUT/nN.
+    #[arg(long, conflicts_with = "case")]
+    pub n: Vec<usize>,
     /// Wall models to run (repeatable): collision, lennard-jones, none. Default: collision and
     /// lennard-jones.
     #[arg(long)]
@@ -371,6 +381,65 @@ pub fn measure(s: &Snapshot, geo: &Geometry) -> (f64, f64) {
     )
 }
 
+/// Bulk column height H = η/(2a) of a snapshot: the strip within a/10 (at least 4 dx) of the
+/// left wall is cut
+/// into rows dx high from the floor; η is the floor distance of the first row holding fewer than
+/// half the particles a full row holds (a/10 / dx). A film of fluid left on the wall above the
+/// column (one or two particles wide) does not count; the highest connected particle of
+/// [`measure`] does count it.
+pub fn bulk_height(s: &Snapshot, geo: &Geometry) -> f64 {
+    // at least four particles per row, so that one missing particle does not end the column
+    let width = (0.1 * geo.a).max(4.0 * geo.dx);
+    let full = width / geo.dx;
+    let rows = ((4.0 * geo.a / geo.dx).ceil() as usize).max(1);
+    let mut count = vec![0usize; rows];
+    for i in 0..s.len() {
+        if s.kind[i] != Kind::Fluid || !(s.x[i].is_finite() && s.y[i].is_finite()) {
+            continue;
+        }
+        let (x, y) = (s.x[i] - geo.x_wall, s.y[i] - geo.y_floor);
+        if (0.0..width).contains(&x) && y >= 0.0 {
+            let k = (y / geo.dx).floor() as usize;
+            if k < rows {
+                count[k] += 1;
+            }
+        }
+    }
+    let k = count
+        .iter()
+        .position(|&c| (c as f64) < 0.5 * full)
+        .unwrap_or(rows);
+    k as f64 * geo.dx / (2.0 * geo.a)
+}
+
+/// Pressure at a point by Shepard interpolation over the fluid particles (NaN with none in reach).
+pub fn fluid_pressure_at(
+    s: &Snapshot,
+    kernel: wcsph_core::KernelKind,
+    h: f64,
+    x: f64,
+    y: f64,
+) -> f64 {
+    let reach = kernel.support() * h;
+    let (mut w, mut p) = (0.0, 0.0);
+    for i in 0..s.len() {
+        if s.kind[i] != Kind::Fluid || !(s.rho[i] > 0.0) {
+            continue;
+        }
+        let r = ((x - s.x[i]).powi(2) + (y - s.y[i]).powi(2)).sqrt();
+        if r < reach {
+            let k = wcsph_core::kernel::eval_f64(kernel, r, h).0 * s.mass[i] / s.rho[i];
+            w += k;
+            p += k * s.p[i];
+        }
+    }
+    if w > 0.0 {
+        p / w
+    } else {
+        f64::NAN
+    }
+}
+
 /// One sample of the history.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample {
@@ -384,8 +453,14 @@ pub struct Sample {
     pub tau: f64,
     /// Front z/a.
     pub z: f64,
-    /// Column height η/(2a).
+    /// Column height η/(2a): the bulk height ([`bulk_height`]).
     pub height: f64,
+    /// Highest connected fluid particle within a/10 of the wall, /(2a) (a film on the wall
+    /// counts).
+    pub top: f64,
+    /// Pressure on the right wall at y = 0.2 a, /(ρ0 g a) (fluid particles within the support
+    /// of the point half a spacing inside the wall's face).
+    pub p_wall: f64,
     /// Fluid density range at this step.
     pub rho_min: f64,
     /// Fluid density range at this step.
@@ -423,6 +498,60 @@ pub struct DamRun {
     pub last: Snapshot,
 }
 
+/// Samples the front, the heights and the wall pressure every `every` steps.
+struct Sampler<'a> {
+    scene: &'a Scene,
+    geo: Geometry,
+    every: u64,
+    run: DamRun,
+}
+
+impl Sampler<'_> {
+    fn push(&mut self, s: &Snapshot, step: u64, r: Option<&wcsph_core::StepReport>) {
+        let geo = &self.geo;
+        let (z, top) = measure(s, geo);
+        let t = step as f64 * self.scene.params.dt;
+        let p = &self.scene.params;
+        let x_right = geo.x_wall + 4.0 * geo.a - 0.5 * geo.dx;
+        let p_wall = fluid_pressure_at(s, p.kernel, p.h, x_right, geo.y_floor + 0.2 * geo.a)
+            / (p.rho0 * geo.g * geo.a);
+        self.run.samples.push(Sample {
+            step,
+            t,
+            big_t: geo.t_front(t),
+            tau: geo.t_height(t),
+            z,
+            height: bulk_height(s, geo),
+            top,
+            p_wall,
+            rho_min: r.map_or(f64::NAN, |r| r.rho_min),
+            rho_max: r.map_or(f64::NAN, |r| r.rho_max),
+            penetrations: r.map_or(0, |r| r.penetrations),
+        });
+    }
+}
+
+impl crate::engine::Observer for Sampler<'_> {
+    fn name(&self) -> &'static str {
+        "dambreak"
+    }
+    fn begin(&mut self, e: &mut dyn crate::sim::Engine, _resumed: bool) -> Result<()> {
+        self.push(&e.snapshot(), 0, None);
+        Ok(())
+    }
+    fn step(
+        &mut self,
+        e: &mut dyn crate::sim::Engine,
+        r: &wcsph_core::StepReport,
+        _ids: &[u32],
+    ) -> Result<()> {
+        if r.step % self.every == 0 {
+            self.push(&e.snapshot(), r.step, Some(r));
+        }
+        Ok(())
+    }
+}
+
 /// Runs a prepared scene (see [`prepare`]) for `steps` steps, sampling every `every` steps.
 pub fn run_scene(
     scene: &Scene,
@@ -431,65 +560,53 @@ pub fn run_scene(
     every: u64,
     threads: usize,
 ) -> Result<DamRun> {
+    use crate::engine::{self, observers::Progress, Observer, Policy, Stop};
     let dt = scene.params.dt;
     let every = every.max(1);
     sim::with_engine::<f32, _, _>(scene, |e| {
         let th = Threads::new(threads)?;
-        let lim = e.initial_limits().map_err(|err| anyhow!("{err}"))?;
-        check_dt(dt, &lim)?;
-        let mut run = DamRun {
-            wall: scene.params.wall.name().to_string(),
+        let mut sampler = Sampler {
+            scene,
             geo,
-            samples: Vec::new(),
-            steps: 0,
-            failure: None,
-            max_penetrations: 0,
-            max_out_of_domain: 0,
-            unstable_steps: 0,
-            min_limit: lim.min().0,
-            wall_seconds: 0.0,
-            particles: scene.particles.len(),
-            last: Snapshot::default(),
+            every,
+            run: DamRun {
+                wall: scene.params.wall.name().to_string(),
+                geo,
+                samples: Vec::new(),
+                steps: 0,
+                failure: None,
+                max_penetrations: 0,
+                max_out_of_domain: 0,
+                unstable_steps: 0,
+                min_limit: f64::NAN,
+                wall_seconds: 0.0,
+                particles: scene.particles.len(),
+                last: Snapshot::default(),
+            },
         };
-        let push =
-            |run: &mut DamRun, s: &Snapshot, step: u64, r: Option<&wcsph_core::StepReport>| {
-                let (z, hgt) = measure(s, &geo);
-                let t = step as f64 * dt;
-                run.samples.push(Sample {
-                    step,
-                    t,
-                    big_t: geo.t_front(t),
-                    tau: geo.t_height(t),
-                    z,
-                    height: hgt,
-                    rho_min: r.map_or(f64::NAN, |r| r.rho_min),
-                    rho_max: r.map_or(f64::NAN, |r| r.rho_max),
-                    penetrations: r.map_or(0, |r| r.penetrations),
-                });
-            };
-        push(&mut run, &e.snapshot(), 0, None);
-        for _ in 0..steps {
-            let t0 = Instant::now();
-            let r = e.step_on(&th).map_err(|err| anyhow!("{err}"))?;
-            run.wall_seconds += t0.elapsed().as_secs_f64();
-            run.steps = r.step;
-            run.max_penetrations = run.max_penetrations.max(r.penetrations);
-            run.max_out_of_domain = run.max_out_of_domain.max(r.out_of_domain);
-            let l = r.limits.min().0;
-            run.min_limit = run.min_limit.min(l);
-            if l < dt {
-                run.unstable_steps += 1;
-            }
-            if r.non_finite > 0 || r.nonpositive_density > 0 {
-                run.failure = Some(format!(
-                    "blew up at step {}: {} non-finite values, {} particles at density <= 0",
-                    r.step, r.non_finite, r.nonpositive_density
-                ));
-                break;
-            }
-            if r.step % every == 0 {
-                push(&mut run, &e.snapshot(), r.step, Some(&r));
-            }
+        let mut progress = Progress::new(steps, true);
+        let policy = Policy {
+            end_step: steps,
+            dt,
+            check_dt: true,
+            ..Default::default()
+        };
+        let outcome = {
+            let mut obs: Vec<&mut dyn Observer> = vec![&mut sampler, &mut progress];
+            engine::drive(e, &scene.params, &th, &policy, None, &mut obs)?
+        };
+        if let Stop::RefusedDt { .. } = outcome.stop {
+            anyhow::bail!("{}", outcome.stop);
+        }
+        let mut run = sampler.run;
+        run.steps = e.step_count();
+        run.max_penetrations = outcome.stats.max_penetrations;
+        run.max_out_of_domain = outcome.stats.max_out_of_domain;
+        run.unstable_steps = outcome.stats.unstable_steps;
+        run.min_limit = outcome.stats.limits().min().0;
+        run.wall_seconds = outcome.stats.stepping_seconds;
+        if !outcome.stop.completed() {
+            run.failure = Some(outcome.stop.to_string());
         }
         run.last = e.snapshot();
         Ok(run)
@@ -692,6 +809,8 @@ pub fn write_history(path: &Path, run: &DamRun) -> Result<()> {
             "tau",
             "Z",
             "H",
+            "H_top",
+            "p_wall",
             "rho_min",
             "rho_max",
             "penetrations",
@@ -704,6 +823,8 @@ pub fn write_history(path: &Path, run: &DamRun) -> Result<()> {
                 fmt(s.tau),
                 fmt(s.z),
                 fmt(s.height),
+                fmt(s.top),
+                fmt(s.p_wall),
                 fmt(s.rho_min),
                 fmt(s.rho_max),
                 s.penetrations.to_string(),
@@ -1017,6 +1138,29 @@ pub fn print(runs: &[DamRun], errs: &[RefError]) {
     }
 }
 
+/// Plots the wall pressure histories `p_wall` of `runs` against τ.
+pub fn plot_pressure(path: &Path, runs: &[DamRun]) -> Result<()> {
+    use crate::plot::{line_chart, Mark, Series, PALETTE};
+    let series: Vec<Series> = runs
+        .iter()
+        .enumerate()
+        .map(|(k, r)| Series {
+            label: format!("{} (a/{:.0})", r.wall, r.geo.a / r.geo.dx),
+            points: r.samples.iter().map(|s| (s.tau, s.p_wall)).collect(),
+            mark: Mark::Line,
+            color: PALETTE[k % PALETTE.len()],
+        })
+        .collect();
+    line_chart(
+        path,
+        "dam break: pressure on the right wall at y = 0.2 a",
+        "tau = t sqrt(g/a)",
+        "p / (rho0 g a)",
+        &series,
+        (false, false),
+    )
+}
+
 /// `wcsph dambreak`.
 pub fn run(a: &Args) -> Result<()> {
     let walls = if a.wall.is_empty() {
@@ -1024,13 +1168,78 @@ pub fn run(a: &Args) -> Result<()> {
     } else {
         a.wall.clone()
     };
-    let (runs, errs) = run_case(&a.case, &walls, &a.out, a.tau_end, a.threads)?;
+    if !a.n.is_empty() {
+        return series(a, &walls);
+    }
+    let case = a
+        .case
+        .as_ref()
+        .ok_or_else(|| anyhow!("give a case file or --n"))?;
+    let (runs, errs) = run_case(case, &walls, &a.out, a.tau_end, a.threads)?;
     print(&runs, &errs);
+    plot_pressure(&a.out.join("dambreak_pressure.png"), &runs)?;
     println!("output in {}", a.out.display());
     let failed: Vec<_> = runs
         .iter()
         .filter_map(|r| r.failure.as_ref().map(|f| format!("{}: {f}", r.wall)))
         .collect();
+    anyhow::ensure!(failed.is_empty(), "{}", failed.join("; "));
+    Ok(())
+}
+
+/// The resolution series of `--n`: each resolution's runs and errors in OUT/nN, and
+/// `series.csv` with one row per resolution, wall model and reference.
+fn series(a: &Args, walls: &[String]) -> Result<()> {
+    fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let mut rows = String::from("n,wall,reference,up_to,points,max_rel,rms_rel,mean_rel,max_penetrations,wall_seconds,status\n");
+    let mut finest: Vec<DamRun> = Vec::new();
+    let mut failed = Vec::new();
+    for &n in &a.n {
+        anyhow::ensure!(
+            (4..=400).contains(&n),
+            "--n {n}: use 4 to 400 particles across the column"
+        );
+        let dir = a.out.join(format!("n{n}"));
+        fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        let case = dir.join("dam_break.toml");
+        fs::write(&case, case_toml(n)).with_context(|| format!("writing {}", case.display()))?;
+        let (runs, errs) = run_case(&case, walls, &dir, a.tau_end, a.threads)?;
+        println!("--- a/{n}");
+        print(&runs, &errs);
+        for e in &errs {
+            let r = runs
+                .iter()
+                .find(|r| r.wall == e.wall)
+                .expect("run of the error");
+            rows += &format!(
+                "{n},{},{},{},{},{},{},{},{},{},{}\n",
+                e.wall,
+                e.reference,
+                fmt(e.up_to),
+                e.points,
+                fmt(e.max_rel),
+                fmt(e.rms_rel),
+                fmt(e.mean_rel),
+                r.max_penetrations,
+                fmt(r.wall_seconds),
+                r.failure
+                    .as_deref()
+                    .unwrap_or("completed")
+                    .replace(',', ";")
+            );
+        }
+        failed.extend(
+            runs.iter()
+                .filter_map(|r| r.failure.as_ref().map(|f| format!("a/{n} {}: {f}", r.wall))),
+        );
+        finest = runs;
+    }
+    write_atomic(&a.out.join("series.csv"), |w| {
+        w.write_all(rows.as_bytes())?;
+        Ok(())
+    })?;
+    plot_pressure(&a.out.join("dambreak_pressure.png"), &finest)?;
+    println!("output in {}", a.out.display());
     anyhow::ensure!(failed.is_empty(), "{}", failed.join("; "));
     Ok(())
 }

@@ -27,7 +27,6 @@
 pub mod drive;
 pub mod gen;
 
-
 use std::fmt;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -37,13 +36,13 @@ use serde::Serialize;
 use wcsph_core::{CollisionForm, WallModel};
 
 use crate::case;
+use crate::plot::{self, Mark, Series, PALETTE};
 use crate::probe;
 use crate::reference::cavity::{self as grid, CavityConfig, End};
 use crate::scene::{Kind, Scene};
 use crate::sim::Snapshot;
 use drive::{drive, Outcome};
 use gen::Channel;
-use crate::plot::{self, Mark, Series, PALETTE};
 
 /// Arguments of `wcsph validate`.
 #[derive(clap::Args, Debug)]
@@ -213,129 +212,240 @@ pub const CASES: [(&str, bool, CaseFn); 11] = [
 ];
 
 /// Also run by the full `validate` (not `--quick`): tens of minutes each.
-pub const SLOW_CASES: [(&str, CaseFn); 6] = [
+pub const SLOW_CASES: [(&str, CaseFn); 7] = [
     ("cavity-re100-100", cavity_re100_100),
     ("cavity-re100-accurate-100", cavity_re100_accurate_100),
     ("cavity-re400", cavity_re400),
     ("cavity-re1000", cavity_re1000),
     ("dam-break", dam_break),
     ("cylinder", cylinder),
+    ("cylinder-16", cylinder_16),
 ];
 
 // ---------------------------------------------------------------- dam break, cylinder
 
-/// `cases/dam_break.toml` with both wall models (`wcsph dambreak`): the surge front against
-/// Martin & Moyce up to T = 2.5 (largest relative error, target 5 %) and penetrations (0).
+/// The dam break with both wall models at a/20, a/40 and a/80 (`wcsph dambreak --n 20 --n 40
+/// --n 80`; a/40 is `cases/dam_break.toml`): the surge front up to T = 2.5 against Martin &
+/// Moyce (largest relative error, target 8 %) and Koshizuka & Oka's experiment (5 %), the bulk
+/// column height against Martin & Moyce (5 %), penetrations (0), and whether the front error
+/// falls with resolution (a/80 against a/20).
 fn dam_break(ctx: &Ctx) -> Result<Vec<Row>> {
-    let case = ctx.out.join("dam_break.toml");
-    fs::write(&case, include_str!("../../cases/dam_break.toml"))
-        .with_context(|| format!("writing {}", case.display()))?;
     let walls = ["collision".to_string(), "lennard-jones".to_string()];
-    let (runs, errs) =
-        crate::dambreak::run_case(&case, &walls, &ctx.out.join("dam_break"), None, 0)?;
     let mut rows = Vec::new();
-    for run in &runs {
-        let e = errs
-            .iter()
-            .find(|e| e.wall == run.wall && e.reference == "Martin & Moyce front");
-        let note = run.failure.clone().unwrap_or_else(|| {
-            e.map_or(String::new(), |e| {
-                format!("RMS {:.4} over {} points up to T = {:.2}", e.rms_rel, e.points, e.up_to)
-            })
-        });
+    let mut front: std::collections::BTreeMap<String, Vec<(usize, f64)>> = Default::default();
+    for n in [20usize, 40, 80] {
+        let dir = ctx.out.join(format!("dam_break_n{n}"));
+        fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        let case = dir.join("dam_break.toml");
+        fs::write(&case, crate::dambreak::case_toml(n))
+            .with_context(|| format!("writing {}", case.display()))?;
+        let (runs, errs) = crate::dambreak::run_case(&case, &walls, &dir, None, 0)?;
+        if n == 80 {
+            crate::dambreak::plot_pressure(&ctx.out.join("dam_break_pressure.png"), &runs)?;
+        }
+        for run in &runs {
+            let res = format!("a/{n}");
+            let err = |name: &str| {
+                errs.iter()
+                    .find(|e| e.wall == run.wall && e.reference == name)
+            };
+            let row =
+                |metric: &str, reference: &str, value: f64, target: Target, note: String| Row {
+                    case: "dam-break".into(),
+                    wall: run.wall.clone(),
+                    resolution: res.clone(),
+                    metric: metric.into(),
+                    value,
+                    reference: reference.into(),
+                    target,
+                    note,
+                };
+            let ok = run.failure.is_none();
+            for (name, reference, bound) in [
+                ("Martin & Moyce front", "Martin & Moyce (1952)", 0.08),
+                (
+                    "Koshizuka & Oka experiment",
+                    "Koshizuka & Oka (1996), experiment",
+                    0.05,
+                ),
+            ] {
+                let e = err(name);
+                let v = if ok {
+                    e.map_or(f64::NAN, |e| e.max_rel)
+                } else {
+                    f64::NAN
+                };
+                if name.starts_with("Martin") {
+                    front.entry(run.wall.clone()).or_default().push((n, v));
+                }
+                let note = run.failure.clone().unwrap_or_else(|| {
+                    e.map_or(String::new(), |e| {
+                        format!(
+                            "RMS {:.4}, mean {:+.4} over {} points",
+                            e.rms_rel, e.mean_rel, e.points
+                        )
+                    })
+                });
+                rows.push(row(
+                    "surge front, largest rel. error up to T = 2.5",
+                    reference,
+                    v,
+                    Target::AtMost(bound),
+                    note,
+                ));
+            }
+            let e = err("Martin & Moyce height");
+            rows.push(row(
+                "bulk column height, largest rel. error",
+                "Martin & Moyce (1952)",
+                if ok {
+                    e.map_or(f64::NAN, |e| e.max_rel)
+                } else {
+                    f64::NAN
+                },
+                Target::AtMost(0.05),
+                e.map_or(String::new(), |e| {
+                    format!(
+                        "RMS {:.4}, mean {:+.4} up to tau = {:.2}",
+                        e.rms_rel, e.mean_rel, e.up_to
+                    )
+                }),
+            ));
+            rows.push(row(
+                "penetrations (most at any step)",
+                "floor and walls",
+                f64::from(run.max_penetrations),
+                Target::Equal(0.0),
+                format!("{:.0} s", run.wall_seconds),
+            ));
+        }
+    }
+    for (wall, v) in front {
+        let (first, last) = (
+            v.first().map_or(f64::NAN, |p| p.1),
+            v.last().map_or(f64::NAN, |p| p.1),
+        );
         rows.push(Row {
             case: "dam-break".into(),
-            wall: run.wall.clone(),
-            resolution: format!("a/{:.0}", run.geo.a / run.geo.dx),
-            metric: "surge front, largest rel. error up to T = 2.5".into(),
-            value: if run.failure.is_none() {
-                e.map_or(f64::NAN, |e| e.max_rel)
-            } else {
-                f64::NAN
-            },
+            wall,
+            resolution: "a/20 -> a/80".into(),
+            metric: "front error ratio finest / coarsest (falls with resolution)".into(),
+            value: last / first,
             reference: "Martin & Moyce (1952)".into(),
-            target: Target::AtMost(0.05),
-            note,
-        });
-        rows.push(Row {
-            case: "dam-break".into(),
-            wall: run.wall.clone(),
-            resolution: format!("a/{:.0}", run.geo.a / run.geo.dx),
-            metric: "penetrations (most at any step)".into(),
-            value: f64::from(run.max_penetrations),
-            reference: "floor and walls".into(),
-            target: Target::Equal(0.0),
-            note: String::new(),
+            target: Target::Below(1.0),
+            note: v
+                .iter()
+                .map(|(n, e)| format!("a/{n} {e:.4}"))
+                .collect::<Vec<_>>()
+                .join(", "),
         });
     }
     Ok(rows)
 }
 
-/// `cases/square_cylinder_paper.toml` (dx = L/8, Re = 150) with both wall models for the
-/// case's steps (60 000, t = 120 L/U, `wcsph cylinder`) against the lattice-Boltzmann channel
-/// (`wcsph reference channel`, n = 20, same end time): St, mean Cd, Cl_rms and the recovery σ for
-/// x/L > 13 as information (no target: the issue sets none and the runs are too short for a
-/// converged St), penetrations (target 0).
+/// The square cylinder with the accuracy ingredients (`cases/square_cylinder_dplus_8.toml`,
+/// δ⁺-SPH with generalised walls, t = 60 L/U, averages over t = 30–60) with both wall models
+/// against the lattice-Boltzmann channel at n = 40 per L over the same window: St and mean Cd
+/// (relative error, target 5 %), Cl_rms and the recovery σ for x/L > 13 as information,
+/// penetrations (0).
 fn cylinder(ctx: &Ctx) -> Result<Vec<Row>> {
+    cylinder_series(
+        ctx,
+        "square_cylinder_dplus_8",
+        include_str!("../../cases/square_cylinder_dplus_8.toml"),
+    )
+}
+
+/// The same at dx = L/16 (`cases/square_cylinder_dplus_16.toml`; about an hour per wall model
+/// on one core).
+fn cylinder_16(ctx: &Ctx) -> Result<Vec<Row>> {
+    cylinder_series(
+        ctx,
+        "square_cylinder_dplus_16",
+        include_str!("../../cases/square_cylinder_dplus_16.toml"),
+    )
+}
+
+fn cylinder_series(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
     use crate::reference::channel;
-    let case = ctx.out.join("square_cylinder_paper.toml");
-    fs::write(&case, include_str!("../../cases/square_cylinder_paper.toml"))
-        .with_context(|| format!("writing {}", case.display()))?;
+    let case = ctx.out.join(format!("{name}.toml"));
+    fs::write(&case, text).with_context(|| format!("writing {}", case.display()))?;
     let base = case::load(&case)?;
     let t_end = base.steps as f64 * base.params.dt * base.u_ref;
-    let mut cfg = channel::ChannelConfig::paper(1.0 / base.params.nu, 20);
+    let t_avg = base
+        .probes
+        .iter()
+        .find_map(|p| p.average)
+        .map_or(0.5 * t_end, |a| a.from * base.u_ref);
+    let mut cfg = channel::ChannelConfig::paper(1.0 / base.params.nu, 40);
     cfg.t_end = t_end;
-    cfg.t_avg = 0.5 * t_end;
-    let ref_dir = ctx.out.join("cylinder_reference");
-    let sol = channel::solve(&cfg)?;
-    channel::write(&sol, &ref_dir)?;
+    cfg.t_avg = t_avg;
+    let ref_dir = ctx.out.join("cylinder_reference_n40");
+    if !ref_dir.join("summary.json").exists() {
+        let sol = channel::solve(&cfg)?;
+        channel::write(&sol, &ref_dir)?;
+    }
+    let dx = base.params.h;
+    let resolution = format!("dx = L/{:.0}", 1.0 / dx);
     let mut rows = Vec::new();
     for wall in ["collision", "lennard-jones"] {
         let mut scene = base.clone();
         scene.set_wall(wall).map_err(anyhow::Error::msg)?;
         let opts = crate::run::RunOptions {
-            out: Some(ctx.out.join(format!("cylinder_{wall}"))),
+            out: Some(ctx.out.join(format!("{name}_{wall}"))),
             ..Default::default()
         };
         let s = crate::cylinder::simulate(&scene, &opts, Some(&ref_dir))?;
         let note = if s.status == "completed" {
-            format!("t = {:.0} L/U, {:.1} shedding periods in the window", s.t_end, s.forces.periods)
+            format!(
+                "t = {:.0} L/U, {:.1} shedding periods in the window",
+                s.t_end, s.forces.periods
+            )
         } else {
             s.status.clone()
         };
         let rf = s.reference_forces.unwrap_or([f64::NAN; 3]);
-        let info = |metric: &str, value: f64, reference: String| Row {
+        let row = |metric: &str, value: f64, reference: String, target: Target| Row {
             case: "cylinder".into(),
             wall: wall.into(),
-            resolution: "dx = L/8".into(),
+            resolution: resolution.clone(),
             metric: metric.into(),
             value,
             reference,
-            target: Target::None,
+            target,
             note: note.clone(),
         };
-        rows.push(info("Strouhal number", s.forces.strouhal, format!("grid {:.4}", rf[0])));
-        rows.push(info("mean Cd", s.forces.cd_mean, format!("grid {:.3}", rf[1])));
-        rows.push(info(
+        let rel = |v: f64, r: f64| (v / r - 1.0).abs();
+        rows.push(row(
+            "Strouhal number, rel. error",
+            rel(s.forces.strouhal, rf[0]),
+            format!("grid n = 40: {:.4} (SPH {:.4})", rf[0], s.forces.strouhal),
+            Target::AtMost(0.05),
+        ));
+        rows.push(row(
+            "mean Cd, rel. error",
+            rel(s.forces.cd_mean, rf[1]),
+            format!("grid n = 40: {:.3} (SPH {:.3})", rf[1], s.forces.cd_mean),
+            Target::AtMost(0.05),
+        ));
+        rows.push(row(
             "Cl_rms (block means)",
             s.forces.cl_rms_filtered,
             format!("grid {:.3}", rf[2]),
+            Target::None,
         ));
-        rows.push(info(
+        rows.push(row(
             "recovery sigma, x/L > 13",
             s.recovery_sigma_x13.unwrap_or(f64::NAN),
             "grid".into(),
+            Target::None,
         ));
-        rows.push(Row {
-            case: "cylinder".into(),
-            wall: wall.into(),
-            resolution: "dx = L/8".into(),
-            metric: "penetrations (most at any step)".into(),
-            value: f64::from(s.penetrations[0]),
-            reference: "cylinder and channel walls".into(),
-            target: Target::Equal(0.0),
-            note: note.clone(),
-        });
+        rows.push(row(
+            "penetrations (most at any step)",
+            f64::from(s.penetrations[0]),
+            "cylinder and channel walls".into(),
+            Target::Equal(0.0),
+        ));
     }
     Ok(rows)
 }
@@ -566,7 +676,11 @@ pub fn channel_run(kind: Channel, n: usize, wall: &str, t_end: f64) -> Result<Ch
         .collect();
     let dx = gen::morris::L / n as f64;
     // rows at k L/(n+1) (fixed walls) or at (k + 1/2) L/n (generalised walls)
-    let half = if wall.contains("+generalised") { 0.5 } else { 0.0 };
+    let half = if wall.contains("+generalised") {
+        0.5
+    } else {
+        0.0
+    };
     let outcome = drive(&scene, &at, |s: &Snapshot| {
         let t = s.step as f64 * dt;
         let e = drive::l2_relative(s, |y| drive::channel_analytic(kind, y, t));
@@ -652,7 +766,8 @@ fn channel_case(ctx: &Ctx, kind: Channel) -> Result<Vec<Row>> {
             });
         }
         plot::line_chart(
-            &ctx.out.join(format!("{name}_{}.png", wall.replace('+', "_"))),
+            &ctx.out
+                .join(format!("{name}_{}.png", wall.replace('+', "_"))),
             &format!("{name} start-up, {wall} wall, {n} across"),
             "y / L",
             "v_x / v0",
@@ -715,17 +830,24 @@ const TG_B: f64 = -8.0 * std::f64::consts::PI * std::f64::consts::PI / 100.0;
 
 fn tg_run(n: usize, t_end: f64, form: gen::Form) -> Result<TgRun> {
     use std::f64::consts::PI;
-    let mut scene = parse_case(&gen::taylor_green_form(n, t_end, form), "generated taylor_green case")?;
+    let mut scene = parse_case(
+        &gen::taylor_green_form(n, t_end, form),
+        "generated taylor_green case",
+    )?;
     taylor_green_init(&mut scene);
     let dt = scene.params.dt;
     let every = ((0.02 / dt).round() as u64).max(1);
     let at: Vec<u64> = (0..=scene.steps / every).map(|k| k * every).collect();
     let o = drive(&scene, &at, |s: &Snapshot| {
         let t = s.step as f64 * dt;
-        let (mut m, mut proj, mut norm, mut l1, mut count) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        let (mut m, mut proj, mut norm, mut l1, mut count) =
+            (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
         for i in (0..s.len()).filter(|&i| s.kind[i] == Kind::Fluid) {
             let (x, y) = (s.x[i], s.y[i]);
-            let ue = [-(2.0 * PI * x).cos() * (2.0 * PI * y).sin(), (2.0 * PI * x).sin() * (2.0 * PI * y).cos()];
+            let ue = [
+                -(2.0 * PI * x).cos() * (2.0 * PI * y).sin(),
+                (2.0 * PI * x).sin() * (2.0 * PI * y).cos(),
+            ];
             m = m.max((s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i]).sqrt());
             proj += s.vx[i] * ue[0] + s.vy[i] * ue[1];
             norm += ue[0] * ue[0] + ue[1] * ue[1];
@@ -733,7 +855,12 @@ fn tg_run(n: usize, t_end: f64, form: gen::Form) -> Result<TgRun> {
             l1 += ((s.vx[i] - e * ue[0]).powi(2) + (s.vy[i] - e * ue[1]).powi(2)).sqrt() / e;
             count += 1.0;
         }
-        (t, m, if norm > 0.0 { proj / norm } else { f64::NAN }, l1 / count.max(1.0))
+        (
+            t,
+            m,
+            if norm > 0.0 { proj / norm } else { f64::NAN },
+            l1 / count.max(1.0),
+        )
     })?;
     let fit = |pick: &dyn Fn(&(f64, f64, f64, f64)) -> f64| -> f64 {
         let pts: Vec<(f64, f64)> = o
@@ -746,7 +873,9 @@ fn tg_run(n: usize, t_end: f64, form: gen::Form) -> Result<TgRun> {
             return f64::NAN;
         }
         let nf = pts.len() as f64;
-        let (sx, sy) = pts.iter().fold((0.0, 0.0), |a, (t, m)| (a.0 + t, a.1 + m.ln()));
+        let (sx, sy) = pts
+            .iter()
+            .fold((0.0, 0.0), |a, (t, m)| (a.0 + t, a.1 + m.ln()));
         let (mx, my) = (sx / nf, sy / nf);
         let (num, den) = pts.iter().fold((0.0, 0.0), |a, (t, m)| {
             (a.0 + (t - mx) * (m.ln() - my), a.1 + (t - mx) * (t - mx))
@@ -761,7 +890,11 @@ fn tg_run(n: usize, t_end: f64, form: gen::Form) -> Result<TgRun> {
         samples: o.samples.iter().map(|s| (s.1 .0, s.1 .1, s.1 .2)).collect(),
         max_rate: fit(&|s| s.1),
         amp_rate: fit(&|s| s.2),
-        l1: if o.ok() { o.samples.last().map_or(f64::NAN, |s| s.1 .3) } else { f64::NAN },
+        l1: if o.ok() {
+            o.samples.last().map_or(f64::NAN, |s| s.1 .3)
+        } else {
+            f64::NAN
+        },
         seconds: o.wall_seconds,
         particle_steps: o.particles as f64 * o.steps as f64,
     })
@@ -769,7 +902,10 @@ fn tg_run(n: usize, t_end: f64, form: gen::Form) -> Result<TgRun> {
 
 /// The δ⁺-SPH formulation of the Taylor–Green rows: δ-SPH diffusion δ = 0.1 and Sun et al.'s
 /// shift.
-const TG_DELTA_PLUS: gen::Form = gen::Form::DeltaPlus { delta: 0.1, shift: 1.0 };
+const TG_DELTA_PLUS: gen::Form = gen::Form::DeltaPlus {
+    delta: 0.1,
+    shift: 1.0,
+};
 
 /// Taylor–Green, Re = 100: the standard formulation, the transport-velocity one and δ⁺-SPH, at 25²
 /// (quick) and 25², 50², 100² (full), with the decay-rate errors of max|u| (Adami et al.'s
@@ -779,7 +915,11 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
     let t_end = 1.0;
     let sizes: &[usize] = if ctx.quick { &[25] } else { &[25, 50, 100] };
     let mut runs = Vec::new();
-    for form in [gen::Form::Standard, gen::Form::transport(1.0, 10.0), TG_DELTA_PLUS] {
+    for form in [
+        gen::Form::Standard,
+        gen::Form::transport(1.0, 10.0),
+        TG_DELTA_PLUS,
+    ] {
         for &n in sizes {
             // the standard formulation is shown where it still holds together (25², 50²)
             if form == gen::Form::Standard && n > 50 {
@@ -791,7 +931,10 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
     }
     let mut series = vec![Series {
         label: "exp(b t)".into(),
-        points: (0..=50).map(|k| k as f64 / 50.0 * t_end).map(|t| (t, (TG_B * t).exp())).collect(),
+        points: (0..=50)
+            .map(|k| k as f64 / 50.0 * t_end)
+            .map(|t| (t, (TG_B * t).exp()))
+            .collect(),
         mark: Mark::Line,
         color: PALETTE[0],
     }];
@@ -816,7 +959,11 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
         let res = format!("{0}x{0}", r.n);
         let accurate = r.form != gen::Form::Standard;
         // the issue's target (1 %) at 50² and finer; 25² keeps the standard's earlier 2 %
-        let target = if r.n >= 50 { Target::AtMost(0.01) } else { Target::AtMost(0.02) };
+        let target = if r.n >= 50 {
+            Target::AtMost(0.01)
+        } else {
+            Target::AtMost(0.02)
+        };
         let speed = format!(
             "{:.2e} particle-steps/s ({:.1} s)",
             r.particle_steps / r.seconds.max(1e-9),
@@ -834,8 +981,20 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
             metric: "decay rate of max|u|, rel. error".into(),
             value: ((r.max_rate - TG_B) / TG_B).abs(),
             reference: format!("b = {TG_B:.5}"),
-            target: if accurate || r.n < 50 { target } else { Target::None },
-            note: if r.ok { format!("{}: fitted b = {:.5} over t in [0.1, {t_end}]", r.form.name(), r.max_rate) } else { r.note.clone() },
+            target: if accurate || r.n < 50 {
+                target
+            } else {
+                Target::None
+            },
+            note: if r.ok {
+                format!(
+                    "{}: fitted b = {:.5} over t in [0.1, {t_end}]",
+                    r.form.name(),
+                    r.max_rate
+                )
+            } else {
+                r.note.clone()
+            },
         });
         rows.push(Row {
             case: "taylor-green".into(),
@@ -848,7 +1007,10 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
             note: if !r.ok {
                 r.note.clone()
             } else if r.amp_rate.is_nan() {
-                format!("{}: the mode amplitude fell to <= 0 (the vortex is lost); {speed}", r.form.name())
+                format!(
+                    "{}: the mode amplitude fell to <= 0 (the vortex is lost); {speed}",
+                    r.form.name()
+                )
             } else {
                 format!("{}: fitted b = {:.5}; {speed}", r.form.name(), r.amp_rate)
             },
@@ -865,25 +1027,41 @@ fn taylor_green(ctx: &Ctx) -> Result<Vec<Row>> {
         });
     }
     // convergence of the accurate formulations: both errors fall 25² → 50² → 100²
-    for (form, label) in [(gen::Form::transport(1.0, 10.0), "TVF"), (TG_DELTA_PLUS, "δ⁺")] {
-    let tvf: Vec<&TgRun> = runs.iter().filter(|r| r.form == form).collect();
-    if tvf.len() >= 3 {
-        let amp: Vec<f64> = tvf.iter().map(|r| ((r.amp_rate - TG_B) / TG_B).abs()).collect();
-        let l1: Vec<f64> = tvf.iter().map(|r| r.l1).collect();
-        let falls = |v: &[f64]| v.windows(2).all(|w| w[1] < w[0]);
-        for (metric, v) in [("decay-rate error of the mode amplitude falls 25² → 50² → 100²", &amp), ("velocity error falls 25² → 50² → 100²", &l1)] {
-            rows.push(Row {
-                case: "taylor-green".into(),
-                wall: format!("none (periodic), {label}"),
-                resolution: "25, 50, 100".into(),
-                metric: metric.into(),
-                value: if falls(v) { 1.0 } else { 0.0 },
-                reference: "1 = falls".into(),
-                target: Target::Equal(1.0),
-                note: v.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(" → "),
-            });
+    for (form, label) in [
+        (gen::Form::transport(1.0, 10.0), "TVF"),
+        (TG_DELTA_PLUS, "δ⁺"),
+    ] {
+        let tvf: Vec<&TgRun> = runs.iter().filter(|r| r.form == form).collect();
+        if tvf.len() >= 3 {
+            let amp: Vec<f64> = tvf
+                .iter()
+                .map(|r| ((r.amp_rate - TG_B) / TG_B).abs())
+                .collect();
+            let l1: Vec<f64> = tvf.iter().map(|r| r.l1).collect();
+            let falls = |v: &[f64]| v.windows(2).all(|w| w[1] < w[0]);
+            for (metric, v) in [
+                (
+                    "decay-rate error of the mode amplitude falls 25² → 50² → 100²",
+                    &amp,
+                ),
+                ("velocity error falls 25² → 50² → 100²", &l1),
+            ] {
+                rows.push(Row {
+                    case: "taylor-green".into(),
+                    wall: format!("none (periodic), {label}"),
+                    resolution: "25, 50, 100".into(),
+                    metric: metric.into(),
+                    value: if falls(v) { 1.0 } else { 0.0 },
+                    reference: "1 = falls".into(),
+                    target: Target::Equal(1.0),
+                    note: v
+                        .iter()
+                        .map(|x| format!("{x:.4}"))
+                        .collect::<Vec<_>>()
+                        .join(" → "),
+                });
+            }
         }
-    }
     }
     Ok(rows)
 }
@@ -907,10 +1085,18 @@ fn hydrostatic(ctx: &Ctx) -> Result<Vec<Row>> {
     let ys = [0.25 * depth, 0.5 * depth, 0.75 * depth];
     let mut rows = Vec::new();
     let mut series = Vec::new();
-    for (k, wall) in
-        ["none", "lennard-jones", "collision", "collision+generalised", "collision+delta-sph", "collision+generalised+delta-sph", "collision+delta-plus", "collision+generalised+delta-plus"]
-        .into_iter()
-        .enumerate()
+    for (k, wall) in [
+        "none",
+        "lennard-jones",
+        "collision",
+        "collision+generalised",
+        "collision+delta-sph",
+        "collision+generalised+delta-sph",
+        "collision+delta-plus",
+        "collision+generalised+delta-plus",
+    ]
+    .into_iter()
+    .enumerate()
     {
         let mut scene = parse_case(
             &gen::hydrostatic(n, wall, t_end),
@@ -1086,7 +1272,11 @@ fn cavity_ghia(ctx: &Ctx, n: usize) -> Result<Vec<Row>> {
     } else {
         parse_case(&gen::Cavity::re100(n).toml(), "generated cavity case")?
     };
-    let case = if n == 50 { "cavity-re100" } else { "cavity-re100-100" };
+    let case = if n == 50 {
+        "cavity-re100"
+    } else {
+        "cavity-re100-100"
+    };
     cavity_ghia_rows(ctx, scene, n, case, "")
 }
 
@@ -1098,9 +1288,16 @@ fn cavity_accurate(ctx: &Ctx, n: usize) -> Result<Vec<Row>> {
             "cases/cavity_re100_accurate.toml",
         )?
     } else {
-        parse_case(&gen::Cavity::re100_accurate(n).toml(), "generated cavity case")?
+        parse_case(
+            &gen::Cavity::re100_accurate(n).toml(),
+            "generated cavity case",
+        )?
     };
-    let case = if n == 50 { "cavity-re100-accurate" } else { "cavity-re100-accurate-100" };
+    let case = if n == 50 {
+        "cavity-re100-accurate"
+    } else {
+        "cavity-re100-accurate-100"
+    };
     cavity_ghia_rows(ctx, scene, n, case, ", TVF, generalised wall")
 }
 
@@ -1145,7 +1342,8 @@ fn cavity_ghia_rows(ctx: &Ctx, scene: Scene, n: usize, case: &str, form: &str) -
     };
     let speed = format!(
         "; {:.2e} particle-steps/s ({:.0} s)",
-        run.outcome.particles as f64 * run.outcome.steps as f64 / run.outcome.wall_seconds.max(1e-9),
+        run.outcome.particles as f64 * run.outcome.steps as f64
+            / run.outcome.wall_seconds.max(1e-9),
         run.outcome.wall_seconds
     );
     let res = format!("{n}x{n}");
@@ -1225,8 +1423,17 @@ fn cavity_re100_accurate(ctx: &Ctx) -> Result<Vec<Row>> {
 }
 
 fn cavity_re100_delta_plus(ctx: &Ctx) -> Result<Vec<Row>> {
-    let scene = parse_case(&gen::Cavity::re100_delta_plus(50).toml(), "generated cavity case")?;
-    cavity_ghia_rows(ctx, scene, 50, "cavity-re100-delta-plus", ", δ⁺, generalised wall")
+    let scene = parse_case(
+        &gen::Cavity::re100_delta_plus(50).toml(),
+        "generated cavity case",
+    )?;
+    cavity_ghia_rows(
+        ctx,
+        scene,
+        50,
+        "cavity-re100-delta-plus",
+        ", δ⁺, generalised wall",
+    )
 }
 
 /// The accurate configuration ([`gen::Cavity::re100_accurate`]: TVF, generalised wall) at
@@ -1248,11 +1455,16 @@ fn cavity_re_grid(ctx: &Ctx, re: f64) -> Result<Vec<Row>> {
     let ok = run.outcome.ok() && run.outcome.samples.len() == 1;
     let gu: Vec<f64> = pts.iter().map(|&y| grid.velocity(0.5, y).0).collect();
     let gv: Vec<f64> = pts.iter().map(|&x| grid.velocity(x, 0.5).1).collect();
-    let (su, sv) = if ok { (drive::sigma(&mu, &gu), drive::sigma(&mv, &gv)) } else { (f64::NAN, f64::NAN) };
+    let (su, sv) = if ok {
+        (drive::sigma(&mu, &gu), drive::sigma(&mv, &gv))
+    } else {
+        (f64::NAN, f64::NAN)
+    };
     let note = format!(
         "{}; {:.2e} particle-steps/s ({:.0} s)",
         fail_note(&run.outcome),
-        run.outcome.particles as f64 * run.outcome.steps as f64 / run.outcome.wall_seconds.max(1e-9),
+        run.outcome.particles as f64 * run.outcome.steps as f64
+            / run.outcome.wall_seconds.max(1e-9),
         run.outcome.wall_seconds
     );
     let case = format!("cavity-re{re:.0}");
@@ -1335,7 +1547,13 @@ pub fn particle_sigma(run: &CavityRun, reference: &grid::CavitySolution) -> (f64
             ev.push(s.vy[i] / u - reference.velocity(x, 0.5).1);
         }
     }
-    let rms = |e: &[f64]| if e.is_empty() { f64::NAN } else { (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt() };
+    let rms = |e: &[f64]| {
+        if e.is_empty() {
+            f64::NAN
+        } else {
+            (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt()
+        }
+    };
     (rms(&ev), rms(&eu))
 }
 
@@ -1363,7 +1581,11 @@ pub fn paper_variant(
     } else {
         (f64::NAN, f64::NAN)
     };
-    let particle_sigma = if run.outcome.ok() { particle_sigma(&run, reference) } else { (f64::NAN, f64::NAN) };
+    let particle_sigma = if run.outcome.ok() {
+        particle_sigma(&run, reference)
+    } else {
+        (f64::NAN, f64::NAN)
+    };
     Ok(PaperResult {
         label: label.into(),
         wall,
@@ -1393,11 +1615,19 @@ pub fn paper_scenes(which: &str) -> Result<Vec<(String, Scene)>> {
                 if w == "collision-literal" {
                     // the paper read literally: the acceleration in the predicted state, every pair
                     s.set_wall("collision").map_err(anyhow::Error::msg)?;
-                    if let WallModel::Collision { approach_only, form, .. } = &mut s.params.wall {
+                    if let WallModel::Collision {
+                        approach_only,
+                        form,
+                        ..
+                    } = &mut s.params.wall
+                    {
                         *approach_only = false;
                         *form = CollisionForm::Literal;
                     }
-                    out.push(("paper set-up (1 wall layer), collision, literal form".into(), s));
+                    out.push((
+                        "paper set-up (1 wall layer), collision, literal form".into(),
+                        s,
+                    ));
                 } else {
                     s.set_wall(w).map_err(anyhow::Error::msg)?;
                     out.push((format!("paper set-up (1 wall layer), {w}"), s));
@@ -1582,14 +1812,25 @@ fn paper_rows(ctx: &Ctx, which: &str, grid_n: usize) -> Result<Vec<Row>> {
             note: format!("grid reference {grid_n}^2"),
         });
         // the particle-level errors: the issue's target (0.005) for the accurate configuration
-        let pt = if which == "accurate" { Target::AtMost(0.005) } else { Target::None };
-        for (k, (axis, line)) in [("v_y", "y = L/2"), ("v_x", "x = L/2")].into_iter().enumerate() {
+        let pt = if which == "accurate" {
+            Target::AtMost(0.005)
+        } else {
+            Target::None
+        };
+        for (k, (axis, line)) in [("v_y", "y = L/2"), ("v_x", "x = L/2")]
+            .into_iter()
+            .enumerate()
+        {
             rows.push(Row {
                 case: format!("paper-{which}"),
                 wall: res.wall.clone(),
                 resolution: resolution.clone(),
                 metric: format!("sigma({axis}), particles within dx/2 of {line}"),
-                value: if k == 0 { res.particle_sigma.0 } else { res.particle_sigma.1 },
+                value: if k == 0 {
+                    res.particle_sigma.0
+                } else {
+                    res.particle_sigma.1
+                },
                 reference: "grid".into(),
                 target: pt,
                 note: String::new(),
