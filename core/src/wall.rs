@@ -95,6 +95,14 @@ pub enum CollisionForm {
     Impulse,
     /// The impulse without the drift guard (to study the collision alone).
     ImpulseUnguarded,
+    /// The guarded impulse along the line of centres only: each contact damps the normal part
+    /// `((v_i - ṽ_j)·e_ij) e_ij` of the relative velocity and leaves the tangential part, a
+    /// frictionless collision. Not the paper's Eq. 25 (which damps the whole relative velocity
+    /// and so holds fluid on a wall it slides along): a variant for free-surface flows along
+    /// walls. With `A = Σ_j w_ij e_ij e_ijᵀ`, `b = Σ_j w_ij e_ij (e_ij·ṽ_j)` and `F = Σ_j w_ij`,
+    /// `v_i ← v*_i - (A v*_i - b)/max(1, F)`; A's eigenvalues lie in `[0, F]`, so this is a
+    /// contraction of the normal relative velocity and adds no energy.
+    ImpulseNormal,
     /// The paper read literally: `a_i += ΔK_ij/(m_i dt)` summed into the acceleration of the
     /// predicted state, with the full wall velocity. Unstable where `Σ w_ij` exceeds about 1.2;
     /// kept to reproduce the paper's set-up.
@@ -107,6 +115,7 @@ impl CollisionForm {
         match self {
             CollisionForm::Impulse => "impulse",
             CollisionForm::ImpulseUnguarded => "impulse-unguarded",
+            CollisionForm::ImpulseNormal => "impulse-normal",
             CollisionForm::Literal => "literal",
         }
     }
@@ -178,6 +187,7 @@ pub(crate) enum WallConsts<R> {
         approach_only: bool,
         impulse: bool,
         guard: bool,
+        normal: bool,
     },
 }
 
@@ -188,6 +198,7 @@ pub(crate) struct ImpulseConsts<R> {
     pub five_over_dp2: R,
     pub approach_only: bool,
     pub guard: bool,
+    pub normal: bool,
 }
 
 /// What one wall pair contributes.
@@ -219,7 +230,8 @@ impl<R: Real> WallConsts<R> {
                 inv_dt: R::from_f64(1.0 / dt),
                 approach_only,
                 impulse: form != CollisionForm::Literal,
-                guard: form == CollisionForm::Impulse,
+                guard: matches!(form, CollisionForm::Impulse | CollisionForm::ImpulseNormal),
+                normal: form == CollisionForm::ImpulseNormal,
             },
         }
     }
@@ -253,8 +265,9 @@ impl<R: Real> WallConsts<R> {
                 approach_only,
                 impulse: true,
                 guard,
+                normal,
                 ..
-            } => Some(ImpulseConsts { r0sq, five_over_dp2, approach_only, guard }),
+            } => Some(ImpulseConsts { r0sq, five_over_dp2, approach_only, guard, normal }),
             _ => None,
         }
     }
@@ -327,6 +340,8 @@ pub(crate) struct Contacts<'a, R> {
     pub approach_only: bool,
     /// Apply the drift guard.
     pub guard: bool,
+    /// Damp only the relative velocity along the line of centres ([`CollisionForm::ImpulseNormal`]).
+    pub normal: bool,
     /// `min(2 r0, support)²`: where the drift guard looks for the wall line.
     pub guard_r2: R,
     /// How far the pass looks: `r0`, or with the guard `min(2 r0, support)`.
@@ -367,6 +382,9 @@ impl<R: Real> Contacts<'_, R> {
         };
         if self.kind[i] != Kind::Fluid {
             return out;
+        }
+        if self.normal {
+            return self.impulse_normal(i, out);
         }
         let (mut f, mut sx, mut sy) = (R::ZERO, R::ZERO, R::ZERO);
         let (mut fm, mut smx, mut smy) = (R::ZERO, R::ZERO, R::ZERO);
@@ -411,6 +429,64 @@ impl<R: Real> Contacts<'_, R> {
             out.vy = vyi - (f * vyi - sy) / d;
             out.mx = -(fm * vxi - smx) / d;
             out.my = -(fm * vyi - smy) / d;
+        }
+        if self.guard {
+            self.guard(&near, &mut out);
+        }
+        out
+    }
+
+    /// [`CollisionForm::ImpulseNormal`]: `v_i ← v*_i - (A v*_i - b)/max(1, F)` with
+    /// `A = Σ w e eᵀ`, `b = Σ w e (e·ṽ)` over the contacts (approaching along e if
+    /// `approach_only`), then the drift guard; summed in the grid's fixed pair order.
+    fn impulse_normal(&self, i: usize, mut out: Impulse<R>) -> Impulse<R> {
+        let (vxi, vyi) = (self.vx[i], self.vy[i]);
+        let (mut f, mut axx, mut axy, mut ayy, mut bx, mut by) = (R::ZERO, R::ZERO, R::ZERO, R::ZERO, R::ZERO, R::ZERO);
+        let (mut fxx, mut fxy, mut fyy, mut mbx, mut mby) = (R::ZERO, R::ZERO, R::ZERO, R::ZERO, R::ZERO);
+        let (mlo, mhi) = self.measured;
+        let mut near = NearWalls::<R>::new();
+        let (x, y) = (self.x, self.y);
+        for_each_within(self.grid, &self.bins, x, y, x[i], y[i], self.reach, |j, xij, yij, r2| {
+            let j = j as usize;
+            if self.kind.get(j) != Some(&Kind::Wall) {
+                return;
+            }
+            if self.guard && r2 < self.guard_r2 {
+                near.push(j as u32, xij, yij, r2);
+            }
+            // a coincident pair has no line of centres: it exchanges nothing
+            if r2 >= self.r0sq || r2 <= R::ZERO {
+                return;
+            }
+            // the wall's normal speed along x_ij (its tangential part does not enter)
+            let wn = (self.vx[j] * xij + self.vy[j] * yij) / r2;
+            let vn = (vxi * xij + vyi * yij) / r2 - wn;
+            if self.approach_only && vn >= R::ZERO {
+                return;
+            }
+            // w e eᵀ = (w / r²) x xᵀ, w e (e·ṽ) = w wn x
+            let w = R::ONE / (R::ONE + self.five_over_dp2 * r2);
+            let wr = w / r2;
+            f += w;
+            axx += wr * xij * xij;
+            axy += wr * xij * yij;
+            ayy += wr * yij * yij;
+            bx += w * wn * xij;
+            by += w * wn * yij;
+            if (j as u32) >= mlo && (j as u32) < mhi {
+                fxx += wr * xij * xij;
+                fxy += wr * xij * yij;
+                fyy += wr * yij * yij;
+                mbx += w * wn * xij;
+                mby += w * wn * yij;
+            }
+        });
+        if f > R::ZERO {
+            let d = f.max(R::ONE);
+            out.vx = vxi - (axx * vxi + axy * vyi - bx) / d;
+            out.vy = vyi - (axy * vxi + ayy * vyi - by) / d;
+            out.mx = -(fxx * vxi + fxy * vyi - mbx) / d;
+            out.my = -(fxy * vxi + fyy * vyi - mby) / d;
         }
         if self.guard {
             self.guard(&near, &mut out);

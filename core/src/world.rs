@@ -977,6 +977,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             five_over_dp2: k.five_over_dp2,
             approach_only: k.approach_only,
             guard: k.guard,
+            normal: k.normal,
             guard_r2: R::from_f64(reach * reach),
             reach: R::from_f64(if k.guard { reach } else { self.params.wall.range() }),
             inv_dt: R::from_f64(1.0 / self.params.dt),

@@ -77,6 +77,8 @@
 //! form = "impulse"                  # "impulse" (default): a capped velocity impulse before the
 //!                                   # drift, with the wall's tangential velocity, and the drift
 //!                                   # guard; "impulse-unguarded": the same without the guard;
+//!                                   # "impulse-normal": the guarded impulse along the line of
+//!                                   # centres only (frictionless; not the paper's Eq. 25);
 //!                                   # "literal": the paper's acceleration in the predicted state
 //!                                   # (unstable where the contact weights add up past about 1.2)
 //! approach_only = true              # collide only approaching pairs; default true for the
@@ -737,6 +739,7 @@ enum RawCollisionForm {
     #[default]
     Impulse,
     ImpulseUnguarded,
+    ImpulseNormal,
     Literal,
 }
 
@@ -1088,6 +1091,7 @@ impl Builder<'_, '_> {
         let form = match col.map(|c| c.form).unwrap_or_default() {
             RawCollisionForm::Impulse => CollisionForm::Impulse,
             RawCollisionForm::ImpulseUnguarded => CollisionForm::ImpulseUnguarded,
+            RawCollisionForm::ImpulseNormal => CollisionForm::ImpulseNormal,
             RawCollisionForm::Literal => CollisionForm::Literal,
         };
         let collision = WallModel::Collision {
@@ -1999,6 +2003,7 @@ max = [1e-3, 1e-3]
             ("form = \"literal\"\n", false, CollisionForm::Literal),
             ("form = \"literal\"\napproach_only = true\n", true, CollisionForm::Literal),
             ("form = \"impulse-unguarded\"\n", true, CollisionForm::ImpulseUnguarded),
+            ("form = \"impulse-normal\"\n", true, CollisionForm::ImpulseNormal),
             ("approach_only = false\n", false, CollisionForm::Impulse),
         ] {
             let text = format!("{BASE}[wall]\nmodel = \"collision\"\n[wall.collision]\n{block}");

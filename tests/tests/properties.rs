@@ -356,6 +356,78 @@ proptest! {
         prop_assert_eq!((w.x()[0], w.y()[0], w.vx()[0], w.vy()[0]), (0.0, 0.0, vj[0], vj[1]));
     }
 
+    /// The normal impulse of one pair (`CollisionForm::ImpulseNormal`): only the relative
+    /// velocity along the line of centres is damped, `v = v* - w ((v* - v_j)·e) e`, the
+    /// tangential velocity passes unchanged (one wall particle: the drift guard has no wall line).
+    #[test]
+    fn collision_normal_impulse_of_one_pair_is_the_closed_form(
+        r_frac in 0.01f64..1.5,
+        dir in 0.0f64..std::f64::consts::TAU,
+        vi in [-1.0f64..1.0, -1.0f64..1.0],
+        vj in [-1.0f64..1.0, -1.0f64..1.0],
+        dp_frac in 0.3f64..3.0,
+        approach_only in any::<bool>(),
+        k in kernel(),
+    ) {
+        let (h, dt) = (2.5e-5, 5e-5);
+        let (r0, dp) = (h, dp_frac * h);
+        let p = one_pair_params(k, approach_only, CollisionForm::ImpulseNormal, dp);
+        let (xij, yij) = (r_frac * r0 * dir.cos(), r_frac * r0 * dir.sin());
+        let scale = 1e-3;
+        let (vi, vj) = ([vi[0] * scale, vi[1] * scale], [vj[0] * scale, vj[1] * scale]);
+        let m = 1000.0 * h * h;
+        let mut w = World::<f64, 4, 128>::new();
+        w.configure(&p).expect("configure");
+        w.push_wall(&ParticleInit { x: [0.0, 0.0], v: vj, rho: 1000.0, mass: m }).expect("wall");
+        w.push_fluid(&ParticleInit { x: [xij, yij], v: vi, rho: 1000.0, mass: m }).expect("fluid");
+        w.step().expect("step");
+        let r2 = xij * xij + yij * yij;
+        let e = [xij / r2.sqrt(), yij / r2.sqrt()];
+        let vn = (vi[0] - vj[0]) * e[0] + (vi[1] - vj[1]) * e[1];
+        let acts = r2 < r0 * r0 && (!approach_only || vn < 0.0);
+        let wgt = if acts { 1.0 / (1.0 + 5.0 * r2 / (dp * dp)) } else { 0.0 };
+        let v = [w.vx()[1], w.vy()[1]];
+        for a in 0..2 {
+            let want = vi[a] - wgt * vn * e[a];
+            let tol = 1e-12 * (vi[a].abs() + vj[0].abs() + vj[1].abs()) + 1e-300;
+            prop_assert!((v[a] - want).abs() <= tol, "v[{}] = {} != {}", a, v[a], want);
+        }
+        // the tangential velocity is untouched
+        let t = [-e[1], e[0]];
+        let (vt0, vt1) = (vi[0] * t[0] + vi[1] * t[1], v[0] * t[0] + v[1] * t[1]);
+        prop_assert!((vt0 - vt1).abs() <= 1e-12 * (vi[0].abs() + vi[1].abs()) + 1e-300);
+    }
+
+    /// Against walls at rest the normal impulse never adds energy, however many contacts add up
+    /// (`|v| ≤ |v*|`: `I - A/max(1, F)` has eigenvalues in [0, 1], and each drift-guard
+    /// reflection `v += 1.5 (lim - v_n) n` with `v_n < lim ≤ 0` shortens v).
+    #[test]
+    fn collision_normal_impulse_never_adds_energy(
+        walls in proptest::collection::vec([-1.0f64..1.0, -1.0f64..1.0], 1..8),
+        vi in [-1.0f64..1.0, -1.0f64..1.0],
+        dp_frac in 0.3f64..3.0,
+    ) {
+        let mut p = Params::DEFAULT;
+        p.h = 1.0;
+        p.dt = 0.1;
+        p.c = 1.0;
+        p.viscosity = Viscosity::None;
+        p.walls_are_sources = false;
+        p.wall = WallModel::Collision { r0: 1.0, d_p: dp_frac, approach_only: false, form: CollisionForm::ImpulseNormal };
+        p.domain = Domain { bounds: Aabb::new([-10.0, -10.0], [10.0, 10.0]), periodic: [false, false] };
+        let mut w = World::<f64, 16, 128>::new();
+        w.configure(&p).expect("configure");
+        for x in &walls {
+            w.push_wall(&ParticleInit { x: [0.7 * x[0], 0.7 * x[1]], v: [0.0, 0.0], rho: 1000.0, mass: 1.0 }).expect("wall");
+        }
+        w.push_fluid(&ParticleInit { x: [0.0, 0.0], v: vi, rho: 1000.0, mass: 1.0 }).expect("fluid");
+        w.step().expect("step");
+        let i = walls.len();
+        let v = [w.vx()[i], w.vy()[i]];
+        let (before, after) = (vi[0].hypot(vi[1]), v[0].hypot(v[1]));
+        prop_assert!(after <= before * (1.0 + 1e-12) + 1e-300, "|v| {} > |v*| {}", after, before);
+    }
+
     /// Simultaneous contacts: however many wall particles a fluid particle touches and however
     /// close, the impulse never overshoots. The new velocity is `(1 - c) v* + c v̄` with
     /// `c = min(F, 1)` and `v̄` the contacts' mean surface velocity, so its distance to `v̄`
