@@ -369,7 +369,7 @@ proptest! {
         approach_only in any::<bool>(),
         k in kernel(),
     ) {
-        let (h, dt) = (2.5e-5, 5e-5);
+        let h = 2.5e-5;
         let (r0, dp) = (h, dp_frac * h);
         let p = one_pair_params(k, approach_only, CollisionForm::ImpulseNormal, dp);
         let (xij, yij) = (r_frac * r0 * dir.cos(), r_frac * r0 * dir.sin());
