@@ -6,7 +6,6 @@
 //! in the reference speed, masses in ρ0 h²), so that fixed point can hold it; results are
 //! scaled back before comparison.
 
-use std::time::Instant;
 
 use anyhow::{Context, Result};
 use wcsph_core::real::{Approx32, Fix};
@@ -16,7 +15,8 @@ use crate::compare::sigma;
 use crate::probe::{self, Sample};
 use crate::reference::cavity::{self, CavityConfig, End};
 use crate::scene::{Scene, Units};
-use crate::sim::{self, Engine};
+use crate::engine::{self, Policy};
+use crate::sim::{self, Engine, Threads};
 
 /// Arguments of `wcsph backends`.
 #[derive(clap::Args, Debug)]
@@ -59,21 +59,11 @@ pub fn run_backend<R: Real + Send>(name: &'static str, scene: &Scene, units: Uni
     let s = scene.scaled(units);
     let steps = s.steps;
     sim::with_small_engine::<R, _, _>(&s, |e: &mut dyn Engine| {
-        let t0 = Instant::now();
-        let mut failure = None;
-        let mut done = 0;
-        for _ in 0..steps {
-            let r = e.step().map_err(|err| anyhow::anyhow!("{err}"))?;
-            done = r.step;
-            if r.non_finite > 0 || r.nonpositive_density > 0 {
-                failure = Some(format!(
-                    "blew up at step {} ({} non-finite, {} density <= 0)",
-                    r.step, r.non_finite, r.nonpositive_density
-                ));
-                break;
-            }
-        }
-        let seconds = t0.elapsed().as_secs_f64();
+        let policy = Policy { end_step: steps, dt: s.params.dt, ..Default::default() };
+        let outcome = engine::drive(e, &s.params, &Threads::serial(), &policy, None, &mut [])?;
+        let done = outcome.last.step;
+        let seconds = outcome.session_seconds;
+        let failure = (!outcome.stop.completed()).then(|| outcome.stop.to_string());
         let snap = e.snapshot();
         let vel = units.length / units.time;
         let find = |name: &str| s.probes.iter().find(|p| p.name == name);

@@ -29,7 +29,6 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use anyhow::{anyhow, Context, Result};
 use serde::Serialize;
@@ -37,7 +36,9 @@ use serde::Serialize;
 use crate::case;
 use crate::output::{fmt, write_atomic};
 use crate::scene::{Kind, ParticleSpec, Scene};
-use crate::sim::{self, Snapshot};
+use crate::engine::{self, Observer, Policy};
+use crate::sim::{self, Engine, Snapshot, Threads};
+use wcsph_core::StepReport;
 
 /// Arguments of `wcsph stability`.
 #[derive(clap::Args, Debug)]
@@ -102,6 +103,8 @@ pub struct Stats {
     pub planned: u64,
     /// Why it stopped early.
     pub failure: Option<String>,
+    /// Whether it stopped on non-finite values or density <= 0.
+    pub blew_up: bool,
     /// Most penetrations.
     pub max_pen: u32,
     /// Most out of domain.
@@ -145,78 +148,69 @@ pub fn energy(s: &Snapshot, f: [f64; 2]) -> (f64, f64) {
     (e, m)
 }
 
-/// Steps a scene for `scene.steps` steps (f32, serial), no dt check, sampling the energy
-/// every `scene.steps / 50` steps. Errors only when the world cannot be built.
+/// Samples the fluid energy every `every` steps and at half the planned steps.
+struct EnergyWatch {
+    force: [f64; 2],
+    every: u64,
+    half: u64,
+    e_max: f64,
+    e_half: f64,
+}
+
+impl Observer for EnergyWatch {
+    fn name(&self) -> &'static str {
+        "energy"
+    }
+    fn step(&mut self, e: &mut dyn Engine, r: &StepReport, _ids: &[u32]) -> Result<()> {
+        if r.step % self.every == 0 || r.step == self.half {
+            let (en, _) = energy(&e.snapshot(), self.force);
+            self.e_max = self.e_max.max(en);
+            if r.step == self.half {
+                self.e_half = en;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Steps a scene for `scene.steps` steps (f32, serial) through [`engine::drive`], no dt
+/// check, sampling the energy every `scene.steps / 50` steps. Errors only when the world
+/// cannot be built.
 pub fn drive(scene: &Scene) -> Result<Stats> {
     let f = scene.params.body_force;
-    let dt = scene.params.dt;
     let planned = scene.steps;
-    let every = (planned / 50).max(1);
     sim::with_engine::<f32, _, _>(scene, |e| {
-        let s0 = e.snapshot();
-        let (e0, mass) = energy(&s0, f);
-        let mut st = Stats {
-            planned,
-            e0,
-            e_half: f64::NAN,
-            e_end: e0,
-            e_max: e0,
-            mass,
-            rho_min: f64::INFINITY,
-            rho_max: f64::NEG_INFINITY,
-            ..Stats::default()
+        let (e0, mass) = energy(&e.snapshot(), f);
+        let mut watch =
+            EnergyWatch { force: f, every: (planned / 50).max(1), half: planned / 2, e_max: e0, e_half: f64::NAN };
+        let policy = Policy { end_step: planned, dt: scene.params.dt, ..Default::default() };
+        let outcome = {
+            let mut obs: Vec<&mut dyn Observer> = vec![&mut watch];
+            engine::drive(e, &scene.params, &Threads::serial(), &policy, None, &mut obs)?
         };
-        for _ in 0..planned {
-            let t0 = Instant::now();
-            let r = match e.step() {
-                Ok(r) => r,
-                Err(err) => {
-                    st.failure = Some(format!("stopped at step {}: {err}", st.steps + 1));
-                    break;
-                }
-            };
-            st.seconds += t0.elapsed().as_secs_f64();
-            st.steps = r.step;
-            st.max_pen = st.max_pen.max(r.penetrations);
-            st.max_ood = st.max_ood.max(r.out_of_domain);
-            st.coincident = st.coincident.max(r.coincident_pairs);
-            if r.limits.min().0 < dt {
-                st.unstable_steps += 1;
-            }
-            if r.non_finite > 0 {
-                st.failure = Some(format!(
-                    "blew up at step {}: {} non-finite values (first at particle {})",
-                    r.step,
-                    r.non_finite,
-                    r.first_non_finite.map_or("-".into(), |i| i.to_string())
-                ));
-                break;
-            }
-            if r.nonpositive_density > 0 {
-                st.failure = Some(format!(
-                    "blew up at step {}: {} particles at density <= 0",
-                    r.step, r.nonpositive_density
-                ));
-                break;
-            }
-            st.rho_min = st.rho_min.min(r.rho_min);
-            st.rho_max = st.rho_max.max(r.rho_max);
-            st.max_speed = st.max_speed.max(r.max_speed);
-            if r.step % every == 0 || r.step == planned / 2 {
-                let (en, _) = energy(&e.snapshot(), f);
-                st.e_max = st.e_max.max(en);
-                if r.step == planned / 2 {
-                    st.e_half = en;
-                }
-            }
-        }
-        st.last = e.snapshot();
-        st.e_end = energy(&st.last, f).0;
-        st.e_max = st.e_max.max(st.e_end);
-        if st.e_half.is_nan() {
-            st.e_half = st.e_end;
-        }
-        Ok(st)
+        let s = &outcome.stats;
+        let last = e.snapshot();
+        let e_end = energy(&last, f).0;
+        Ok(Stats {
+            steps: outcome.last.step,
+            planned,
+            failure: (!outcome.stop.completed()).then(|| outcome.stop.to_string()),
+            blew_up: outcome.stop.blew_up(),
+            max_pen: s.max_penetrations,
+            max_ood: s.max_out_of_domain,
+            rho_min: s.rho_range[0],
+            rho_max: s.rho_range[1],
+            max_speed: s.max_speed,
+            coincident: s.max_coincident_pairs,
+            e0,
+            e_half: if watch.e_half.is_nan() { e_end } else { watch.e_half },
+            e_end,
+            e_max: watch.e_max.max(e_end),
+            mass,
+            unstable_steps: s.unstable_steps,
+            seconds: outcome.session_seconds,
+            last,
+        })
     })
 }
 
@@ -235,10 +229,7 @@ fn row(case: &str, variant: &str, scene: &Scene, u_ref: f64, judge: Judge) -> Re
     let st = drive(scene)?;
     let rho0 = scene.params.rho0;
     let e_ref = st.e0.abs().max(0.5 * st.mass * u_ref * u_ref);
-    let bounded = st
-        .failure
-        .as_deref()
-        .is_none_or(|f| !f.starts_with("blew up"));
+    let bounded = !st.blew_up;
     let completed = st.failure.is_none() && st.steps == st.planned;
     let (rmin, rmax) = (st.rho_min / rho0, st.rho_max / rho0);
     let (drift, criterion, stable) = match judge {

@@ -80,6 +80,14 @@ pub enum Stop {
         /// How many particles.
         count: u32,
     },
+    /// The core refused the step (a capacity exceeded, a value it cannot bin); the state is
+    /// the previous step's.
+    StepFailed {
+        /// The step that was refused.
+        step: u64,
+        /// The core's error.
+        error: String,
+    },
 }
 
 impl Stop {
@@ -94,7 +102,9 @@ impl Stop {
     /// The step the run stopped at (`None` when it completed or never started).
     pub fn step(&self) -> Option<u64> {
         match self {
-            Stop::NonFinite { step, .. } | Stop::NonPositiveDensity { step, .. } => Some(*step),
+            Stop::NonFinite { step, .. }
+            | Stop::NonPositiveDensity { step, .. }
+            | Stop::StepFailed { step, .. } => Some(*step),
             _ => None,
         }
     }
@@ -119,6 +129,7 @@ impl std::fmt::Display for Stop {
                 f,
                 "the run blew up: stopped at step {step} with {count} fluid particles at density <= 0"
             ),
+            Stop::StepFailed { step, error } => write!(f, "stopped at step {step}: {error}"),
         }
     }
 }
@@ -290,7 +301,8 @@ pub struct Resume {
 
 /// The one stepping loop. Starts fresh, or from `resume` (whose state arrays it restores).
 /// Errors are for what is not the physics' fault (I/O, a bad checkpoint); the physics' own
-/// stops come back as [`RunOutcome::stop`].
+/// stops, and a step the core refuses, come back as [`RunOutcome::stop`] (the observers'
+/// `end` runs either way, so what was computed is written).
 pub fn drive(
     e: &mut dyn Engine,
     params: &wcsph_core::Params,
@@ -354,7 +366,14 @@ pub fn drive(
         if policy.sort_every > 0 && k % policy.sort_every == 0 {
             e.sort_by_cell(&mut ids).map_err(|err| anyhow::anyhow!("{err}"))?;
         }
-        let r = e.step_on(threads).map_err(|err| anyhow::anyhow!("{err}"))?;
+        let r = match e.step_on(threads) {
+            Ok(r) => r,
+            Err(err) => {
+                session += t0.elapsed().as_secs_f64();
+                stop = Stop::StepFailed { step: k + 1, error: err.to_string() };
+                break;
+            }
+        };
         let spent = t0.elapsed().as_secs_f64();
         session += spent;
         stats.stepping_seconds += spent;

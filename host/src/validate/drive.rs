@@ -1,19 +1,18 @@
 //! Running a scene while sampling it, and the error metrics of the validation cases.
 //!
-//! [`drive`] steps a scene in `f32` (the product) on the smallest preset world, calls a sampler
-//! on snapshots at chosen steps, and never fails on the physics: a blow-up (non-finite values,
+//! [`drive`] steps a scene in `f32` (the product) on the smallest preset world through
+//! [`engine::drive`], calls a sampler on snapshots at chosen steps, and never fails on the physics: a blow-up (non-finite values,
 //! density <= 0), a world that cannot be built or a time step above the stability limits ends
 //! the run and is returned as [`Outcome::failure`], so a validation row can say why.
 
-use std::time::Instant;
-
 use anyhow::{anyhow, Result};
 use wcsph_core::kernel::eval_f64;
+use wcsph_core::StepReport;
 
 use crate::compare::interp;
-use crate::run::check_dt;
+use crate::engine::{self, Observer, Policy, Stop};
 use crate::scene::{Kind, Scene};
-use crate::sim::{self, Snapshot};
+use crate::sim::{self, Engine, Snapshot, Threads};
 
 /// What a driven run did.
 #[derive(Clone, Debug, Default)]
@@ -71,65 +70,36 @@ where
     let mut at: Vec<u64> = at.iter().copied().filter(|&s| s <= scene.steps).collect();
     at.sort_unstable();
     at.dedup();
-    let dt = scene.params.dt;
     let particles = scene.particles.len();
     let res = sim::with_engine::<f32, _, _>(scene, |e| {
-        let mut o = Outcome::<T> {
-            samples: Vec::new(),
-            steps: 0,
-            failure: None,
-            max_penetrations: 0,
-            max_out_of_domain: 0,
-            wall_seconds: 0.0,
-            particles,
-            world_bytes: e.static_bytes(),
-            last: Snapshot::default(),
+        let world_bytes = e.static_bytes();
+        let mut sampler = Sampler { at: &at, next: 0, sample: &sample, samples: Vec::new() };
+        let policy = Policy {
+            end_step: scene.steps,
+            dt: scene.params.dt,
+            check_dt: !allow_unstable,
+            ..Default::default()
         };
-        let lim = e.initial_limits().map_err(|err| anyhow!("{err}"))?;
-        if let (Err(err), false) = (check_dt(dt, &lim), allow_unstable) {
-            o.failure = Some(format!("refused: {err:#}"));
-            o.last = e.snapshot();
-            return Ok(o);
-        }
-        let mut next = 0usize;
-        if at.first() == Some(&0) {
-            o.samples.push((0, sample(&e.snapshot())));
-            next = 1;
-        }
-        for _ in 0..scene.steps {
-            let t0 = Instant::now();
-            let r = match e.step() {
-                Ok(r) => r,
-                Err(err) => {
-                    o.failure = Some(format!("stopped at step {}: {err}", o.steps + 1));
-                    break;
-                }
-            };
-            o.wall_seconds += t0.elapsed().as_secs_f64();
-            o.steps = r.step;
-            o.max_penetrations = o.max_penetrations.max(r.penetrations);
-            o.max_out_of_domain = o.max_out_of_domain.max(r.out_of_domain);
-            if r.non_finite > 0 {
-                o.failure = Some(format!(
-                    "blew up at step {}: {} non-finite values",
-                    r.step, r.non_finite
-                ));
-                break;
-            }
-            if r.nonpositive_density > 0 {
-                o.failure = Some(format!(
-                    "blew up at step {}: {} particles at density <= 0",
-                    r.step, r.nonpositive_density
-                ));
-                break;
-            }
-            while next < at.len() && at[next] == r.step {
-                o.samples.push((r.step, sample(&e.snapshot())));
-                next += 1;
-            }
-        }
-        o.last = e.snapshot();
-        Ok(o)
+        let outcome = {
+            let mut obs: Vec<&mut dyn Observer> = vec![&mut sampler];
+            engine::drive(e, &scene.params, &Threads::serial(), &policy, None, &mut obs)?
+        };
+        let failure = match &outcome.stop {
+            Stop::Completed => None,
+            s @ Stop::RefusedDt { .. } => Some(format!("refused: {s}")),
+            s => Some(s.to_string()),
+        };
+        Ok(Outcome {
+            samples: sampler.samples,
+            steps: outcome.last.step,
+            failure,
+            max_penetrations: outcome.stats.max_penetrations,
+            max_out_of_domain: outcome.stats.max_out_of_domain,
+            wall_seconds: outcome.session_seconds,
+            particles,
+            world_bytes,
+            last: e.snapshot(),
+        })
     });
     match res {
         Ok(o) => Ok(o),
@@ -144,6 +114,34 @@ where
             world_bytes: 0,
             last: Snapshot::default(),
         }),
+    }
+}
+
+/// Calls the sampler on the snapshots at the chosen steps (step 0 before the first step).
+struct Sampler<'a, T, F> {
+    at: &'a [u64],
+    next: usize,
+    sample: &'a F,
+    samples: Vec<(u64, T)>,
+}
+
+impl<T, F: Fn(&Snapshot) -> T> Observer for Sampler<'_, T, F> {
+    fn name(&self) -> &'static str {
+        "samples"
+    }
+    fn begin(&mut self, e: &mut dyn Engine, _resumed: bool) -> Result<()> {
+        if self.at.first() == Some(&0) {
+            self.samples.push((0, (self.sample)(&e.snapshot())));
+            self.next = 1;
+        }
+        Ok(())
+    }
+    fn step(&mut self, e: &mut dyn Engine, r: &StepReport, _ids: &[u32]) -> Result<()> {
+        while self.next < self.at.len() && self.at[self.next] == r.step {
+            self.samples.push((r.step, (self.sample)(&e.snapshot())));
+            self.next += 1;
+        }
+        Ok(())
     }
 }
 
