@@ -19,9 +19,10 @@ def g(v):
     return repr(float(v))
 
 
-def case(name, n, form, t_end, t_avg, comment):
+def case(name, n, form, t_end, t_avg, comment, c=10.0, dt=None):
     dx = 1.0 / n
-    dt = 0.016 / n  # 0.8 of the CFL limit 0.25 h / (c + 2.5 U)
+    if dt is None:
+        dt = 0.2 / (n * (c + 2.5))  # 0.8 of the CFL limit 0.25 h / (c + 2.5 U)
     steps = round(t_end / dt)
     every = max(1, round(0.1 / dt))
     margin = 4 * dx
@@ -46,8 +47,8 @@ def case(name, n, form, t_end, t_avg, comment):
 # Fluid particles at the centres of the dx x dx cells that tile the fluid region; wall particles
 # at the centres of the cells that tile the solid: 3 rows below y = 0 and above y = 5 L, and the
 # cylinder as a filled box of wall particles (its faces lie half-way between wall and fluid).
-# c = 10 U, {what}.
-# dt = 0.8 x the CFL limit 0.25 h/(c + 2.5 U) of the developed flow.
+# c = {c:g} U, {what}.
+# dt = {dt / (0.25 / (n * (c + 2.5))):.2g} x the CFL limit 0.25 h/(c + 2.5 U) of the developed flow.
 # [control] holds the mean speed at U (PI body force, target ramped over 5 L/U; the body force
 # below, 12 nu U / H^2, is its feed-forward); wall_force.csv has the force on the cylinder;
 # the probes `recovery` (y = 2.5 L behind the cylinder) and `tau` (x = 12 L) are time-averaged
@@ -63,7 +64,7 @@ periodic = [true, false]
 
 [fluid]
 rho0 = 1.0
-c = 10.0
+c = {g(c)}
 nu = 0.006666666666666667
 {fluid}
 dx = {g(dx)}
@@ -166,3 +167,6 @@ case("square_cylinder_fine", 20, "standard", 120, 60,
 for n in (8, 16, 32):
     case(f"square_cylinder_dplus_{n}", n, "delta-plus", 60, 30,
          f"The resolution series with the accuracy ingredients, t = 60 L/U.")
+case("square_cylinder_dplus_8_c20", 8, "delta-plus", 60, 30,
+     "The L/8 member of the series at twice the sound speed (c = 20 U): is the error compressibility?",
+     c=20.0, dt=0.001)
