@@ -356,8 +356,8 @@ fn cylinder(ctx: &Ctx) -> Result<Vec<Row>> {
     )
 }
 
-/// The same at dx = L/16 (`cases/square_cylinder_dplus_16.toml`; about an hour per wall model
-/// on one core).
+/// The same at dx = L/16 (`cases/square_cylinder_dplus_16.toml`; about two hours per wall
+/// model on two threads).
 fn cylinder_16(ctx: &Ctx) -> Result<Vec<Row>> {
     cylinder_series(
         ctx,
