@@ -62,7 +62,7 @@ use serde::Serialize;
 use wcsph_core::WallModel;
 
 use crate::analysis::signal::{
-    fit_log, force_stats, sigma_against, write_forces, ForceStats, LogFit,
+    fit_log, force_stats, sigma_against, windowed_strouhal, write_forces, ForceStats, LogFit,
 };
 use crate::output::{fmt, write_atomic};
 use crate::probe::Interp;
@@ -214,6 +214,14 @@ pub struct Summary {
     pub tau_max: f64,
     /// Reference St, Cd, Cl_rms.
     pub reference_forces: Option<[f64; 3]>,
+    /// The reference's next-strongest peak of the lift spectrum: St and power relative to its
+    /// strongest, over the reference's own window (none without a reference).
+    pub reference_second_peak: Option<[f64; 2]>,
+    /// The dominant St in consecutive windows of 15 L/U from the window start, `[from, to, St]`
+    /// (a window resolves St above 2/15 ≈ 0.13).
+    pub st_windows: Vec<[f64; 3]>,
+    /// The same for the reference's force history (`forces.csv`), when one is given.
+    pub reference_st_windows: Vec<[f64; 3]>,
     /// Largest summed collision factor `Σ 1/(1 + 5 r²/d_p²)` over walls within r0, at the
     /// start and at the end (0 unless the collision model is on).
     pub collision_factor: [f64; 2],
@@ -234,6 +242,9 @@ pub struct Summary {
     /// "completed" or why the run stopped.
     pub status: String,
 }
+
+/// Width of the windows of [`Summary::st_windows`] (L/U).
+const ST_WINDOW: f64 = 15.0;
 
 /// Largest summed collision factor `Σ 1/(1 + 5 r²/d_p²)` over wall particles within r0 of a
 /// fluid particle (0 unless the collision model is on).
@@ -462,6 +473,7 @@ pub fn analyse(scene: &Scene, dir: &Path, reference: Option<&Path>, t_avg: Optio
     let recovery_fit = fit_log(&xs, &rec);
     let (mut reference_fit, mut sig_rec, mut sig_tau, mut ref_forces) = (None, None, None, None);
     let (mut ref_rec, mut ref_tau): (Option<Vec<[f64; 2]>>, Option<Vec<[f64; 2]>>) = (None, None);
+    let (mut ref_second, mut ref_windows) = (None, Vec::new());
     if let Some(rd) = reference {
         let rr = channel::read_pairs(&rd.join("recovery.csv"))?;
         let rt = channel::read_pairs(&rd.join("tau_xy.csv"))?;
@@ -471,6 +483,10 @@ pub fn analyse(scene: &Scene, dir: &Path, reference: Option<&Path>, t_avg: Optio
         sig_rec = Some(sigma_against(&xs, &rec, &rr, 13.0));
         sig_tau = Some(sigma_against(&ys, &tau, &rt, -1.0));
         ref_forces = channel::read_forces_summary(rd);
+        ref_second = channel::read_second_peak(rd);
+        if let Ok(rows) = crate::analysis::signal::read_forces(&rd.join("forces.csv")) {
+            ref_windows = windowed_strouhal(&rows, t_avg, ST_WINDOW);
+        }
         ref_rec = Some(rr);
         ref_tau = Some(rt);
     }
@@ -547,6 +563,9 @@ pub fn analyse(scene: &Scene, dir: &Path, reference: Option<&Path>, t_avg: Optio
         tau_sigma: sig_tau,
         tau_max: tau.iter().copied().filter(|v| v.is_finite()).fold(0.0, |m, v| m.max(v.abs())),
         reference_forces: ref_forces,
+        reference_second_peak: ref_second,
+        st_windows: windowed_strouhal(&forces, t_avg, ST_WINDOW),
+        reference_st_windows: ref_windows,
         collision_factor: cf,
         penetrations: [int("max_penetrations") as u32, int("penetrations") as u32],
         out_of_domain: [int("max_out_of_domain") as u32, int("out_of_domain") as u32],
@@ -587,11 +606,35 @@ fn print_summary(s: &Summary, out: &Path) {
         "  mean speed {:.4} U, body force {:.5} U²/L",
         s.mean_speed, s.body_force_mean
     );
+    if f.second_power > 0.0 {
+        println!(
+            "  lift spectrum: a second peak at St = {:.4} ({:.0} % of the strongest's power)",
+            f.strouhal_second,
+            100.0 * f.second_power
+        );
+    }
     if let Some(r) = s.reference_forces {
         println!(
             "  reference: St = {:.4}, Cd = {:.4}, Cl_rms = {:.4}",
             r[0], r[1], r[2]
         );
+    }
+    if let Some([st2, pw]) = s.reference_second_peak {
+        if pw > 0.0 {
+            println!(
+                "  reference lift spectrum: a second peak at St = {st2:.4} ({:.0} % of the strongest's power)",
+                100.0 * pw
+            );
+        }
+    }
+    let show = |w: &[[f64; 3]]| {
+        w.iter().map(|r| format!("{:.0}-{:.0}: {:.3}", r[0], r[1], r[2])).collect::<Vec<_>>().join(", ")
+    };
+    if !s.st_windows.is_empty() {
+        println!("  St per {ST_WINDOW:.0} L/U window: {}", show(&s.st_windows));
+    }
+    if !s.reference_st_windows.is_empty() {
+        println!("  reference St per window:  {}", show(&s.reference_st_windows));
     }
     if let Some(fit) = s.recovery_fit {
         println!(

@@ -140,6 +140,13 @@ pub fn run(c: ReferenceCommand) -> Result<()> {
                 sol.max_density_deviation,
                 a.out.display()
             );
+            if sol.strouhal_second[1] > 0.0 {
+                println!(
+                    "  lift spectrum: a second peak at St = {:.4} ({:.0} % of the strongest's power)",
+                    sol.strouhal_second[0],
+                    100.0 * sol.strouhal_second[1]
+                );
+            }
             Ok(())
         }
     }

@@ -3,7 +3,9 @@
 //! and a short SPH run of the paper case.
 
 use wcsph::case;
-use wcsph::analysis::signal::{fit_log, force_stats, read_forces, strouhal};
+use wcsph::analysis::signal::{
+    fit_log, force_stats, read_forces, spectrum_peaks, strouhal, windowed_strouhal,
+};
 use wcsph::cylinder;
 use wcsph::engine::observers::SpeedController;
 use wcsph::run::RunOptions;
@@ -80,6 +82,43 @@ fn strouhal_of_a_noisy_sine() {
         .map(|t| (2.0 * std::f64::consts::PI * 0.5 * t).sin())
         .collect();
     assert!((strouhal(&t, &y) - 0.5).abs() < 1e-3);
+}
+
+/// A lift that sheds at one frequency has one spectral peak; one that switches frequency half
+/// way has two of comparable power, the windows show the switch, and `force_stats` reports the
+/// second peak beside the Strouhal number.
+#[test]
+fn spectrum_peaks_show_a_switching_frequency() {
+    let pi2 = 2.0 * std::f64::consts::PI;
+    let t: Vec<f64> = (0..=30_000).map(|k| 30.0 + k as f64 * 0.001).collect();
+    let one: Vec<f64> = t.iter().map(|t| (pi2 * 0.21 * t).sin()).collect();
+    let p = spectrum_peaks(&t, &one);
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert!((p[0].0 - 0.21).abs() < 1e-3 && p[0].1 == 1.0, "{p:?}");
+    let (f1, f2) = (0.15, 0.28);
+    let rows: Vec<[f64; 5]> = t
+        .iter()
+        .map(|&t| {
+            let f = if t < 45.0 { f1 } else { f2 };
+            [t, 0.0, 0.0, 3.0, (pi2 * f * (t - 45.0)).sin()]
+        })
+        .collect();
+    let s = force_stats(&rows, 30.0);
+    // over the whole window each half is seen through half a Hann window, so the two peaks
+    // stand within a fifth of the resolution 1/(15 L/U) of the true frequencies
+    let near = |a: f64, b: f64| (a - b).abs() < 0.2 / 15.0 + 1e-3;
+    assert!(
+        (near(s.strouhal, f1) && near(s.strouhal_second, f2))
+            || (near(s.strouhal, f2) && near(s.strouhal_second, f1)),
+        "{s:?}"
+    );
+    assert!(s.second_power > 0.5 && s.second_power <= 1.0, "{s:?}");
+    let w = windowed_strouhal(&rows, 30.0, 15.0);
+    assert_eq!(w.len(), 2, "{w:?}");
+    let close = |a: f64, b: f64| (a - b).abs() < 0.01 * b;
+    assert!(close(w[0][2], f1) && close(w[1][2], f2), "{w:?}");
+    let single = force_stats(&rows[..15_000], 30.0);
+    assert!(single.second_power == 0.0 && single.strouhal_second.is_nan(), "{single:?}");
 }
 
 /// The controller holds a first-order plant with drag at the target.

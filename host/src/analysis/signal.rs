@@ -28,6 +28,11 @@ pub struct ForceStats {
     pub t_to: f64,
     /// Periods of the shedding in the window.
     pub periods: f64,
+    /// The next-strongest spectral peak of `Cl` (St; NaN when none has a quarter of the
+    /// strongest's power), see [`spectrum_peaks`].
+    pub strouhal_second: f64,
+    /// Its power relative to the strongest peak (0 when none).
+    pub second_power: f64,
 }
 
 /// Stats of rows `(t, Fx, Fy, Cd, Cl)` (t in L/U) from `t_from` on.
@@ -44,6 +49,8 @@ pub fn force_stats(rows: &[[f64; 5]], t_from: f64) -> ForceStats {
             t_from,
             t_to: nan,
             periods: nan,
+            strouhal_second: nan,
+            second_power: 0.0,
         };
     }
     let n = w.len() as f64;
@@ -54,7 +61,9 @@ pub fn force_stats(rows: &[[f64; 5]], t_from: f64) -> ForceStats {
     let cl_rms = (cl.iter().map(|c| c * c).sum::<f64>() / n).sqrt();
     let (bt, bc) = block_means(&t, &cl, 0.01);
     let cl_rms_filtered = (bc.iter().map(|c| c * c).sum::<f64>() / bc.len().max(1) as f64).sqrt();
-    let st = strouhal(&t, &cl);
+    let peaks = spectrum_peaks(&t, &cl);
+    let st = peaks.first().map_or(f64::NAN, |p| p.0);
+    let (strouhal_second, second_power) = peaks.get(1).map_or((f64::NAN, 0.0), |p| *p);
     let span = t[t.len() - 1] - t[0];
     let _ = bt;
     ForceStats {
@@ -66,6 +75,8 @@ pub fn force_stats(rows: &[[f64; 5]], t_from: f64) -> ForceStats {
         t_from: t[0],
         t_to: t[t.len() - 1],
         periods: st * span,
+        strouhal_second,
+        second_power,
     }
 }
 
@@ -92,17 +103,29 @@ pub fn block_means(t: &[f64], y: &[f64], width: f64) -> (Vec<f64>, Vec<f64>) {
 
 /// Dominant frequency of `y(t)` (uniformly sampled): see the module docs. NaN when none.
 pub fn strouhal(t: &[f64], y: &[f64]) -> f64 {
+    spectrum_peaks(t, y).first().map_or(f64::NAN, |p| p.0)
+}
+
+/// The peaks of the Hann-windowed power spectrum of `y(t)` (uniformly sampled; block means of
+/// about 4000 per window), strongest first, as `(frequency, power / the strongest's power)`:
+/// every local maximum of the scan (step `1/(20 T)` over `2/T ..= min(1/(4 Δt), 0.6)`, `T` the
+/// window) with at least a quarter of the strongest's power, at least `2/T` (the Hann main
+/// lobe's half-width) from every stronger peak, each refined by golden-section search. One
+/// dominant peak is periodic shedding; two of comparable power mean the signal switches or
+/// beats between frequencies over the window, and its "Strouhal number" is the taller of them
+/// only. Empty when the window is too short or the signal constant.
+pub fn spectrum_peaks(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
     if t.len() < 8 {
-        return f64::NAN;
+        return Vec::new();
     }
     let span = t[t.len() - 1] - t[0];
     if !(span > 0.0) {
-        return f64::NAN;
+        return Vec::new();
     }
     let (bt, by) = block_means(t, y, span / 4000.0_f64.min(span * 100.0));
     let n = bt.len();
     if n < 8 {
-        return f64::NAN;
+        return Vec::new();
     }
     let mean = by.iter().sum::<f64>() / n as f64;
     let t0 = bt[0];
@@ -127,41 +150,86 @@ pub fn strouhal(t: &[f64], y: &[f64]) -> f64 {
     let f_lo = 2.0 / tw;
     let f_hi = (0.25 / dt).min(0.6); // bluff-body shedding: St < 0.6; above it SPH lift is noise
     if !(f_hi > f_lo) {
-        return f64::NAN;
+        return Vec::new();
     }
     let df = 1.0 / (20.0 * tw);
-    let mut best = (f_lo, -1.0);
+    let mut scan = Vec::new();
     let mut f = f_lo;
     while f <= f_hi {
-        let p = power(f);
-        if p > best.1 {
-            best = (f, p);
-        }
+        scan.push((f, power(f)));
         f += df;
     }
-    if !(best.1 > 0.0) {
-        return f64::NAN;
+    let top = scan.iter().map(|s| s.1).fold(0.0, f64::max);
+    if !(top > 0.0) {
+        return Vec::new();
     }
-    let (mut a, mut b) = ((best.0 - df).max(f_lo), (best.0 + df).min(f_hi));
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
-    let (mut pc, mut pd) = (power(c), power(d));
-    for _ in 0..60 {
-        if pc > pd {
-            b = d;
-            d = c;
-            pd = pc;
-            c = b - g * (b - a);
-            pc = power(c);
-        } else {
-            a = c;
-            c = d;
-            pc = pd;
-            d = a + g * (b - a);
-            pd = power(d);
+    let mut maxima: Vec<(f64, f64)> = (0..scan.len())
+        .filter(|&i| {
+            let p = scan[i].1;
+            p >= 0.25 * top
+                && (i == 0 || scan[i - 1].1 <= p)
+                && (i + 1 == scan.len() || scan[i + 1].1 < p)
+        })
+        .map(|i| scan[i])
+        .collect();
+    maxima.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.total_cmp(&b.0)));
+    let mut kept: Vec<(f64, f64)> = Vec::new();
+    for m in maxima {
+        if kept.iter().all(|k| (k.0 - m.0).abs() >= 2.0 / tw) {
+            kept.push(m);
         }
     }
-    0.5 * (a + b)
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let mut peaks: Vec<(f64, f64)> = kept
+        .iter()
+        .map(|&(f0, _)| {
+            let (mut a, mut b) = ((f0 - df).max(f_lo), (f0 + df).min(f_hi));
+            let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+            let (mut pc, mut pd) = (power(c), power(d));
+            for _ in 0..60 {
+                if pc > pd {
+                    b = d;
+                    d = c;
+                    pd = pc;
+                    c = b - g * (b - a);
+                    pc = power(c);
+                } else {
+                    a = c;
+                    c = d;
+                    pc = pd;
+                    d = a + g * (b - a);
+                    pd = power(d);
+                }
+            }
+            let f = 0.5 * (a + b);
+            (f, power(f))
+        })
+        .collect();
+    let best = peaks.iter().map(|p| p.1).fold(0.0, f64::max);
+    peaks.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.total_cmp(&b.0)));
+    for p in &mut peaks {
+        p.1 /= best;
+    }
+    peaks
+}
+
+/// The dominant frequency of `Cl` in consecutive windows of `width` (L/U) from `t_from`, as
+/// `[start, end, St]` (NaN where a window has no peak): shows whether the shedding frequency
+/// is steady over the averaging window or wanders.
+pub fn windowed_strouhal(rows: &[[f64; 5]], t_from: f64, width: f64) -> Vec<[f64; 3]> {
+    let Some(last) = rows.last().map(|r| r[0]) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    let mut a = t_from;
+    while width > 0.0 && a + width <= last + 1e-9 {
+        let b = a + width;
+        let (t, cl): (Vec<f64>, Vec<f64>) =
+            rows.iter().filter(|r| r[0] >= a && r[0] <= b).map(|r| (r[0], r[4])).unzip();
+        out.push([a, b, strouhal(&t, &cl)]);
+        a = b;
+    }
+    out
 }
 
 /// A fit `y = a + b ln(x − c)` and its goodness.

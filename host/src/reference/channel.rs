@@ -217,6 +217,9 @@ pub struct ChannelSolution {
     pub steps: u64,
     /// Strouhal number `f L / U` from the lift after `t_avg` (NaN if no peak).
     pub strouhal: f64,
+    /// The next-strongest peak of the lift spectrum (NaN when none has a quarter of the
+    /// strongest's power) and its relative power.
+    pub strouhal_second: [f64; 2],
     /// Mean drag coefficient after `t_avg`.
     pub cd_mean: f64,
     /// RMS lift coefficient after `t_avg` (`sqrt(mean(Cl²))`).
@@ -634,6 +637,7 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
         tau,
         steps,
         strouhal: stats.strouhal,
+        strouhal_second: [stats.strouhal_second, stats.second_power],
         cd_mean: stats.cd_mean,
         cl_rms: stats.cl_rms,
         body_force_mean: if n_ctrl > 0 {
@@ -805,6 +809,19 @@ pub fn read_forces_summary(dir: &Path) -> Option<[f64; 3]> {
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
     let g = |k: &str| v.get(k).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
     Some([g("strouhal"), g("cd_mean"), g("cl_rms")])
+}
+
+/// The next-strongest peak of the lift spectrum of a `wcsph reference channel` output
+/// directory over its own averaging window (`forces.csv`, `summary.json`'s `config.t_avg`), as
+/// `[St, power relative to the strongest]` (`[NaN, 0]` when the spectrum has one peak); `None`
+/// when the files are missing or unreadable.
+pub fn read_second_peak(dir: &Path) -> Option<[f64; 2]> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let t_avg = v.get("config")?.get("t_avg")?.as_f64()?;
+    let rows = signal::read_forces(&dir.join("forces.csv")).ok()?;
+    let s = signal::force_stats(&rows, t_avg);
+    Some([s.strouhal_second, s.second_power])
 }
 
 /// Reads the first two columns of a CSV with a header (as [`write_pairs`] writes it) as numbers.
