@@ -241,6 +241,16 @@ pub struct Summary {
     pub particle_steps_per_second: f64,
     /// "completed" or why the run stopped.
     pub status: String,
+    /// The run's stop, typed (`None` when its summary does not record one and did not
+    /// complete).
+    pub stop: Option<crate::engine::Stop>,
+}
+
+impl Summary {
+    /// Whether the analysed run completed every step.
+    pub fn completed(&self) -> bool {
+        self.stop.as_ref().is_some_and(crate::engine::Stop::completed)
+    }
 }
 
 /// Width of the windows of [`Summary::st_windows`] (L/U).
@@ -374,7 +384,7 @@ pub fn run(a: &Args) -> Result<()> {
     } else {
         print_summary(&s, &out);
     }
-    ensure!(s.status == "completed", "{}; outputs up to that step were written to {}", s.status, out.display());
+    ensure!(s.completed(), "{}; outputs up to that step were written to {}", s.status, out.display());
     Ok(())
 }
 
@@ -443,6 +453,7 @@ pub fn analyse(scene: &Scene, dir: &Path, reference: Option<&Path>, t_avg: Optio
     let int = |k: &str| run.get(k).and_then(serde_json::Value::as_u64).unwrap_or(0);
     let steps = int("steps");
     let status = run.get("status").and_then(|v| v.as_str()).unwrap_or("unknown").to_string();
+    let stop = crate::engine::Stop::from_summary(&run);
     let t_end = steps as f64 * dt / tu;
     let probe_from = |name: &str| {
         scene.probes.iter().find(|p| p.name == name).and_then(|p| p.average).map(|a| a.from / tu)
@@ -575,6 +586,7 @@ pub fn analyse(scene: &Scene, dir: &Path, reference: Option<&Path>, t_avg: Optio
         wall_seconds: num("wall_seconds"),
         particle_steps_per_second: num("particle_steps_per_second"),
         status,
+        stop,
     };
     write_atomic(&dir.join("cylinder.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, &summary)?;

@@ -110,6 +110,8 @@ pub struct Summary {
     pub threads: usize,
     /// "completed" or the reason the run stopped.
     pub status: String,
+    /// Why the run stopped, typed (`Stop`'s fields under its `stop` tag).
+    pub stop: crate::engine::Stop,
 }
 
 /// Serializable stability limits.
@@ -246,6 +248,7 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         max_speed_over_run: outcome.stats.max_speed,
         threads: threads.count(),
         status: outcome.stop.to_string(),
+        stop: outcome.stop.clone(),
     };
     if let Some(dir) = out {
         output::write_atomic(&dir.join("summary.json"), |w| {

@@ -396,7 +396,7 @@ fn cylinder_series(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
             ..Default::default()
         };
         let s = crate::cylinder::simulate(&scene, &opts, Some(&ref_dir))?;
-        let note = if s.status == "completed" {
+        let note = if s.completed() {
             format!(
                 "t = {:.0} L/U, {:.1} shedding periods in the window",
                 s.t_end, s.forces.periods

@@ -53,6 +53,8 @@ fn run_writes_every_output() {
     }
     assert_eq!(s["steps"], 20);
     assert_eq!(s["wall_model"], "collision");
+    assert_eq!(s["status"], "completed");
+    assert_eq!(wcsph::engine::Stop::from_summary(&s), Some(wcsph::engine::Stop::Completed));
     // the digest in the log's last row is the final digest
     let last = log.lines().last().unwrap_or("");
     assert!(last.ends_with(s["final_digest"].as_str().unwrap_or("?")), "{last}");
@@ -187,4 +189,28 @@ fn refine_scales_the_resolution() {
     assert_eq!(s["wall_particles"], 320);
     // viscous limit 0.125 h²/ν at h = dx/2 forces dt/4
     assert_eq!(s["dt"].as_f64(), Some(5e-5 / 4.0));
+}
+
+/// The typed stop of a run summary reads back as written, for every kind of stop; a summary
+/// with only the status text (written before the stop was recorded) reads as completed when
+/// the text says so and as not completed otherwise.
+#[test]
+fn summary_stop_round_trips() {
+    use wcsph::engine::Stop;
+    for stop in [
+        Stop::Completed,
+        Stop::RefusedDt { dt: 1e-3, limit: 5e-4, name: "cfl".into() },
+        Stop::NonFinite { step: 7, count: 3, first: Some(2) },
+        Stop::NonFinite { step: 7, count: 3, first: None },
+        Stop::NonPositiveDensity { step: 9, count: 1 },
+        Stop::StepFailed { step: 11, error: "capacity exceeded".into() },
+    ] {
+        let summary = serde_json::json!({ "status": stop.to_string(), "stop": stop });
+        assert_eq!(Stop::from_summary(&summary).as_ref(), Some(&stop), "{summary}");
+        assert_eq!(stop.completed(), stop == Stop::Completed);
+    }
+    assert_eq!(Stop::from_summary(&serde_json::json!({ "status": "completed" })), Some(Stop::Completed));
+    let old = serde_json::json!({ "status": "the run blew up: stopped at step 3 with 1 non-finite values" });
+    assert_eq!(Stop::from_summary(&old), None);
+    assert_eq!(Stop::from_summary(&serde_json::json!({ "stop": { "stop": "no_such_stop" } })), None);
 }

@@ -48,8 +48,8 @@ pub fn scene_of(o: &Origin, path: Option<&std::path::Path>) -> Result<crate::sce
     Ok(scene)
 }
 
-/// Why a run stopped.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// Why a run stopped. A run's `summary.json` carries it as `stop` beside the `status` text.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "stop", rename_all = "snake_case")]
 pub enum Stop {
     /// Every step ran.
@@ -91,6 +91,17 @@ pub enum Stop {
 }
 
 impl Stop {
+    /// The stop recorded in a run's `summary.json` (its `stop` object). A summary written
+    /// before the stop was recorded has only the `status` text: `completed` is read as
+    /// [`Stop::Completed`], any other text gives `None` (the run did not complete; the text says
+    /// why).
+    pub fn from_summary(summary: &serde_json::Value) -> Option<Stop> {
+        match summary.get("stop") {
+            Some(v) => Stop::deserialize(v).ok(),
+            None => (summary.get("status").and_then(|v| v.as_str()) == Some("completed"))
+                .then_some(Stop::Completed),
+        }
+    }
     /// Whether the run completed.
     pub fn completed(&self) -> bool {
         *self == Stop::Completed
