@@ -23,12 +23,13 @@
 //! load: this is a benchmark, not a test.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
-use anyhow::{anyhow, bail, Context, Result};
-use wcsph_core::{Stage, StepReport};
+use anyhow::{bail, Context, Result};
+use wcsph_core::Stage;
 
+use crate::engine::{self, Policy};
 use crate::sim::{self, Engine, StageClock, Threads};
+use std::sync::Arc;
 
 /// Stage columns of perf.csv, in step order (the host's sort first).
 pub const STAGES: [&str; 10] = [
@@ -168,34 +169,27 @@ pub fn refine_for(n1: usize, target: usize) -> u32 {
 /// One measured run: restore, `steps` timed steps. Returns (seconds, stage seconds, pairs, digest).
 fn one_run(
     e: &mut dyn Engine,
-    n: usize,
     params: &wcsph_core::Params,
     saved: &(u64, Vec<Vec<u64>>),
     steps: u64,
     threads: &Threads,
     sort_every: u64,
-    clock: &StageClock,
+    clock: &Arc<StageClock>,
 ) -> Result<(f64, [f64; Stage::COUNT], u64, u64)> {
     e.restore_arrays(params, saved.0, &saved.1)?;
-    let mut ids: Vec<u32> = (0..n as u32).collect();
     clock.reset();
-    let mut pairs = 0u64;
-    let mut last = StepReport::default();
-    let t0 = Instant::now();
-    for k in 0..steps {
-        if sort_every > 0 && k % sort_every == 0 {
-            let ts = Instant::now();
-            e.sort_by_cell(&mut ids).map_err(|err| anyhow!("{err}"))?;
-            clock.add_sort(ts.elapsed().as_secs_f64());
-        }
-        last = e.step_timed(threads, clock).map_err(|err| anyhow!("{err}"))?;
-        pairs += last.pairs;
+    let policy = Policy {
+        end_step: saved.0 + steps,
+        dt: params.dt,
+        sort_every,
+        clock: Some(Arc::clone(clock)),
+        ..Default::default()
+    };
+    let outcome = engine::drive(e, params, threads, &policy, None, &mut [])?;
+    if !outcome.stop.completed() {
+        bail!("{}", outcome.stop);
     }
-    let secs = t0.elapsed().as_secs_f64();
-    if last.non_finite > 0 {
-        bail!("the run blew up at step {}", last.step);
-    }
-    Ok((secs, clock.seconds(), pairs, e.digest()))
+    Ok((outcome.session_seconds, clock.seconds(), outcome.stats.pairs, e.digest()))
 }
 
 /// Measures one case at one refinement; returns a row per thread count.
@@ -208,13 +202,13 @@ fn measure(path: &Path, k: u32, a: &PerfArgs, pools: &[Threads]) -> Result<Vec<P
     let nt = pools.len();
     sim::with_engine::<f32, _, _>(&scene, |e| {
         let saved = (e.step_count(), e.state_arrays());
-        let clock = StageClock::default();
+        let clock = Arc::new(StageClock::default());
         // times[t] = per-round (seconds, stages, pairs)
         let mut times: Vec<Vec<(f64, [f64; Stage::COUNT], u64)>> = vec![Vec::new(); nt];
         let mut digest: Option<u64> = None;
         for round in 0..=a.repeats {
             for (t, threads) in pools.iter().enumerate() {
-                let (s, st, p, d) = one_run(e, n, &params, &saved, steps, threads, a.sort_every, &clock)?;
+                let (s, st, p, d) = one_run(e, &params, &saved, steps, threads, a.sort_every, &clock)?;
                 match digest {
                     None => digest = Some(d),
                     Some(d0) if d0 != d => bail!(

@@ -164,6 +164,7 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         extra_limits: Vec::new(),
         sort_every: opts.sort_every,
         checkpoint: None,
+        clock: None,
     };
     if let Some(c) = &scene.control {
         // the limits at the start see fluid at rest: check the CFL limit of the flow to come

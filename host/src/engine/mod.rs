@@ -169,6 +169,9 @@ pub struct RunStats {
     /// Largest fluid speed over all steps.
     #[serde(default)]
     pub max_speed: f64,
+    /// Neighbour pairs summed over all steps.
+    #[serde(default)]
+    pub pairs: u64,
 }
 
 fn empty_range() -> [f64; 2] {
@@ -187,6 +190,7 @@ impl Default for RunStats {
             stepping_seconds: 0.0,
             rho_range: empty_range(),
             max_speed: 0.0,
+            pairs: 0,
         }
     }
 }
@@ -212,6 +216,7 @@ impl RunStats {
         self.max_out_of_domain = self.max_out_of_domain.max(r.out_of_domain);
         self.max_neighbours = self.max_neighbours.max(r.max_neighbours);
         self.max_coincident_pairs = self.max_coincident_pairs.max(r.coincident_pairs);
+        self.pairs += r.pairs;
     }
     fn add_state(&mut self, r: &StepReport) {
         self.rho_range[0] = self.rho_range[0].min(r.rho_min);
@@ -301,6 +306,9 @@ pub struct Policy {
     pub sort_every: u64,
     /// Checkpoints.
     pub checkpoint: Option<Checkpointing>,
+    /// Time each stage (and the re-sort) into this clock (`wcsph bench --perf`); the numerics
+    /// are the same as an untimed step's.
+    pub clock: Option<std::sync::Arc<crate::sim::StageClock>>,
 }
 
 /// A run to continue: the checkpoint's step and carried state.
@@ -376,8 +384,15 @@ pub fn drive(
         let t0 = Instant::now();
         if policy.sort_every > 0 && k % policy.sort_every == 0 {
             e.sort_by_cell(&mut ids).map_err(|err| anyhow::anyhow!("{err}"))?;
+            if let Some(c) = &policy.clock {
+                c.add_sort(t0.elapsed().as_secs_f64());
+            }
         }
-        let r = match e.step_on(threads) {
+        let stepped = match &policy.clock {
+            Some(c) => e.step_timed(threads, c),
+            None => e.step_on(threads),
+        };
+        let r = match stepped {
             Ok(r) => r,
             Err(err) => {
                 session += t0.elapsed().as_secs_f64();
