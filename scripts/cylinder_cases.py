@@ -19,7 +19,7 @@ def g(v):
     return repr(float(v))
 
 
-def case(name, n, form, t_end, t_avg, comment, c=10.0, dt=None):
+def case(name, n, form, t_end, t_avg, comment, c=10.0, dt=None, fringe=None):
     dx = 1.0 / n
     if dt is None:
         dt = 0.2 / (n * (c + 2.5))  # 0.8 of the CFL limit 0.25 h / (c + 2.5 U)
@@ -38,6 +38,17 @@ def case(name, n, form, t_end, t_avg, comment, c=10.0, dt=None):
         sums = 'sums = "generalised"\n'
         what = ("delta+-SPH: p = c^2 (rho - rho0), continuity density with delta-SPH diffusion "
                 "(0.1) and shifting, Morris viscosity, generalised walls (tau_xy is not output)")
+    fringe_block = ""
+    if fringe is not None:
+        fringe_block = f"""
+[fringe]                # relax to the Poiseuille profile of mean U before the flow re-enters
+from = {g(20.0 - fringe)}
+to = 20.0
+rate = 10.0
+speed = 1.0
+profile = "poiseuille"
+channel = [0.0, 5.0]
+"""
     rec_from = 8.5 + dx / 2
     rec_points = round((20.0 - rec_from) / (dx / 2)) + 1
     text = f"""# Flow past a square cylinder (SPEC §5.2, paper §5.2), Re = U L / nu = 150, dx = L/{n}.
@@ -134,7 +145,7 @@ measure = true
 mean_speed = 1.0
 time_constant = 1.0
 ramp = 5.0
-
+{fringe_block}
 [[probe]]               # wake recovery along the mid-line (Tables 2-3)
 name = "recovery"
 from = [{g(rec_from)}, 2.5]
@@ -170,3 +181,8 @@ for n in (8, 16, 32):
 case("square_cylinder_dplus_8_c20", 8, "delta-plus", 60, 30,
      "The L/8 member of the series at twice the sound speed (c = 20 U): is the error compressibility?",
      c=20.0, dt=0.001)
+case("square_cylinder_fringe_8", 8, "delta-plus", 60, 30,
+     "The L/8 member of the series with a fringe over x = 17-20 L: the wake is wiped and a developed "
+     "channel flow re-enters, so the shedding is not driven by its own re-entering wake. Grid: "
+     "wcsph reference channel --n 40 --t 60 --t-avg 30 --fringe 3 --fringe-rate 10",
+     fringe=3.0)

@@ -47,7 +47,7 @@ pub mod world;
 pub use exec::{Executor, Serial, Stage};
 pub use kernel::KernelKind;
 pub use params::{
-    Aabb, Barriers, DensityMethod, DiffusionForm, Domain, Eos, Param, ParamError, Params, Shifting,
+    Aabb, Barriers, DensityMethod, DiffusionForm, Domain, Eos, Fringe, FringeProfile, Param, ParamError, Params, Shifting,
     Viscosity, WallSums, MAX_SOLIDS,
 };
 pub use real::Real;

@@ -176,6 +176,60 @@ pub struct Barriers {
     pub solids: [Option<Aabb>; MAX_SOLIDS],
 }
 
+/// The velocity a [`Fringe`] relaxes to.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum FringeProfile {
+    /// `(speed, 0)` everywhere (an open channel's uniform inflow).
+    #[default]
+    Uniform,
+    /// The plane Poiseuille profile of mean `speed` between walls at `y[0]` and `y[1]`:
+    /// `u = 6 speed s (1 − s)`, `s = (y − y[0]) / (y[1] − y[0])`, `v = 0` (a fully developed
+    /// channel inflow).
+    Poiseuille {
+        /// The walls' heights (m).
+        y: [f64; 2],
+    },
+}
+
+/// A fringe (velocity relaxation) zone across the domain at `x[0] ≤ x ≤ x[1]` (Nordström,
+/// Nordin & Henningson 1999, SIAM J. Sci. Comput. 20:1365): after the kick each fluid particle
+/// in it has `v += dt σ(ξ) (u_target(y) − v)`, `σ = rate (4 ξ (1 − ξ))²`,
+/// `ξ = (x − x[0]) / (x[1] − x[0])`, smooth at both ends. In a periodic channel it wipes the
+/// wake before it re-enters, so the body downstream sees the target profile. `rate = 0` (the
+/// default) is off and costs nothing.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Fringe {
+    /// The zone's extent in x (m).
+    pub x: [f64; 2],
+    /// Peak relaxation rate σ (1/s); `rate · dt ≤ 1`.
+    pub rate: f64,
+    /// Mean target speed (m/s).
+    pub speed: f64,
+    /// The target profile.
+    pub profile: FringeProfile,
+}
+
+impl Fringe {
+    /// Off.
+    pub const OFF: Fringe = Fringe { x: [0.0, 0.0], rate: 0.0, speed: 0.0, profile: FringeProfile::Uniform };
+    /// Whether the zone acts.
+    pub fn on(&self) -> bool {
+        self.rate > 0.0
+    }
+    /// The same zone in units of length `l` and time `t` (m, s).
+    pub fn scaled(&self, l: f64, t: f64) -> Fringe {
+        Fringe {
+            x: [self.x[0] / l, self.x[1] / l],
+            rate: self.rate * t,
+            speed: self.speed * t / l,
+            profile: match self.profile {
+                FringeProfile::Uniform => FringeProfile::Uniform,
+                FringeProfile::Poiseuille { y } => FringeProfile::Poiseuille { y: [y[0] / l, y[1] / l] },
+            },
+        }
+    }
+}
+
 /// Every parameter of a scene, SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
@@ -234,6 +288,8 @@ pub struct Params {
     /// force the fluid exerts on them (pressure, viscous and wall-model terms) is reported in
     /// [`crate::StepReport::body_force`]; this needs the world's auxiliary arrays.
     pub measured_walls: Option<(u32, u32)>,
+    /// Velocity relaxation zone (off by default).
+    pub fringe: Fringe,
     /// Grid domain and periodic axes.
     pub domain: Domain,
     /// Penetration checks.
@@ -263,6 +319,7 @@ impl Params {
         transport_pressure: 0.0,
         walls_are_sources: true,
         measured_walls: None,
+        fringe: Fringe::OFF,
         domain: Domain {
             bounds: Aabb {
                 min: [0.0, 0.0],
@@ -335,6 +392,25 @@ impl Params {
                     index: k as u8,
                     value: *v,
                 });
+            }
+        }
+        let f = &self.fringe;
+        if f.rate != 0.0 {
+            positive(f.rate, Param::FringeRate)?;
+            if f.rate * self.dt > 1.0 {
+                return Err(E::FringeTooStiff { rate: f.rate, dt: self.dt });
+            }
+            let ys = match f.profile {
+                FringeProfile::Uniform => [0.0, 1.0],
+                FringeProfile::Poiseuille { y } => y,
+            };
+            for (k, v) in [f.x[0], f.x[1], f.speed, ys[0], ys[1]].iter().enumerate() {
+                if !v.is_finite() {
+                    return Err(E::NotFinite { what: Param::Fringe, index: k as u8, value: *v });
+                }
+            }
+            if !(f.x[1] > f.x[0] && ys[1] > ys[0]) {
+                return Err(E::EmptyFringe);
             }
         }
         if let Eos::Tait { gamma } = self.eos {
@@ -420,6 +496,8 @@ pub enum Param {
     TransportPressure,
     Shifting,
     ShiftingDx,
+    Fringe,
+    FringeRate,
 }
 
 impl Param {
@@ -445,6 +523,8 @@ impl Param {
             Param::TransportPressure => "transport_pressure",
             Param::Shifting => "shifting",
             Param::ShiftingDx => "dx",
+            Param::Fringe => "fringe",
+            Param::FringeRate => "fringe.rate",
         }
     }
 }
@@ -514,6 +594,15 @@ pub enum ParamError {
         /// Support radius (m).
         support: f64,
     },
+    /// The fringe's relaxation over one step exceeds the velocity difference (`rate · dt > 1`).
+    FringeTooStiff {
+        /// Peak rate (1/s).
+        rate: f64,
+        /// Time step (s).
+        dt: f64,
+    },
+    /// A fringe zone (or its Poiseuille channel) with no extent.
+    EmptyFringe,
 }
 
 impl core::fmt::Display for ParamError {
@@ -552,6 +641,15 @@ impl core::fmt::Display for ParamError {
             ParamError::WallRangeTooLarge { range, support } => write!(
                 f,
                 "`wall.r0` = {range} m reaches beyond the kernel support {support} m"
+            ),
+            ParamError::FringeTooStiff { rate, dt } => write!(
+                f,
+                "`fringe.rate` = {rate} 1/s times dt = {dt} s is {} > 1: the relaxation would overshoot (lower the rate or dt)",
+                rate * dt
+            ),
+            ParamError::EmptyFringe => write!(
+                f,
+                "the fringe zone needs `to` > `from` (and a Poiseuille profile `channel[1]` > `channel[0]`)"
             ),
         }
     }

@@ -132,6 +132,7 @@ pub fn paper_cavity(per_side: u32, wall: WallModel) -> Params {
         transport_pressure: 0.0,
         walls_are_sources: true,
         measured_walls: None,
+        fringe: crate::params::Fringe::OFF,
         domain: Domain {
             bounds: Aabb::new([lo, lo], [hi, hi]),
             periodic: [false, false],
@@ -339,6 +340,7 @@ pub fn scale_params(params: &Params, u: Units) -> Params {
         p.body_force[0] / (l / (t * t)),
         p.body_force[1] / (l / (t * t)),
     ];
+    p.fringe = p.fringe.scaled(l, t);
     p.domain.bounds = bx(p.domain.bounds);
     p.barriers.container = p.barriers.container.map(bx);
     for b in p.barriers.solids.iter_mut().flatten() {

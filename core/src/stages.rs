@@ -91,6 +91,69 @@ pub(crate) struct Consts<R> {
     pub wall_r2: R,
     /// Measured wall particles `lo..hi` (empty when none).
     pub measured: (u32, u32),
+    /// The fringe zone ([`crate::params::Fringe`]), `None` when off.
+    pub fringe: Option<FringeConsts<R>>,
+}
+
+/// The fringe zone's constants.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FringeConsts<R> {
+    pub x0: R,
+    /// `1 / (x1 − x0)`.
+    pub inv_len: R,
+    /// Peak rate σ (1/s).
+    pub rate: R,
+    /// Uniform: the target speed; Poiseuille: `6 ×` the mean speed.
+    pub speed: R,
+    /// Poiseuille: the lower wall and `1 / (y1 − y0)`.
+    pub poiseuille: Option<(R, R)>,
+}
+
+impl<R: Real> FringeConsts<R> {
+    fn new(f: &crate::params::Fringe) -> Option<Self> {
+        use crate::params::FringeProfile;
+        if !f.on() {
+            return None;
+        }
+        let (speed, poiseuille) = match f.profile {
+            FringeProfile::Uniform => (f.speed, None),
+            FringeProfile::Poiseuille { y } => {
+                (6.0 * f.speed, Some((R::from_f64(y[0]), R::from_f64(1.0 / (y[1] - y[0])))))
+            }
+        };
+        Some(FringeConsts {
+            x0: R::from_f64(f.x[0]),
+            inv_len: R::from_f64(1.0 / (f.x[1] - f.x[0])),
+            rate: R::from_f64(f.rate),
+            speed: R::from_f64(speed),
+            poiseuille,
+        })
+    }
+
+    fn all_finite(&self) -> bool {
+        let (a, b) = self.poiseuille.unwrap_or((R::ZERO, R::ZERO));
+        [self.x0, self.inv_len, self.rate, self.speed, a, b].iter().all(|v| v.is_finite())
+    }
+
+    /// The velocity after relaxing `(vx, vy)` at `(x, y)` over `kdt`: unchanged outside the zone.
+    #[inline(always)]
+    pub fn relax(&self, x: R, y: R, vx: R, vy: R, kdt: R) -> (R, R) {
+        let xi = (x - self.x0) * self.inv_len;
+        if !(xi > R::ZERO && xi < R::ONE) {
+            return (vx, vy);
+        }
+        let four = R::from_f64(4.0);
+        let b = four * xi * (R::ONE - xi);
+        let s = kdt * self.rate * b * b;
+        let u = match self.poiseuille {
+            None => self.speed,
+            Some((y0, inv_h)) => {
+                let eta = ((y - y0) * inv_h).max(R::ZERO).min(R::ONE);
+                self.speed * eta * (R::ONE - eta)
+            }
+        };
+        (vx + s * (u - vx), vy - s * vy)
+    }
 }
 
 impl<R: Real> Consts<R> {
@@ -133,6 +196,7 @@ impl<R: Real> Consts<R> {
         wall: WallConsts::None,
         wall_r2: R::ZERO,
         measured: (0, 0),
+        fringe: None,
     };
 
     pub(crate) fn new(p: &Params) -> Self {
@@ -220,6 +284,7 @@ impl<R: Real> Consts<R> {
             wall: WallConsts::new(&p.wall, p.dt),
             wall_r2: R::from_f64(r0 * r0),
             measured: p.measured_walls.unwrap_or((0, 0)),
+            fringe: FringeConsts::new(&p.fringe),
         }
     }
 
@@ -234,6 +299,7 @@ impl<R: Real> Consts<R> {
         ]
         .iter()
         .all(|x| x.is_finite());
+        v &= self.fringe.as_ref().is_none_or(FringeConsts::all_finite);
         v &= match self.visc {
             Visc::None => true,
             Visc::Stress { mu } => mu.is_finite(),

@@ -907,6 +907,9 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             }
             self.vx[i] += kdt * self.ax[i];
             self.vy[i] += kdt * self.ay[i];
+            if let Some(f) = &c.fringe {
+                (self.vx[i], self.vy[i]) = f.relax(self.x[i], self.y[i], self.vx[i], self.vy[i], kdt);
+            }
             if continuity {
                 self.rho[i] += kdt * self.drho[i];
             } else {

@@ -136,6 +136,14 @@
 //! mean_speed = 1.0                  #   force (m/s); sph.body_force's x part is the feed-forward
 //! time_constant = 1.0               # s
 //! ramp = 5.0                        # s: the target ramps from 0 (default 0: no ramp)
+//!
+//! [fringe]                          # optional: relax the fluid's velocity to a target profile
+//! from = 17.0                       #   in from <= x <= to (m) at the rate
+//! to = 20.0                         #   rate (4 ξ (1 − ξ))², ξ across the zone (1/s; rate dt <= 1)
+//! rate = 10.0                       #   (Nordström et al. 1999): in a periodic channel the wake
+//! speed = 1.0                       #   is wiped before it re-enters; mean target speed (m/s)
+//! profile = "poiseuille"            # "uniform" (speed, 0) (default) or "poiseuille" between
+//! channel = [0.0, 5.0]              #   the walls at these heights (m; poiseuille only)
 //! ```
 //!
 //! # Decisions where the physics leaves a choice
@@ -556,6 +564,27 @@ struct RawCase {
     #[serde(default)]
     output: RawOutput,
     control: Option<RawControl>,
+    fringe: Option<RawFringe>,
+}
+
+#[derive(Deserialize, Default, Clone, Copy, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+enum RawFringeProfile {
+    #[default]
+    Uniform,
+    Poiseuille,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFringe {
+    from: f64,
+    to: f64,
+    rate: f64,
+    speed: f64,
+    #[serde(default)]
+    profile: RawFringeProfile,
+    channel: Option<V2>,
 }
 
 #[derive(Deserialize)]
@@ -1114,6 +1143,54 @@ impl Builder<'_, '_> {
             RawWallModel::Collision => (collision, "collision"),
         };
 
+        let fringe = match &raw.fringe {
+            None => wcsph_core::Fringe::OFF,
+            Some(f) => {
+                self.finite2("fringe.from", V2([f.from, f.to]))?;
+                if !(f.to > f.from) {
+                    return Err(doc.err("fringe.to", format!("must be > fringe.from = {}, got {}", f.from, f.to)));
+                }
+                self.positive("fringe.rate", f.rate)?;
+                if f.rate * raw.time.dt > 1.0 {
+                    return Err(doc.err(
+                        "fringe.rate",
+                        format!(
+                            "rate × dt = {} × {} = {} > 1: the relaxation would overshoot (lower the rate or dt)",
+                            f.rate,
+                            raw.time.dt,
+                            f.rate * raw.time.dt
+                        ),
+                    ));
+                }
+                if !f.speed.is_finite() {
+                    return Err(doc.err("fringe.speed", format!("must be finite, got {}", f.speed)));
+                }
+                let profile = match (f.profile, f.channel) {
+                    (RawFringeProfile::Uniform, None) => wcsph_core::FringeProfile::Uniform,
+                    (RawFringeProfile::Uniform, Some(_)) => {
+                        return Err(doc.err("fringe.channel", "only a profile = \"poiseuille\" zone has a channel"))
+                    }
+                    (RawFringeProfile::Poiseuille, None) => {
+                        return Err(doc.err(
+                            "fringe.profile",
+                            "profile = \"poiseuille\" needs channel = [y0, y1], the walls' heights",
+                        ))
+                    }
+                    (RawFringeProfile::Poiseuille, Some(c)) => {
+                        self.finite2("fringe.channel", c)?;
+                        if !(c.0[1] > c.0[0]) {
+                            return Err(doc.err(
+                                "fringe.channel",
+                                format!("channel[1] must be > channel[0], got {:?}", c.0),
+                            ));
+                        }
+                        wcsph_core::FringeProfile::Poiseuille { y: c.0 }
+                    }
+                };
+                wcsph_core::Fringe { x: [f.from, f.to], rate: f.rate, speed: f.speed, profile }
+            }
+        };
+
         let params = Params {
             kernel,
             h,
@@ -1136,6 +1213,7 @@ impl Builder<'_, '_> {
             transport_pressure: raw.sph.transport_pressure,
             walls_are_sources: raw.wall.sources,
             measured_walls: None,
+            fringe,
             domain,
             barriers: Barriers { container, solids },
         };

@@ -48,6 +48,14 @@ pub struct ChannelArgs {
     /// Rear face to outlet (L), Sohankar layout.
     #[arg(long, default_value_t = 20.0)]
     pub x_d: f64,
+    /// Periodic layout: a fringe over the last F lengths of the channel relaxing the flow to the
+    /// Poiseuille profile of mean U (the SPH case's `[fringe]`, e.g.
+    /// cases/square_cylinder_fringe_8.toml: 3).
+    #[arg(long)]
+    pub fringe: Option<f64>,
+    /// Its peak rate per L/U (the SPH case's `fringe.rate`).
+    #[arg(long, default_value_t = 10.0)]
+    pub fringe_rate: f64,
     /// Output directory (forces.csv, recovery.csv, tau_xy.csv, summary.json, PNG maps).
     #[arg(long)]
     pub out: PathBuf,
@@ -111,6 +119,21 @@ pub fn run(c: ReferenceCommand) -> Result<()> {
             };
             if let Some(u) = a.u_lat {
                 cfg.u_lat = u;
+            }
+            if let Some(fr) = a.fringe {
+                anyhow::ensure!(!a.sohankar, "--fringe is for the periodic layout (the Sohankar layout has its own)");
+                anyhow::ensure!(
+                    fr.is_finite() && fr > 0.0 && fr < cfg.length - cfg.obstacle[1],
+                    "--fringe {fr} must be > 0 and end behind the obstacle (< {} L)",
+                    cfg.length - cfg.obstacle[1]
+                );
+                anyhow::ensure!(
+                    a.fringe_rate.is_finite() && a.fringe_rate > 0.0,
+                    "--fringe-rate must be > 0, got {}",
+                    a.fringe_rate
+                );
+                cfg.fringe = fr;
+                cfg.fringe_rate = a.fringe_rate;
             }
             cfg.t_end = a.t;
             cfg.t_avg = a.t_avg.unwrap_or(0.5 * a.t);

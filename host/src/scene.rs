@@ -161,6 +161,7 @@ impl Scene {
         p.c /= vel;
         p.nu /= l * l / t;
         p.body_force = [p.body_force[0] / (l / (t * t)), p.body_force[1] / (l / (t * t))];
+        p.fringe = p.fringe.scaled(l, t);
         // pressures: density × velocity²
         let pressure = m / (l * l) * vel * vel;
         if let wcsph_core::Eos::Affine { p0 } = p.eos {

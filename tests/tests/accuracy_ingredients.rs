@@ -207,3 +207,63 @@ fn the_generalised_wall_extrapolates_the_hydrostatic_pressure() {
         }
     }
 }
+
+/// The fringe zone relaxes the velocity to its target at the rate it is given: on a periodic
+/// lattice at rest with a zone over x = 0.1-0.4 m (inviscid, and c = 0.1 m/s so that the
+/// compression at the zone's ends pushes back by under 1 %), a particle inside follows
+/// `v = u_t (1 − Π (1 − kdt σ))` (σ = rate (4ξ(1−ξ))², the first kick half a step) over 20
+/// steps, for the uniform and the Poiseuille target;
+/// particles outside the zone and its kernel support barely move, no y-velocity appears, and a
+/// rate with `rate · dt > 1` is refused.
+#[test]
+fn the_fringe_relaxes_to_its_target() {
+    use wcsph_core::{Fringe, FringeProfile, ParamError};
+    let n = 20;
+    let side = n as f64 * DX;
+    for profile in [FringeProfile::Uniform, FringeProfile::Poiseuille { y: [0.0, side] }] {
+        let mut p = periodic(n);
+        p.eos = Eos::Affine { p0: 0.0 };
+        p.c = 0.1;
+        p.viscosity = Viscosity::None;
+        p.nu = 0.0;
+        p.fringe = Fringe { x: [0.1, 0.4], rate: 100.0, speed: 1.0, profile };
+        let mut w = Box::new(W::new());
+        w.configure(&p).expect("configure");
+        lattice(&mut w, n, |_, _| [0.0, 0.0]);
+        let steps = 20;
+        for _ in 0..steps {
+            assert_eq!(w.step().expect("step").non_finite, 0);
+        }
+        let target = |y: f64| match profile {
+            FringeProfile::Uniform => 1.0,
+            FringeProfile::Poiseuille { y: [a, b] } => {
+                let s = (y - a) / (b - a);
+                6.0 * s * (1.0 - s)
+            }
+        };
+        let mut checked = 0;
+        for i in 0..w.len() {
+            let (x, y, vx, vy) = (w.x()[i], w.y()[i], w.vx()[i], w.vy()[i]);
+            assert!(vy.abs() < 1e-3, "{profile:?}: vy = {vy} at ({x}, {y})");
+            let xi = (x - 0.1) / 0.3;
+            if (0.4..=0.6).contains(&xi) {
+                let b = 4.0 * xi * (1.0 - xi);
+                let sigma = p.fringe.rate * b * b;
+                let keep: f64 = (0..steps).map(|k| 1.0 - sigma * if k == 0 { 0.5 * p.dt } else { p.dt }).product();
+                let want = target(y) * (1.0 - keep);
+                assert!((vx - want).abs() < 0.01 * want + 1e-4, "{profile:?}: vx = {vx}, want {want} at ({x}, {y})");
+                checked += 1;
+            }
+            let gap = (0.1 - x).max(x - 0.4);
+            if gap > 3.0 * DX + 0.01 && (x < 0.1 || x > 0.4) {
+                assert!(vx.abs() < 0.05, "{profile:?}: vx = {vx} at x = {x}, outside the zone");
+            }
+        }
+        assert!(checked >= 40, "{checked} particles checked");
+    }
+    let mut p = periodic(n);
+    p.fringe = Fringe { x: [0.1, 0.4], rate: 1.01 / p.dt, speed: 1.0, profile: FringeProfile::Uniform };
+    let mut w = Box::new(W::new());
+    let err = w.configure(&p).expect_err("too stiff");
+    assert!(matches!(err, wcsph_core::WorldError::Param(ParamError::FringeTooStiff { .. })), "{err:?}");
+}

@@ -190,6 +190,33 @@ fn lattice_channel_matches_sohankar_at_re_100() {
     assert!((cl / 0.153 - 1.0).abs() < 0.20, "Cl_rms {cl}");
 }
 
+/// The grid's periodic-layout fringe relaxes the flow to the developed channel profile: at
+/// Re = 150 after 10 L/U the channel (no obstacle) is still far from Poiseuille (its centre
+/// line near the mean speed), but in the middle of a 3 L fringe the centre line is near the
+/// Poiseuille peak 1.5 U; outside the fringe the two runs agree more closely than inside.
+#[test]
+fn lattice_fringe_relaxes_to_poiseuille() {
+    let run = |fringe: f64| {
+        let mut cfg = ChannelConfig::paper(150.0, 4);
+        cfg.obstacle = [-10.0, -9.0, -10.0, -9.0];
+        cfg.u_lat = 0.1;
+        cfg.t_end = 10.0;
+        cfg.t_avg = 8.0;
+        cfg.fringe = fringe;
+        cfg.fringe_rate = 10.0;
+        channel::solve(&cfg).expect("solves")
+    };
+    let at = |sol: &channel::ChannelSolution, x: f64| {
+        sol.recovery.iter().min_by(|a, b| (a[0] - x).abs().total_cmp(&(b[0] - x).abs())).map_or(f64::NAN, |r| r[1])
+    };
+    let (plain, fringed) = (run(0.0), run(3.0));
+    let (p_in, f_in) = (at(&plain, 18.5), at(&fringed, 18.5));
+    eprintln!("centre line at x = 18.5: {p_in:.3} without, {f_in:.3} with the fringe");
+    assert!(p_in < 1.25, "no fringe: centre line {p_in} at x = 18.5");
+    assert!((f_in - 1.5).abs() < 0.1, "fringe: centre line {f_in} at x = 18.5");
+    assert!((fringed.mean_speed - 1.0).abs() < 0.02, "{}", fringed.mean_speed);
+}
+
 /// The paper case with its averaged probes sampling from t = 0.2 L/U every 10 steps.
 fn short_case(steps: u64) -> wcsph::scene::Scene {
     let mut scene = case::load(&repo("cases/square_cylinder_paper.toml")).expect("case");

@@ -137,8 +137,11 @@ pub struct ChannelConfig {
     pub t_end: f64,
     /// Start of the averaging window (L/U).
     pub t_avg: f64,
-    /// Fringe length after the outlet (open layout; L).
+    /// Fringe length after the outlet (open layout), or at the end of the periodic channel
+    /// (relaxing to the Poiseuille profile of mean U, as the SPH case's `[fringe]`; L).
     pub fringe: f64,
+    /// The periodic layout's fringe rate (per L/U; the SPH case's `fringe.rate`).
+    pub fringe_rate: f64,
     /// Ramp time of the target speed (periodic layout; L/U).
     pub ramp: f64,
     /// Controller time constant (L/U).
@@ -167,6 +170,7 @@ impl ChannelConfig {
             t_end: 150.0,
             t_avg: 75.0,
             fringe: 0.0,
+            fringe_rate: 10.0,
             ramp: 5.0,
             control_tau: 1.0,
             sample: 0.05,
@@ -191,6 +195,7 @@ impl ChannelConfig {
             t_end: 200.0,
             t_avg: 100.0,
             fringe: 5.0,
+            fringe_rate: 0.0,
             ramp: 0.0,
             control_tau: 1.0,
             sample: 0.05,
@@ -383,17 +388,35 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
     let sample_every = ((cfg.sample * steps_per_t).round() as u64).max(1);
     let avg_from = (cfg.t_avg * steps_per_t).round() as u64;
     let periodic = cfg.layout == Layout::Periodic;
-    // fringe strength per column (open layout)
+    // fringe strength per column: the open layout's sin² at 0.05 per lattice step; the
+    // periodic layout's the SPH case's `[fringe]`, rate (4 ξ (1 − ξ))² per L/U
     let sigma_max = 0.05;
     let fringe: Vec<f64> = (0..nx)
         .map(|i| {
             let x = (i as f64 + 0.5) / n;
             let x0 = cfg.length - cfg.fringe;
-            if cfg.layout == Layout::Open && cfg.fringe > 0.0 && x > x0 {
+            if cfg.fringe > 0.0 && x > x0 {
                 let xi = (x - x0) / cfg.fringe;
-                sigma_max * (std::f64::consts::PI * xi).sin().powi(2)
+                match cfg.layout {
+                    Layout::Open => sigma_max * (std::f64::consts::PI * xi).sin().powi(2),
+                    Layout::Periodic => {
+                        let b = 4.0 * xi * (1.0 - xi);
+                        cfg.fringe_rate * b * b / steps_per_t
+                    }
+                }
             } else {
                 0.0
+            }
+        })
+        .collect();
+    // the fringe's target x-velocity per row (lattice units): U, or the Poiseuille profile of
+    // mean U between the periodic layout's walls
+    let target: Vec<f64> = (0..ny)
+        .map(|j| match cfg.layout {
+            Layout::Open => u0,
+            Layout::Periodic => {
+                let s = (j as f64 + 0.5) / n / cfg.height;
+                6.0 * u0 * s * (1.0 - s)
             }
         })
         .collect();
@@ -461,6 +484,7 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
         let links = &lat.obstacle_links;
         let solid = &lat.solid;
         let fringe = &fringe;
+        let target = &target;
         let fo = &f;
         g.par_chunks_mut(nx * 9)
             .zip(ux.par_chunks_mut(nx))
@@ -526,7 +550,7 @@ pub fn solve(cfg: &ChannelConfig) -> Result<ChannelSolution> {
                     }
                     let sg = fringe[i];
                     if sg > 0.0 {
-                        feq(rho, u0, 0.0, &mut e);
+                        feq(rho, target[j], 0.0, &mut e);
                         for q in 0..9 {
                             out[q] += sg * (e[q] - out[q]);
                         }
