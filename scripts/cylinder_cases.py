@@ -181,8 +181,9 @@ for n in (8, 16, 32):
 case("square_cylinder_dplus_8_c20", 8, "delta-plus", 60, 30,
      "The L/8 member of the series at twice the sound speed (c = 20 U): is the error compressibility?",
      c=20.0, dt=0.001)
-case("square_cylinder_fringe_8", 8, "delta-plus", 60, 30,
-     "The L/8 member of the series with a fringe over x = 17-20 L: the wake is wiped and a developed "
-     "channel flow re-enters, so the shedding is not driven by its own re-entering wake. Grid: "
-     "wcsph reference channel --n 40 --t 60 --t-avg 30 --fringe 3 --fringe-rate 10",
-     fringe=3.0)
+for n in (8, 16):
+    case(f"square_cylinder_fringe_{n}", n, "delta-plus", 60, 30,
+         f"The L/{n} member of the series with a fringe over x = 17-20 L: the wake is wiped and a "
+         "developed channel flow re-enters, so the shedding is not driven by its own re-entering "
+         "wake. Grid: wcsph reference channel --n 40 --t 60 --t-avg 30 --fringe 3 --fringe-rate 10",
+         fringe=3.0)
