@@ -31,7 +31,7 @@ use std::fmt;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, ensure, Context, Result};
 use serde::Serialize;
 use wcsph_core::{CollisionForm, WallModel};
 
@@ -212,7 +212,7 @@ pub const CASES: [(&str, bool, CaseFn); 11] = [
 ];
 
 /// Also run by the full `validate` (not `--quick`): tens of minutes each.
-pub const SLOW_CASES: [(&str, CaseFn); 7] = [
+pub const SLOW_CASES: [(&str, CaseFn); 8] = [
     ("cavity-re100-100", cavity_re100_100),
     ("cavity-re100-accurate-100", cavity_re100_accurate_100),
     ("cavity-re400", cavity_re400),
@@ -220,6 +220,7 @@ pub const SLOW_CASES: [(&str, CaseFn); 7] = [
     ("dam-break", dam_break),
     ("cylinder", cylinder),
     ("cylinder-16", cylinder_16),
+    ("cylinder-fringe", cylinder_fringe),
 ];
 
 // ---------------------------------------------------------------- dam break, cylinder
@@ -366,6 +367,18 @@ fn cylinder_16(ctx: &Ctx) -> Result<Vec<Row>> {
     )
 }
 
+/// The L/8 case in the channel with a fringe over x = 17–20 L
+/// (`cases/square_cylinder_fringe_8.toml`: the wake is wiped and a developed channel flow
+/// re-enters), both wall models, against the grid with the same fringe: the set-up in which
+/// the shedding is periodic and St compares.
+fn cylinder_fringe(ctx: &Ctx) -> Result<Vec<Row>> {
+    cylinder_series(
+        ctx,
+        "square_cylinder_fringe_8",
+        include_str!("../../cases/square_cylinder_fringe_8.toml"),
+    )
+}
+
 fn cylinder_series(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
     use crate::reference::channel;
     let case = ctx.out.join(format!("{name}.toml"));
@@ -380,7 +393,20 @@ fn cylinder_series(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
     let mut cfg = channel::ChannelConfig::paper(1.0 / base.params.nu, 40);
     cfg.t_end = t_end;
     cfg.t_avg = t_avg;
-    let ref_dir = ctx.out.join("cylinder_reference_n40");
+    let mut ref_name = "cylinder_reference_n40".to_string();
+    let f = base.params.fringe;
+    if f.on() {
+        // the case is in L = U = 1 units; the grid's fringe ends at the channel's end
+        ensure!(
+            (f.x[1] - cfg.length).abs() < 1e-9,
+            "{name}: the fringe must end at x = {} L for the grid to match it",
+            cfg.length
+        );
+        cfg.fringe = f.x[1] - f.x[0];
+        cfg.fringe_rate = f.rate;
+        ref_name = format!("cylinder_reference_n40_fringe{:.0}", cfg.fringe);
+    }
+    let ref_dir = ctx.out.join(ref_name);
     if !ref_dir.join("summary.json").exists() {
         let sol = channel::solve(&cfg)?;
         channel::write(&sol, &ref_dir)?;
@@ -406,7 +432,7 @@ fn cylinder_series(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
         };
         let rf = s.reference_forces.unwrap_or([f64::NAN; 3]);
         let row = |metric: &str, value: f64, reference: String, target: Target| Row {
-            case: "cylinder".into(),
+            case: if f.on() { "cylinder, fringe".into() } else { "cylinder".into() },
             wall: wall.into(),
             resolution: resolution.clone(),
             metric: metric.into(),
