@@ -53,7 +53,7 @@ mod kernel {
 
 fn cavity<const N: usize, const C: usize>(per_side: u32) -> Box<World<f32, N, C>> {
     let mut w = Box::new(World::<f32, N, C>::new());
-    let p = paper_cavity(per_side, WallModel::Collision { r0: 2.5e-5, d_p: 2.5e-5, approach_only: false });
+    let p = paper_cavity(per_side, wcsph_core::scenes::PAPER_COLLISION);
     if w.configure(&p).is_err() {
         std::process::exit(2);
     }

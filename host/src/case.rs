@@ -1322,7 +1322,7 @@ impl Builder<'_, '_> {
             if let Some((k2, _)) = measured.next() {
                 return Err(doc.err(
                     &format!("wall_box[{k2}].measure"),
-                    &format!("only one wall box can be measured (wall_box[{k}] already is)"),
+                    format!("only one wall box can be measured (wall_box[{k}] already is)"),
                 ));
             }
             let key = format!("wall_box[{k}]");
@@ -1776,6 +1776,7 @@ fn axis(a: usize) -> &'static str {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests {
     use super::*;
     use std::path::PathBuf;

@@ -364,14 +364,12 @@ pub fn measure(s: &Snapshot, geo: &Geometry) -> (f64, f64) {
         let (x, y) = (s.x[i] - geo.x_wall, s.y[i] - geo.y_floor);
         let floor = y < 0.5 * geo.a;
         let near_wall = x < 0.1 * geo.a;
-        if (floor && x > front) || (near_wall && y > height) {
-            if connected(i) {
-                if floor && x > front {
-                    front = x;
-                }
-                if near_wall && y > height {
-                    height = y;
-                }
+        if ((floor && x > front) || (near_wall && y > height)) && connected(i) {
+            if floor && x > front {
+                front = x;
+            }
+            if near_wall && y > height {
+                height = y;
             }
         }
     }
@@ -545,7 +543,7 @@ impl crate::engine::Observer for Sampler<'_> {
         r: &wcsph_core::StepReport,
         _ids: &[u32],
     ) -> Result<()> {
-        if r.step % self.every == 0 {
+        if r.step.is_multiple_of(self.every) {
             self.push(&e.snapshot(), r.step, Some(r));
         }
         Ok(())
@@ -1207,10 +1205,9 @@ fn series(a: &Args, walls: &[String]) -> Result<()> {
         println!("--- a/{n}");
         print(&runs, &errs);
         for e in &errs {
-            let r = runs
-                .iter()
-                .find(|r| r.wall == e.wall)
-                .expect("run of the error");
+            let Some(r) = runs.iter().find(|r| r.wall == e.wall) else {
+                anyhow::bail!("a/{n}: no run for the {} errors", e.wall);
+            };
             rows += &format!(
                 "{n},{},{},{},{},{},{},{},{},{},{}\n",
                 e.wall,

@@ -89,12 +89,8 @@ impl<'a> Interp<'a> {
     /// Bins the particles of `snap` (kernel, h and periodic axes from `params`).
     pub fn new(snap: &'a Snapshot, params: &Params) -> Self {
         let b = params.domain.bounds;
-        let mut period = [0.0; 2];
-        for a in 0..2 {
-            if params.domain.periodic[a] {
-                period[a] = b.max[a] - b.min[a];
-            }
-        }
+        let period: [f64; 2] =
+            core::array::from_fn(|a| if params.domain.periodic[a] { b.max[a] - b.min[a] } else { 0.0 });
         Self::with(snap, params.kernel, params.h, period, [b.min[0], b.min[1]])
     }
 

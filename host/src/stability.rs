@@ -162,7 +162,7 @@ impl Observer for EnergyWatch {
         "energy"
     }
     fn step(&mut self, e: &mut dyn Engine, r: &StepReport, _ids: &[u32]) -> Result<()> {
-        if r.step % self.every == 0 || r.step == self.half {
+        if r.step.is_multiple_of(self.every) || r.step == self.half {
             let (en, _) = energy(&e.snapshot(), self.force);
             self.e_max = self.e_max.max(en);
             if r.step == self.half {

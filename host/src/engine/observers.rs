@@ -134,7 +134,7 @@ impl Observer for Outputs<'_> {
     }
     fn step(&mut self, e: &mut dyn Engine, r: &StepReport, ids: &[u32]) -> Result<()> {
         let every = self.scene.output.every;
-        if every > 0 && r.step % every == 0 {
+        if every > 0 && r.step.is_multiple_of(every) {
             if let Some(l) = self.log.as_mut() {
                 l.row(r, e.digest())?;
             }
@@ -144,7 +144,7 @@ impl Observer for Outputs<'_> {
     }
     fn end(&mut self, e: &mut dyn Engine, o: &RunOutcome) -> Result<()> {
         let every = self.scene.output.every;
-        if every == 0 || o.last.step % every != 0 || !o.stop.completed() {
+        if every == 0 || !o.last.step.is_multiple_of(every) || !o.stop.completed() {
             if let Some(l) = self.log.as_mut() {
                 l.row(&o.last, e.digest())?;
             }
@@ -384,8 +384,9 @@ impl Observer for AveragedProbes<'_> {
         let t = r.step as f64 * self.scene.params.dt;
         let due: Vec<usize> = (0..self.probes.len())
             .filter(|&k| {
-                let a = self.probes[k].average.expect("averaged");
-                t >= a.from * (1.0 - 1e-12) && r.step % a.every == 0
+                self.probes[k]
+                    .average
+                    .is_some_and(|a| t >= a.from * (1.0 - 1e-12) && r.step.is_multiple_of(a.every))
             })
             .collect();
         if due.is_empty() {
@@ -424,7 +425,9 @@ impl Observer for AveragedProbes<'_> {
                 })
                 .collect();
             probe::write(&self.dir.join(format!("line_{}.csv", p.name)), &samples)?;
-            let a = p.average.expect("averaged");
+            let Some(a) = p.average else {
+                anyhow::bail!("probe {}: the time-averaging observer holds only averaged probes", p.name);
+            };
             write_atomic(&self.dir.join(format!("line_{}.json", p.name)), |w| {
                 serde_json::to_writer_pretty(
                     &mut *w,
