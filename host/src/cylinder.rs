@@ -494,9 +494,14 @@ pub fn analyse(scene: &Scene, dir: &Path, reference: Option<&Path>, t_avg: Optio
         sig_rec = Some(sigma_against(&xs, &rec, &rr, 13.0));
         sig_tau = Some(sigma_against(&ys, &tau, &rt, -1.0));
         ref_forces = channel::read_forces_summary(rd);
-        ref_second = channel::read_second_peak(rd);
+        // the reference's force history, read once: its windows over the SPH's window, its
+        // second spectral peak over its own (as its summary's St)
         if let Ok(rows) = crate::analysis::signal::read_forces(&rd.join("forces.csv")) {
             ref_windows = windowed_strouhal(&rows, t_avg, ST_WINDOW);
+            ref_second = channel::read_t_avg(rd).map(|ta| {
+                let s = force_stats(&rows, ta);
+                [s.strouhal_second, s.second_power]
+            });
         }
         ref_rec = Some(rr);
         ref_tau = Some(rt);

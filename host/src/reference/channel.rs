@@ -835,17 +835,12 @@ pub fn read_forces_summary(dir: &Path) -> Option<[f64; 3]> {
     Some([g("strouhal"), g("cd_mean"), g("cl_rms")])
 }
 
-/// The next-strongest peak of the lift spectrum of a `wcsph reference channel` output
-/// directory over its own averaging window (`forces.csv`, `summary.json`'s `config.t_avg`), as
-/// `[St, power relative to the strongest]` (`[NaN, 0]` when the spectrum has one peak); `None`
-/// when the files are missing or unreadable.
-pub fn read_second_peak(dir: &Path) -> Option<[f64; 2]> {
+/// The start of the averaging window (`config.t_avg`, L/U) in the `summary.json` of a
+/// `wcsph reference channel` output directory; `None` when the file is missing or has none.
+pub fn read_t_avg(dir: &Path) -> Option<f64> {
     let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    let t_avg = v.get("config")?.get("t_avg")?.as_f64()?;
-    let rows = signal::read_forces(&dir.join("forces.csv")).ok()?;
-    let s = signal::force_stats(&rows, t_avg);
-    Some([s.strouhal_second, s.second_power])
+    v.get("config")?.get("t_avg")?.as_f64()
 }
 
 /// Reads the first two columns of a CSV with a header (as [`write_pairs`] writes it) as numbers.
