@@ -13,7 +13,7 @@
 //! are nobody's neighbour and are counted in the step report as out of domain, never wrapped or
 //! dropped silently.
 
-use crate::params::Domain;
+use crate::geometry::Domain;
 use crate::real::Real;
 
 /// Marks a particle that is not in any cell.

@@ -33,10 +33,13 @@
 
 mod batch;
 pub mod digest;
+pub mod error;
 pub mod exec;
+pub mod geometry;
 pub mod grid;
 pub mod kernel;
 pub mod params;
+pub mod particle;
 pub mod real;
 pub mod report;
 pub mod scenes;
@@ -46,12 +49,15 @@ pub mod world;
 
 pub use exec::{Executor, Serial, Stage};
 pub use kernel::KernelKind;
+pub use error::{Param, ParamError};
+pub use geometry::{Aabb, Domain};
 pub use params::{
-    Aabb, Barriers, DensityMethod, DiffusionForm, Domain, Eos, Fringe, FringeProfile, Param, ParamError, Params, Shifting,
+    Barriers, DensityMethod, DiffusionForm, Eos, Fringe, FringeProfile, Params, Shifting,
     Viscosity, WallSums, MAX_SOLIDS,
 };
 pub use real::Real;
 pub use report::{DtLimits, StepReport};
-pub use stages::Kind;
+pub use particle::Kind;
 pub use wall::{CollisionForm, WallModel};
-pub use world::{CapacityError, ParticleInit, Resource, State, World, WorldError};
+pub use error::{CapacityError, Resource, WorldError};
+pub use world::{ParticleInit, State, World};

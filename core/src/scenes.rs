@@ -27,11 +27,13 @@
 //! (e.g. `48 · 2.5e-5 ≠ 1.2e-3`). Fluid positions use the loader's own formula.
 
 use crate::kernel::KernelKind;
-use crate::params::{Aabb, Barriers, DensityMethod, Domain, Eos, Params, Viscosity, MAX_SOLIDS};
+use crate::geometry::{Aabb, Domain};
+use crate::params::{Barriers, DensityMethod, Eos, Params, Viscosity, MAX_SOLIDS};
 use crate::real::Real;
-use crate::stages::Kind;
+use crate::particle::Kind;
 use crate::wall::{CollisionForm, WallModel};
-use crate::world::{ParticleInit, World, WorldError};
+use crate::error::WorldError;
+use crate::world::{ParticleInit, World};
 
 /// Particle spacing and smoothing length of the paper cavity, `dx = h` (m).
 pub const PAPER_DX: f64 = 2.5e-5;

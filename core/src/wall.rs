@@ -37,9 +37,9 @@
 //! `(v*_i - ṽ_j)·x_ij < 0`.
 
 use crate::grid::{for_each_within, Bins, Grid};
-use crate::params::{Param, ParamError};
+use crate::error::{Param, ParamError};
 use crate::real::{powi, Real};
-use crate::stages::Kind;
+use crate::particle::Kind;
 
 /// The wall model of a scene.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]

@@ -1,0 +1,328 @@
+//! The force pass (batched): pressure, viscous, body and wall forces, continuity and energy rates.
+
+use crate::batch::{grad_select, scan, Pairs};
+use crate::kernel::Kernel;
+use crate::particle::Kind;
+use crate::real::Real;
+use super::*;
+
+impl<R: Real> Ctx<'_, R> {
+    /// Momentum (Eq. 13 with the viscous term, body force and wall model), the optional energy
+    /// equation (Eq. 14) and the XSPH correction, for fluid particles; walls get zeros.
+    ///
+    /// With `with_continuity` it also sums the continuity rate (Eq. 12) over the same pairs, in
+    /// the same order as [`Ctx::continuity`] (which also meets i itself, whose term is +0 and
+    /// leaves the sum unchanged): one pass over the pairs instead of two, same bits. This is
+    /// possible where the continuity rate does not feed the forces (the pressures come from the
+    /// predicted density, not from this step's rate).
+    ///
+    /// Evaluated in pair batches ([`crate::batch`]), with the bits of the one-pair-at-a-time
+    /// loop: the wall model's kicks are summed as a batch's pairs are read, in pair order, and
+    /// the pair terms over the batch's lanes.
+    #[inline]
+    pub(crate) fn forces<K: Kernel>(
+        &self,
+        w: &mut ForceScratch<R>,
+        i: usize,
+        with_continuity: bool,
+    ) -> (ForceOut<R>, PairStats) {
+        let c = self.c;
+        let f = &self.f;
+        if f.kind[i] != Kind::Fluid {
+            return (ForceOut::default(), PairStats::default());
+        }
+        let half = R::from_f64(0.5);
+        let rhoi = f.rho[i];
+        let (txx, txy, tyy) = match c.visc {
+            Visc::Stress { mu } => {
+                let s = mu / (rhoi * rhoi);
+                (s * f.exx[i], s * f.exy[i], s * f.eyy[i])
+            }
+            _ => (R::ZERO, R::ZERO, R::ZERO),
+        };
+        let fi = ForceI {
+            i,
+            vx: f.vx[i],
+            vy: f.vy[i],
+            rho: rhoi,
+            pr: f.p[i] / (rhoi * rhoi),
+            txx,
+            txy,
+            tyy,
+            tx: if c.transport_on { f.tvx[i] * (R::ONE / rhoi) } else { R::ZERO },
+            ty: if c.transport_on { f.tvy[i] * (R::ONE / rhoi) } else { R::ZERO },
+            grx: if c.delta_sph { f.grx[i] } else { R::ZERO },
+            gry: if c.delta_sph { f.gry[i] } else { R::ZERO },
+        };
+        let mut sums = ForceSums::default();
+        let ForceScratch { b, g, t } = w;
+        b.n = 0;
+        scan(self.grid, &self.bins, self.near, f.x[i], f.y[i], c.kernel.support2, b, |b| {
+            self.force_batch::<K>(b, g, t, &fi, with_continuity, &mut sums);
+        });
+        let mut du = sums.du;
+        if c.energy {
+            if let Visc::Stress { mu } = c.visc {
+                let (exx, exy, eyy) = (f.exx[i], f.exy[i], f.eyy[i]);
+                let ee = exx * exx + R::from_f64(2.0) * exy * exy + eyy * eyy;
+                du += half * mu / rhoi * ee;
+            }
+        }
+        let stats = PairStats {
+            max_neighbours: sums.neighbours,
+            coincident: sums.coincident,
+            pairs: sums.neighbours as u64,
+        };
+        let out = ForceOut {
+            ax: sums.ax + sums.wx + c.body[0],
+            ay: sums.ay + sums.wy + c.body[1],
+            du,
+            xsx: c.xsph * sums.xsx,
+            xsy: c.xsph * sums.xsy,
+            drho: if c.diffusion_on { sums.drho + c.diffusion * sums.diff } else { sums.drho },
+            bx: sums.bx,
+            by: sums.by,
+        };
+        (out, stats)
+    }
+
+    /// Evaluates and sums one force batch, then empties it.
+    #[inline(always)]
+    fn force_batch<K: Kernel>(
+        &self,
+        b: &mut Pairs<R>,
+        g: &mut Gathered<R>,
+        t: &mut ForceTerms<R>,
+        fi: &ForceI<R>,
+        with_continuity: bool,
+        sums: &mut ForceSums<R>,
+    ) {
+        let c = self.c;
+        let f = &self.f;
+        let n = b.len();
+        if n == 0 {
+            return;
+        }
+        // every field has one length, so one bounds check per pair covers them all
+        let len = f.kind.len();
+        let (kind, vx, vy, m, rho, p) =
+            (&f.kind[..len], &f.vx[..len], &f.vy[..len], &f.m[..len], &f.rho[..len], &f.p[..len]);
+        // the strain rates are read only with the stress viscosity (the fields are empty without)
+        let stress = c.stress;
+        let (exx, exy, eyy) = if stress {
+            (&f.exx[..len], &f.exy[..len], &f.eyy[..len])
+        } else {
+            (&[][..], &[][..], &[][..])
+        };
+        let sorted = self.bins.sorted;
+        let wall_on = c.wall.in_force_loop();
+        let sources = c.sources;
+        let (mlo, mhi) = c.measured;
+        let measuring = mhi > mlo;
+        let (gvx, gvy) = (&f.gvx[..len], &f.gvy[..len]);
+        let transport = c.transport_on;
+        let (tvx, tvy) = if transport { (&f.tvx[..len], &f.tvy[..len]) } else { (&[][..], &[][..]) };
+        let delta = c.delta_sph && with_continuity;
+        let (grx, gry) = if delta { (&f.grx[..len], &f.gry[..len]) } else { (&[][..], &[][..]) };
+        for k in 0..n {
+            let j = sorted.get(b.k[k] as usize).map_or(len, |&j| j as usize);
+            g.src[k] = false;
+            if j >= len || j == fi.i {
+                if measuring {
+                    t.kick_x[k] = R::ZERO;
+                    t.kick_y[k] = R::ZERO;
+                    t.measured[k] = false;
+                }
+                continue;
+            }
+            let wall = kind[j] == Kind::Wall;
+            let src = !wall || sources;
+            g.src[k] = src;
+            g.fluid[k] = kind[j] == Kind::Fluid;
+            sums.neighbours += u32::from(src);
+            g.vx[k] = vx[j];
+            g.vy[k] = vy[j];
+            g.m[k] = m[j];
+            g.rho[k] = rho[j];
+            g.p[k] = p[j];
+            g.gvx[k] = gvx[j];
+            g.gvy[k] = gvy[j];
+            if transport {
+                g.tvx[k] = tvx[j];
+                g.tvy[k] = tvy[j];
+            }
+            if delta {
+                g.grx[k] = grx[j];
+                g.gry[k] = gry[j];
+            }
+            if stress {
+                g.exx[k] = exx[j];
+                g.exy[k] = exy[j];
+                g.eyy[k] = eyy[j];
+            }
+            let measured = wall && (j as u32) >= mlo && (j as u32) < mhi;
+            let mut kick = (R::ZERO, R::ZERO);
+            // wall model: every wall particle inside its range, whether or not walls are sources
+            if wall && wall_on && b.r2[k] < c.wall_r2 {
+                let w = c.wall.acceleration(b.xij[k], b.yij[k], b.r2[k], fi.vx - vx[j], fi.vy - vy[j]);
+                sums.wx += w.ax;
+                sums.wy += w.ay;
+                sums.coincident += u32::from(w.coincident);
+                if measured {
+                    kick = (w.ax, w.ay);
+                }
+            }
+            if measuring {
+                t.kick_x[k] = kick.0;
+                t.kick_y[k] = kick.1;
+                t.measured[k] = measured && src;
+            }
+        }
+        let diffusion = with_continuity && c.diffusion_on;
+        match (c.energy || c.xsph_on, diffusion) {
+            (true, true) => self.force_visc::<K, true, true>(b, g, t, fi),
+            (true, false) => self.force_visc::<K, true, false>(b, g, t, fi),
+            (false, true) => self.force_visc::<K, false, true>(b, g, t, fi),
+            (false, false) => self.force_visc::<K, false, false>(b, g, t, fi),
+        }
+        let (energy, xsph) = (c.energy, c.xsph_on);
+        for k in 0..n {
+            if measuring {
+                // the measured share meets a pair's kick before its source term
+                sums.bx += t.kick_x[k];
+                sums.by += t.kick_y[k];
+            }
+            if !g.src[k] {
+                continue;
+            }
+            sums.ax += t.ax[k];
+            sums.ay += t.ay[k];
+            if with_continuity {
+                sums.drho += t.cont[k];
+            }
+            if diffusion && g.fluid[k] {
+                sums.diff += t.diff[k];
+            }
+            if measuring && t.measured[k] {
+                sums.bx += t.ax[k];
+                sums.by += t.ay[k];
+            }
+            if energy {
+                sums.du += t.du[k];
+            }
+            if xsph {
+                sums.xsx -= t.xs[k];
+                sums.xsy -= t.ys[k];
+            }
+        }
+        b.n = 0;
+    }
+
+    /// The pair terms of a force batch, for the scene's viscosity; `AUX`: with the energy and
+    /// XSPH terms; `DIFF`: with the density diffusion term.
+    #[inline(always)]
+    fn force_visc<K: Kernel, const AUX: bool, const DIFF: bool>(
+        &self,
+        b: &Pairs<R>,
+        g: &Gathered<R>,
+        t: &mut ForceTerms<R>,
+        fi: &ForceI<R>,
+    ) {
+        let c = self.c;
+        let half = R::from_f64(0.5);
+        match c.visc {
+            Visc::None => self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |_, _, fx, fy| (fx, fy)),
+            Visc::Stress { mu } => self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |k, p, fx, fy| {
+                let s = mu / (p.rhoj * p.rhoj);
+                let (txx, txy, tyy) = (fi.txx + s * g.exx[k], fi.txy + s * g.exy[k], fi.tyy + s * g.eyy[k]);
+                (fx + (txx * p.gx + txy * p.gy), fy + (txy * p.gx + tyy * p.gy))
+            }),
+            Visc::Morris { two_mu } => self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |k, p, fx, fy| {
+                let s = two_mu * (p.xij * p.gx + p.yij * p.gy) / (fi.rho * p.rhoj * (p.r2 + c.eta2));
+                let (gvxij, gvyij) = (fi.vx - g.gvx[k], fi.vy - g.gvy[k]);
+                (fx + s * gvxij, fy + s * gvyij)
+            }),
+            Visc::Artificial { alpha_c, beta, h } => {
+                self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |k, p, fx, fy| {
+                    let (gvxij, gvyij) = (fi.vx - g.gvx[k], fi.vy - g.gvy[k]);
+                    let vr = gvxij * p.xij + gvyij * p.yij;
+                    let mu_ij = h * vr / (p.r2 + c.eta2);
+                    let pi = (-alpha_c * mu_ij + beta * mu_ij * mu_ij) / (half * (fi.rho + p.rhoj));
+                    // only approaching pairs, as a select of `pi` (computed either way): a
+                    // separating pair subtracts `0 · ∇W`, which changes `f` at most in the sign
+                    // of a zero, and a zero term leaves the sums (which start at +0) unchanged
+                    let pi = keep(vr < R::ZERO, pi);
+                    (fx - pi * p.gx, fy - pi * p.gy)
+                })
+            }
+        }
+    }
+
+    /// The pair terms of a force batch over its lanes; `visc` adds the viscous force of lane k
+    /// to the pressure force.
+    #[inline(always)]
+    fn force_lanes<K: Kernel, const AUX: bool, const DIFF: bool, V: Fn(usize, &PairIn<R>, R, R) -> (R, R)>(
+        &self,
+        b: &Pairs<R>,
+        g: &Gathered<R>,
+        t: &mut ForceTerms<R>,
+        fi: &ForceI<R>,
+        visc: V,
+    ) {
+        let c = self.c;
+        let half = R::from_f64(0.5);
+        for k in 0..b.lanes() {
+            let (xij, yij, r2) = (b.xij[k], b.yij[k], b.r2[k]);
+            let r = r2.sqrt();
+            let (w, dw) = c.kernel.eval::<K>(r);
+            let (gx, gy) = grad_select(xij, yij, r, dw);
+            let mj = g.m[k];
+            let rhoj = g.rho[k];
+            let prj = g.p[k] / (rhoj * rhoj);
+            let pp = fi.pr + prj;
+            let (vxij, vyij) = (fi.vx - g.vx[k], fi.vy - g.vy[k]);
+            let p = PairIn { xij, yij, r2, gx, gy, rhoj };
+            let (mut fx, mut fy) = visc(k, &p, -pp * gx, -pp * gy);
+            if c.transport_on {
+                // the extra stress A = ρ v (ṽ - v): Σ m_j (A_i/ρ_i² + A_j/ρ_j²)·∇W
+                let tj = R::ONE / rhoj;
+                let (txj, tyj) = (g.tvx[k] * tj, g.tvy[k] * tj);
+                let (axx, axy) = (fi.vx * fi.tx + g.vx[k] * txj, fi.vx * fi.ty + g.vx[k] * tyj);
+                let (ayx, ayy) = (fi.vy * fi.tx + g.vy[k] * txj, fi.vy * fi.ty + g.vy[k] * tyj);
+                fx += axx * gx + axy * gy;
+                fy += ayx * gx + ayy * gy;
+            }
+            t.ax[k] = mj * fx;
+            t.ay[k] = mj * fy;
+            let dot = vxij * gx + vyij * gy;
+            t.cont[k] = mj * dot;
+            if DIFF {
+                // i itself and coincident pairs (r = 0) have no direction: +0, as in the gradient
+                let d = (rhoj - fi.rho) + (c.hydro[0] * xij + c.hydro[1] * yij);
+                let term = if c.delta_sph {
+                    let (grx, gry) = (fi.grx + g.grx[k], fi.gry + g.gry[k]);
+                    (d * (dw / r) + half * (grx * gx + gry * gy)) * (mj / rhoj)
+                } else {
+                    d * (dw / r) * (mj / rhoj)
+                };
+                t.diff[k] = keep(r > R::ZERO, term);
+            }
+            if AUX {
+                t.du[k] = half * mj * pp * dot;
+                let s = mj * w / (half * (fi.rho + rhoj));
+                t.xs[k] = s * vxij;
+                t.ys[k] = s * vyij;
+            }
+        }
+    }
+}
+
+/// What a force lane's viscous term reads.
+struct PairIn<R> {
+    xij: R,
+    yij: R,
+    r2: R,
+    gx: R,
+    gy: R,
+    rhoj: R,
+}

@@ -1,0 +1,513 @@
+//! The world: particle storage with compile-time capacity, and the WCSPH step.
+//!
+//! Storage is structure-of-arrays in fixed-size arrays (`N` particles, `C` cell slots), so a
+//! world can live in a `static` on a microcontroller and never allocates. The stage functions
+//! in [`crate::stages`] work on slices and are written in gather form: each computes the sums of
+//! one particle from read-only inputs and writes only that particle's outputs, so the result does
+//! not depend on the order in which particles are visited or on how a caller splits them.
+
+use crate::grid::Grid;
+use crate::error::ParamError;
+pub use crate::error::{CapacityError, Resource, WorldError};
+use crate::geometry::Aabb;
+use crate::params::{DiffusionForm, Params, WallSums};
+use crate::particle::Kind;
+use crate::real::Real;
+use crate::stages::Consts;
+
+
+/// A particle to add.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleInit {
+    /// Position (m).
+    pub x: [f64; 2],
+    /// Velocity (m/s); for a wall particle its prescribed velocity.
+    pub v: [f64; 2],
+    /// Density (kg/m³); wall particles always carry ρ0 (this value is ignored for them).
+    pub rho: f64,
+    /// Mass (kg per unit depth).
+    pub mass: f64,
+}
+
+/// Everything a world needs to continue a run exactly (checkpoint/restore): the values
+/// [`World::digest`] covers, plus the masses. Pressures, predicted values and strain rates are
+/// recomputed by the next step.
+#[derive(Clone, Copy, Debug)]
+pub struct State<'a, R> {
+    /// Steps taken.
+    pub step: u64,
+    /// Kinds.
+    pub kind: &'a [Kind],
+    /// Positions.
+    pub x: &'a [R],
+    /// Positions.
+    pub y: &'a [R],
+    /// Half-step velocities.
+    pub vx: &'a [R],
+    /// Half-step velocities.
+    pub vy: &'a [R],
+    /// Densities.
+    pub rho: &'a [R],
+    /// Last density rates.
+    pub drho: &'a [R],
+    /// Last accelerations.
+    pub ax: &'a [R],
+    /// Last accelerations.
+    pub ay: &'a [R],
+    /// Internal energies (empty when the world has no auxiliary arrays in use).
+    pub u: &'a [R],
+    /// Last energy rates (empty like `u`).
+    pub du: &'a [R],
+    /// Masses.
+    pub mass: &'a [R],
+}
+
+/// A fluid world of at most `N` particles on a grid of at most `C - 1` cells, computing in `R`.
+///
+/// `A` is the capacity of the auxiliary arrays that only some scenes need: the internal energy
+/// (three values per particle) and the XSPH correction (two). A scene that asks for neither
+/// does not pay for them: with the default `A = 0` they take no memory, and a scene that does
+/// ask needs `A >= ` its particle count.
+///
+/// `S` is the capacity of a copy of the positions in grid-cell order that the pair scans read
+/// contiguously (two values per particle). The default `S = N` keeps it; `S = 0` saves its
+/// memory (for small targets) and the scans read the positions through the cell index instead:
+/// the same pairs in the same order, the same bits, somewhat slower.
+///
+/// Particles keep the index they were added with. Fluid and wall particles may be interleaved.
+pub struct World<R: Real, const N: usize, const C: usize, const A: usize = 0, const S: usize = N> {
+    params: Params,
+    consts: Consts<R>,
+    grid: Grid<R>,
+    configured: bool,
+    n: usize,
+    step: u64,
+    kind: [Kind; N],
+    x: [R; N],
+    y: [R; N],
+    /// Velocity at the half step (the leapfrog's stored velocity); walls: prescribed.
+    vx: [R; N],
+    vy: [R; N],
+    /// Velocity at the full step, where rates are evaluated.
+    vpx: [R; N],
+    vpy: [R; N],
+    ax: [R; N],
+    ay: [R; N],
+    /// Integrated density (half step for the continuity equation).
+    rho: [R; N],
+    /// Density where rates are evaluated.
+    rhoe: [R; N],
+    drho: [R; N],
+    p: [R; N],
+    m: [R; N],
+    exx: [R; N],
+    exy: [R; N],
+    eyy: [R; N],
+    xsx: [R; A],
+    xsy: [R; A],
+    u: [R; A],
+    ue: [R; A],
+    du: [R; A],
+    fbx: [R; A],
+    fby: [R; A],
+    /// The wall state ([`WallSums::Generalised`], transport velocity): the velocity the
+    /// viscous terms see, `ṽ - v`, and the wall pressures and densities before they are copied.
+    gvx: [R; A],
+    gvy: [R; A],
+    tvx: [R; A],
+    tvy: [R; A],
+    wp: [R; A],
+    wrho: [R; A],
+    /// The renormalised density gradient (δ-SPH); `λ` of the free-surface detection and the
+    /// shift `δr` (δ⁺ shifting).
+    grx: [R; A],
+    gry: [R; A],
+    lam: [R; A],
+    shx: [R; A],
+    shy: [R; A],
+    start: [u32; C],
+    sorted: [u32; N],
+    /// Positions in cell order (`xs[k] = x[sorted[k]]`), for the pair scans, when `S >= n`.
+    xs: [R; S],
+    ys: [R; S],
+}
+
+impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> World<R, N, C, A, S> {
+    /// An empty, unconfigured world (`const`, so it can be a `static`).
+    pub const fn new() -> Self {
+        Self {
+            params: Params::DEFAULT,
+            consts: Consts::EMPTY,
+            grid: Grid::EMPTY,
+            configured: false,
+            n: 0,
+            step: 0,
+            kind: [Kind::Fluid; N],
+            x: [R::ZERO; N],
+            y: [R::ZERO; N],
+            vx: [R::ZERO; N],
+            vy: [R::ZERO; N],
+            vpx: [R::ZERO; N],
+            vpy: [R::ZERO; N],
+            ax: [R::ZERO; N],
+            ay: [R::ZERO; N],
+            rho: [R::ZERO; N],
+            rhoe: [R::ZERO; N],
+            drho: [R::ZERO; N],
+            p: [R::ZERO; N],
+            m: [R::ZERO; N],
+            exx: [R::ZERO; N],
+            exy: [R::ZERO; N],
+            eyy: [R::ZERO; N],
+            xsx: [R::ZERO; A],
+            xsy: [R::ZERO; A],
+            u: [R::ZERO; A],
+            ue: [R::ZERO; A],
+            du: [R::ZERO; A],
+            fbx: [R::ZERO; A],
+            fby: [R::ZERO; A],
+            gvx: [R::ZERO; A],
+            gvy: [R::ZERO; A],
+            tvx: [R::ZERO; A],
+            tvy: [R::ZERO; A],
+            wp: [R::ZERO; A],
+            wrho: [R::ZERO; A],
+            grx: [R::ZERO; A],
+            gry: [R::ZERO; A],
+            lam: [R::ZERO; A],
+            shx: [R::ZERO; A],
+            shy: [R::ZERO; A],
+            start: [0; C],
+            sorted: [0; N],
+            xs: [R::ZERO; S],
+            ys: [R::ZERO; S],
+        }
+    }
+
+    /// Bytes of static memory this world type takes.
+    pub const fn static_bytes() -> usize {
+        core::mem::size_of::<Self>()
+    }
+
+    /// Does the scene need the auxiliary arrays (energy, XSPH, a measured wall, the
+    /// generalised wall, the transport velocity, δ-SPH diffusion or shifting)?
+    fn aux(&self) -> bool {
+        self.params.energy
+            || self.params.xsph > 0.0
+            || self.params.measured_walls.is_some()
+            || self.wall_state_on()
+    }
+
+    /// Does the step run the wall-state pass ([`Ctx::wall_state`])?
+    fn wall_state_on(&self) -> bool {
+        matches!(self.params.wall_sums, WallSums::Generalised { .. })
+            || self.params.transport_pressure > 0.0
+            || (self.params.density_diffusion > 0.0 && self.params.diffusion_form == DiffusionForm::DeltaSph)
+            || self.params.shifting.factor > 0.0
+    }
+
+    /// Length of the auxiliary slices in use.
+    fn na(&self) -> usize {
+        if self.aux() {
+            self.n
+        } else {
+            0
+        }
+    }
+
+    /// Particle capacity `N`.
+    pub const fn capacity() -> usize {
+        N
+    }
+
+    /// Validates `params`, sets up the grid and removes all particles.
+    pub fn configure(&mut self, params: &Params) -> Result<(), WorldError> {
+        params.validate()?;
+        let grid = Grid::new(&params.domain, params.support()).map_err(|e| CapacityError {
+            what: Resource::Cells,
+            needed: e.0,
+            capacity: C,
+        })?;
+        if grid.cells() + 1 > C {
+            return Err(CapacityError {
+                what: Resource::Cells,
+                needed: grid.cells() + 1,
+                capacity: C,
+            }
+            .into());
+        }
+        self.params = *params;
+        // penetration barriers rounded to R once, so a particle placed on a barrier line
+        // (rounded to R when pushed) is on it, not a rounding error past it
+        let round = |b: Aabb| {
+            let r = |v: f64| R::from_f64(v).to_f64();
+            Aabb::new([r(b.min[0]), r(b.min[1])], [r(b.max[0]), r(b.max[1])])
+        };
+        self.params.barriers.container = params.barriers.container.map(round);
+        for s in self.params.barriers.solids.iter_mut().flatten() {
+            *s = round(*s);
+        }
+        let consts = Consts::<R>::new(params);
+        if !consts.all_finite() || !grid.all_finite() {
+            return Err(WorldError::NotRepresentable);
+        }
+        self.consts = consts;
+        self.grid = grid;
+        self.configured = true;
+        self.n = 0;
+        self.step = 0;
+        Ok(())
+    }
+
+    fn push(&mut self, kind: Kind, p: &ParticleInit) -> Result<u32, WorldError> {
+        if !self.configured {
+            return Err(WorldError::NotConfigured);
+        }
+        let index = self.n as u32;
+        if self.n >= N {
+            return Err(CapacityError {
+                what: Resource::Particles,
+                needed: self.n + 1,
+                capacity: N,
+            }
+            .into());
+        }
+        let vals = [p.x[0], p.x[1], p.v[0], p.v[1], p.rho, p.mass];
+        // finite as f64 and still finite once converted to R (1e39 is not an f32)
+        if vals.iter().any(|v| !v.is_finite() || !R::from_f64(*v).is_finite()) {
+            return Err(WorldError::NonFiniteInput { index });
+        }
+        if p.mass <= 0.0 || (kind == Kind::Fluid && p.rho <= 0.0) {
+            return Err(WorldError::NonPositiveInput { index });
+        }
+        if self.aux() && self.n >= A {
+            return Err(CapacityError {
+                what: Resource::Auxiliary,
+                needed: self.n + 1,
+                capacity: A,
+            }
+            .into());
+        }
+        let i = self.n;
+        let rho = if kind == Kind::Wall {
+            self.consts.rho0
+        } else {
+            R::from_f64(p.rho)
+        };
+        self.kind[i] = kind;
+        self.x[i] = R::from_f64(p.x[0]);
+        self.y[i] = R::from_f64(p.x[1]);
+        self.vx[i] = R::from_f64(p.v[0]);
+        self.vy[i] = R::from_f64(p.v[1]);
+        self.vpx[i] = self.vx[i];
+        self.vpy[i] = self.vy[i];
+        self.ax[i] = R::ZERO;
+        self.ay[i] = R::ZERO;
+        self.rho[i] = rho;
+        self.rhoe[i] = rho;
+        self.drho[i] = R::ZERO;
+        self.p[i] = self.consts.pressure(rho);
+        self.m[i] = R::from_f64(p.mass);
+        self.exx[i] = R::ZERO;
+        self.exy[i] = R::ZERO;
+        self.eyy[i] = R::ZERO;
+        if self.aux() {
+            self.xsx[i] = R::ZERO;
+            self.xsy[i] = R::ZERO;
+            self.u[i] = R::ZERO;
+            self.ue[i] = R::ZERO;
+            self.du[i] = R::ZERO;
+            self.fbx[i] = R::ZERO;
+            self.fby[i] = R::ZERO;
+            self.gvx[i] = self.vx[i];
+            self.gvy[i] = self.vy[i];
+            self.tvx[i] = R::ZERO;
+            self.tvy[i] = R::ZERO;
+            self.wp[i] = R::ZERO;
+            self.wrho[i] = R::ZERO;
+            self.grx[i] = R::ZERO;
+            self.gry[i] = R::ZERO;
+            self.lam[i] = R::ZERO;
+            self.shx[i] = R::ZERO;
+            self.shy[i] = R::ZERO;
+        }
+        self.n += 1;
+        Ok(index)
+    }
+
+    /// Adds a fluid particle; returns its index.
+    pub fn push_fluid(&mut self, p: &ParticleInit) -> Result<u32, WorldError> {
+        self.push(Kind::Fluid, p)
+    }
+
+    /// Adds a wall particle (fixed, prescribed velocity, density ρ0); returns its index.
+    pub fn push_wall(&mut self, p: &ParticleInit) -> Result<u32, WorldError> {
+        self.push(Kind::Wall, p)
+    }
+
+    /// Changes the body force (m/s²) from the next step on, e.g. for a flow-rate controller.
+    /// Non-finite values are refused.
+    pub fn set_body_force(&mut self, f: [f64; 2]) -> Result<(), WorldError> {
+        if !(f[0].is_finite() && f[1].is_finite()) {
+            return Err(ParamError::NotFinite { what: crate::error::Param::BodyForce, index: 0, value: f[0] }.into());
+        }
+        self.params.body_force = f;
+        self.consts.body = [R::from_f64(f[0]), R::from_f64(f[1])];
+        Ok(())
+    }
+
+    /// Particles stored.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+    /// No particles.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+    /// Steps taken.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+    /// Simulated time, `steps × dt` (never an accumulated sum).
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.params.dt
+    }
+    /// The parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+    /// Grid cells along x and y.
+    pub fn grid_dims(&self) -> [u32; 2] {
+        self.grid.dims()
+    }
+    /// Particle kinds.
+    pub fn kinds(&self) -> &[Kind] {
+        &self.kind[..self.n]
+    }
+    /// x coordinates.
+    pub fn x(&self) -> &[R] {
+        &self.x[..self.n]
+    }
+    /// y coordinates.
+    pub fn y(&self) -> &[R] {
+        &self.y[..self.n]
+    }
+    /// x velocities (the leapfrog's half-step velocity; walls: prescribed).
+    pub fn vx(&self) -> &[R] {
+        &self.vx[..self.n]
+    }
+    /// y velocities.
+    pub fn vy(&self) -> &[R] {
+        &self.vy[..self.n]
+    }
+    /// Densities (the integrated value).
+    pub fn rho(&self) -> &[R] {
+        &self.rho[..self.n]
+    }
+    /// Pressures at the last evaluation.
+    pub fn p(&self) -> &[R] {
+        &self.p[..self.n]
+    }
+
+    /// Densities at the last evaluation (the leapfrog's full-step values; a generalised wall's
+    /// extrapolated density).
+    pub fn rho_eval(&self) -> &[R] {
+        &self.rhoe[..self.n]
+    }
+
+    /// The velocities the viscous terms saw at the last evaluation: the fluid's, and a
+    /// generalised wall's extrapolated ones (no-slip or free-slip); otherwise the velocities.
+    pub fn viscous_velocity(&self) -> (&[R], &[R]) {
+        if self.consts.generalised {
+            (&self.gvx[..self.n], &self.gvy[..self.n])
+        } else {
+            (&self.vpx[..self.n], &self.vpy[..self.n])
+        }
+    }
+
+    /// `ṽ - v` of the transport-velocity formulation at the last evaluation (empty when off).
+    pub fn transport_shift(&self) -> (&[R], &[R]) {
+        if self.consts.transport_on {
+            (&self.tvx[..self.n], &self.tvy[..self.n])
+        } else {
+            (&[], &[])
+        }
+    }
+
+    /// The renormalised density gradient of δ-SPH diffusion at the last evaluation (empty when
+    /// off; zero for walls and where the renormalisation matrix is singular).
+    pub fn density_gradient(&self) -> (&[R], &[R]) {
+        if self.consts.delta_sph {
+            (&self.grx[..self.n], &self.gry[..self.n])
+        } else {
+            (&[], &[])
+        }
+    }
+
+    /// `λ` of the free-surface detection at the last evaluation (δ⁺ shifting; empty when off;
+    /// zero for walls): about 1 inside the fluid, about 0.5 on a free surface.
+    pub fn surface_lambda(&self) -> &[R] {
+        if self.consts.shift_on {
+            &self.lam[..self.n]
+        } else {
+            &[]
+        }
+    }
+
+    /// The δ⁺ shift `δr` of the last step's drift (empty when off; zero for walls).
+    pub fn shift(&self) -> (&[R], &[R]) {
+        if self.consts.shift_on {
+            (&self.shx[..self.n], &self.shy[..self.n])
+        } else {
+            (&[], &[])
+        }
+    }
+
+    /// Masses.
+    pub fn mass(&self) -> &[R] {
+        &self.m[..self.n]
+    }
+    /// Strain rate `(ε_xx, ε_xy, ε_yy)` at the last evaluation (stress viscosity only).
+    pub fn strain_rate(&self) -> (&[R], &[R], &[R]) {
+        (
+            &self.exx[..self.n],
+            &self.exy[..self.n],
+            &self.eyy[..self.n],
+        )
+    }
+    /// Accelerations at the last evaluation.
+    pub fn acceleration(&self) -> (&[R], &[R]) {
+        (&self.ax[..self.n], &self.ay[..self.n])
+    }
+    /// Internal energies (empty unless the scene uses the energy equation or XSPH).
+    pub fn energy(&self) -> &[R] {
+        &self.u[..self.na()]
+    }
+
+}
+
+mod diagnostics;
+mod reorder;
+mod state;
+mod step;
+#[cfg(test)]
+#[allow(clippy::expect_used)]
+mod tests;
+
+impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Default
+    for World<R, N, C, A, S>
+{
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+struct EvalSummary<R> {
+    body_force: [f64; 2],
+    vmax: R,
+    amax: R,
+    max_neighbours: u32,
+    coincident: u32,
+    pairs: u64,
+}
+

@@ -1,0 +1,421 @@
+//! The WCSPH step: predict, bin, evaluate the rates, integrate, collide with the walls.
+
+use super::{EvalSummary, World};
+use crate::exec::{self, Executor, Optional, Serial, Stage};
+use crate::grid::{self, Bins};
+use crate::kernel::{CubicSpline, Kernel, KernelKind, Quintic, WendlandC2};
+use crate::error::WorldError;
+use crate::params::DensityMethod;
+use crate::particle::Kind;
+use crate::real::Real;
+use crate::report::StepReport;
+use crate::wall::{Contacts, ImpulseConsts};
+use crate::batch::Near;
+use crate::stages::{Ctx, Fields, ForceScratch, PairStats, StrainScratch, WallState};
+
+impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> World<R, N, C, A, S> {
+    /// One leapfrog step (SPEC §4). The stages, in order: predict → bin particles → density →
+    /// EOS → strain rate → forces (pressure, viscous, body, wall model) → integrate →
+    /// diagnostics.
+    pub fn step(&mut self) -> Result<StepReport, WorldError> {
+        self.step_with(&Serial)
+    }
+
+    /// [`World::step`] with the per-particle loops run by `exec` (e.g. over threads). The result
+    /// is bit-identical to the serial step whatever the executor does. `exec` is told as each
+    /// stage begins ([`Executor::stage`]), so a host can time the stages with the same numerics.
+    pub fn step_with<E: Executor>(&mut self, exec: &E) -> Result<StepReport, WorldError> {
+        if !self.configured {
+            return Err(WorldError::NotConfigured);
+        }
+        let n = self.n;
+        let c = self.consts;
+        let continuity = matches!(self.params.density, DensityMethod::Continuity);
+
+        // predict: values at the full step, from the half-step state and the last rates
+        exec.stage(Stage::Predict);
+        let generalised = c.generalised;
+        for i in 0..n {
+            if self.kind[i] != Kind::Fluid {
+                // a generalised wall's evaluation density is recomputed from the fluid every
+                // step; until then it is its rest density (what a restored world starts from)
+                if generalised {
+                    self.rhoe[i] = self.rho[i];
+                }
+                continue;
+            }
+            if self.step > 0 {
+                self.vpx[i] = self.vx[i] + c.half_dt * self.ax[i];
+                self.vpy[i] = self.vy[i] + c.half_dt * self.ay[i];
+                if continuity {
+                    self.rhoe[i] = self.rho[i] + c.half_dt * self.drho[i];
+                }
+                if c.energy {
+                    self.ue[i] = self.u[i] + c.half_dt * self.du[i];
+                }
+            } else {
+                self.vpx[i] = self.vx[i];
+                self.vpy[i] = self.vy[i];
+                self.rhoe[i] = self.rho[i];
+                if c.energy {
+                    self.ue[i] = self.u[i];
+                }
+            }
+        }
+
+        let mut eval = self.evaluate(exec);
+
+        // integrate
+        exec.stage(Stage::Integrate);
+        let first = self.step == 0;
+        let kdt = if first { c.half_dt } else { c.dt };
+        // the collision wall's impulse acts between the kick and the drift
+        let impulse = c.wall.impulse();
+        for i in 0..n {
+            if self.kind[i] != Kind::Fluid {
+                continue;
+            }
+            self.vx[i] += kdt * self.ax[i];
+            self.vy[i] += kdt * self.ay[i];
+            if let Some(f) = &c.fringe {
+                (self.vx[i], self.vy[i]) = f.relax(self.x[i], self.y[i], self.vx[i], self.vy[i], kdt);
+            }
+            if continuity {
+                self.rho[i] += kdt * self.drho[i];
+            } else {
+                self.rho[i] = self.rhoe[i];
+            }
+            if c.energy {
+                self.u[i] += kdt * self.du[i];
+            }
+            if c.xsph_on {
+                self.vx[i] += self.xsx[i];
+                self.vy[i] += self.xsy[i];
+            }
+            if impulse.is_none() {
+                self.drift(i);
+            }
+        }
+        if let Some(k) = impulse {
+            let f = self.collide(exec, k);
+            eval.body_force[0] += f[0];
+            eval.body_force[1] += f[1];
+            for i in 0..n {
+                if self.kind[i] != Kind::Fluid {
+                    continue;
+                }
+                self.vx[i] = self.vpx[i];
+                self.vy[i] = self.vpy[i];
+                self.drift(i);
+            }
+        }
+        self.step += 1;
+
+        exec.stage(Stage::Diagnose);
+        let report = self.diagnose(&eval);
+        exec.stage(Stage::Done);
+        Ok(report)
+    }
+
+    /// Moves fluid particle i over the step with its velocity, plus `ṽ - v` with the
+    /// transport velocity, plus the shift `δr` with shifting.
+    #[inline(always)]
+    fn drift(&mut self, i: usize) {
+        let dt = self.consts.dt;
+        let (mut vx, mut vy) = (self.vx[i], self.vy[i]);
+        if self.consts.transport_on {
+            vx += self.tvx[i];
+            vy += self.tvy[i];
+        }
+        let (mut x, mut y) = (self.x[i] + dt * vx, self.y[i] + dt * vy);
+        if self.consts.shift_on {
+            x += self.shx[i];
+            y += self.shy[i];
+        }
+        self.x[i] = self.grid.wrap(x, 0);
+        self.y[i] = self.grid.wrap(y, 1);
+    }
+
+    /// The collision wall's impulse ([`crate::wall`]): the new velocities of the fluid
+    /// particles from their velocities after the kick, into `vpx, vpy` (free once the rates are
+    /// evaluated); the positions and their binning are still those of the evaluation. Returns the
+    /// force of the impulse on the measured wall particles, `-Σ m_i Δv_i / dt` of their share.
+    fn collide<E: Executor>(&mut self, exec: &E, k: ImpulseConsts<R>) -> [f64; 2] {
+        let n = self.n;
+        let cells = self.grid.cells();
+        let na = self.na();
+        let reach = (2.0 * self.params.wall.range()).min(self.params.support());
+        let contacts = Contacts {
+            r0sq: k.r0sq,
+            five_over_dp2: k.five_over_dp2,
+            approach_only: k.approach_only,
+            guard: k.guard,
+            normal: k.normal,
+            guard_r2: R::from_f64(reach * reach),
+            reach: R::from_f64(if k.guard { reach } else { self.params.wall.range() }),
+            inv_dt: R::from_f64(1.0 / self.params.dt),
+            measured: self.consts.measured,
+            grid: &self.grid,
+            bins: Bins {
+                start: &self.start[..cells + 1],
+                sorted: &self.sorted[..n],
+            },
+            kind: &self.kind[..n],
+            x: &self.x[..n],
+            y: &self.y[..n],
+            vx: &self.vx[..n],
+            vy: &self.vy[..n],
+        };
+        let out = (
+            (&mut self.vpx[..n], &mut self.vpy[..n]),
+            (Optional(&mut self.fbx[..na]), Optional(&mut self.fby[..na])),
+        );
+        exec::fill(exec, 0, out, n, &|i| {
+            let k = contacts.impulse(i);
+            (((k.vx, k.vy), (k.mx, k.my)), ())
+        });
+        // the measured share, summed serially in index order (deterministic)
+        let mut body = [R::ZERO; 2];
+        if self.params.measured_walls.is_some() {
+            let inv_dt = R::from_f64(1.0 / self.params.dt);
+            for i in 0..na {
+                if self.kind[i] == Kind::Fluid {
+                    body[0] -= self.m[i] * self.fbx[i] * inv_dt;
+                    body[1] -= self.m[i] * self.fby[i] * inv_dt;
+                }
+            }
+        }
+        [body[0].to_f64(), body[1].to_f64()]
+    }
+
+    /// Bins the particles and evaluates every rate at the current (predicted) state.
+    pub(super) fn evaluate<E: Executor>(&mut self, exec: &E) -> EvalSummary<R> {
+        let n = self.n;
+        exec.stage(Stage::Bin);
+        grid::bin(
+            &self.grid,
+            &self.x[..n],
+            &self.y[..n],
+            &mut self.start,
+            &mut self.sorted[..n],
+        );
+        if S >= n {
+            // the cell-order copy of the positions, `xs[k] = x[sorted[k]]` for the binned
+            // particles, split over the executor: each slot is one read, so any split gives the
+            // same copy
+            let binned = (self.start[self.grid.cells()] as usize).min(n);
+            let (x, y, sorted) = (&self.x[..n], &self.y[..n], &self.sorted[..binned]);
+            let out = (&mut self.xs[..binned], &mut self.ys[..binned]);
+            exec::fill(exec, 0, out, binned, &|k| {
+                let j = sorted[k] as usize;
+                ((x[j], y[j]), ())
+            });
+        }
+        match self.params.kernel {
+            KernelKind::Quintic => self.evaluate_with::<Quintic, E>(exec),
+            KernelKind::CubicSpline => self.evaluate_with::<CubicSpline, E>(exec),
+            KernelKind::WendlandC2 => self.evaluate_with::<WendlandC2, E>(exec),
+        }
+    }
+
+    pub(super) fn evaluate_with<K: Kernel, E: Executor>(&mut self, exec: &E) -> EvalSummary<R> {
+        let n = self.n;
+        let cells = self.grid.cells();
+        let c = &self.consts;
+        let grid = &self.grid;
+        let bins = || Bins {
+            start: &self.start[..cells + 1],
+            sorted: &self.sorted[..n],
+        };
+        let continuity = matches!(self.params.density, DensityMethod::Continuity);
+        let none: &[R] = &[];
+        // the positions the pair scans read: the cell-order copy when the world keeps one
+        let near = if S >= n {
+            Near::CellOrder { x: &self.xs[..n], y: &self.ys[..n] }
+        } else {
+            Near::Indexed { x: &self.x[..n], y: &self.y[..n] }
+        };
+
+        // density: summation here; the continuity rate is summed in the strain-rate pass when it
+        // runs, else in the force loop, over the same pairs (one traversal fewer, same bits)
+        exec.stage(Stage::Density);
+        if let DensityMethod::Summation { normalise } = self.params.density {
+            let ctx = Ctx {
+                c,
+                grid,
+                bins: bins(),
+                near,
+                f: Fields::base(&self.kind[..n], &self.x[..n], &self.y[..n], &self.vpx[..n], &self.vpy[..n], &self.rhoe[..n], &self.m[..n]),
+            };
+            // into `drho` first so that every sum sees the previous densities
+            exec::fill(exec, 0, &mut self.drho[..n], n, &|i| {
+                (ctx.summation::<K>(i, normalise), ())
+            });
+            for i in 0..n {
+                if self.kind[i] == Kind::Fluid {
+                    self.rhoe[i] = self.drho[i];
+                }
+            }
+        }
+        // EOS (fluid; walls keep EOS(ρ0) unless the wall state below sets them)
+        exec.stage(Stage::Eos);
+        for i in 0..n {
+            if self.kind[i] == Kind::Fluid {
+                self.p[i] = c.pressure(self.rhoe[i]);
+            }
+        }
+        // the wall state (generalised wall, transport velocity), still in the EOS stage
+        let wall_state = self.wall_state_on();
+        if wall_state {
+            let ctx = Ctx {
+                c,
+                grid,
+                bins: bins(),
+                near,
+                f: Fields { p: &self.p[..n], ..Fields::base(&self.kind[..n], &self.x[..n], &self.y[..n], &self.vpx[..n], &self.vpy[..n], &self.rhoe[..n], &self.m[..n]) },
+            };
+            let out = (
+                ((&mut self.wp[..n], &mut self.wrho[..n]), (&mut self.gvx[..n], &mut self.gvy[..n])),
+                ((&mut self.tvx[..n], &mut self.tvy[..n]), ((&mut self.grx[..n], &mut self.gry[..n]), &mut self.lam[..n])),
+            );
+            exec::fill(exec, 0, out, n, &|i| {
+                let w: WallState<R> = ctx.wall_state::<K>(i);
+                ((((w.p, w.rho), (w.gvx, w.gvy)), ((w.tvx, w.tvy), ((w.grx, w.gry), w.lam))), ())
+            });
+            if c.shift_on {
+                // the shift's scale: the largest fluid speed of the evaluation (serial, in index
+                // order; a max is exact whatever the order)
+                let mut u2 = R::ZERO;
+                for i in 0..n {
+                    if self.kind[i] == Kind::Fluid {
+                        u2 = u2.max(self.vpx[i] * self.vpx[i] + self.vpy[i] * self.vpy[i]);
+                    }
+                }
+                let shift = c.shift * u2.sqrt();
+                let ctx = Ctx {
+                    c,
+                    grid,
+                    bins: bins(),
+                    near,
+                    f: Fields { lam: &self.lam[..n], ..ctx.f },
+                };
+                let out = (&mut self.shx[..n], &mut self.shy[..n]);
+                exec::fill(exec, 0, out, n, &|i| (ctx.shift::<K>(i, shift), ()));
+            }
+            if c.generalised {
+                for i in 0..n {
+                    if self.kind[i] == Kind::Wall {
+                        self.p[i] = self.wp[i];
+                        self.rhoe[i] = self.wrho[i];
+                    }
+                }
+            }
+        }
+        // the velocity the viscous terms see (the selections of `viscous_velocity` and
+        // `transport_shift`, written out: those methods borrow the whole world)
+        let (gvx, gvy) = if c.generalised {
+            (&self.gvx[..n], &self.gvy[..n])
+        } else {
+            (&self.vpx[..n], &self.vpy[..n])
+        };
+        let (tvx, tvy) = if c.transport_on { (&self.tvx[..n], &self.tvy[..n]) } else { (none, none) };
+        let (grx, gry) = if c.delta_sph { (&self.grx[..n], &self.gry[..n]) } else { (none, none) };
+        // the continuity rate is summed with the force loop's pairs (see `Ctx::forces`), except
+        // with the stress viscosity, whose strain-rate pass sums it instead; density diffusion
+        // (summed with the force loop's pairs) and the generalised wall (whose strain rate reads
+        // the walls' viscous velocity, not the prescribed one) keep it in the force loop
+        let fused = continuity && (!c.stress || c.diffusion_on || c.generalised);
+        // strain rate (and the continuity rate from the same pairs)
+        exec.stage(Stage::Strain);
+        let strain_continuity = continuity && !fused;
+        if c.stress {
+            let ctx = Ctx {
+                c,
+                grid,
+                bins: bins(),
+                near,
+                f: Fields::base(&self.kind[..n], &self.x[..n], &self.y[..n], gvx, gvy, &self.rhoe[..n], &self.m[..n]),
+            };
+            let out = (
+                ((&mut self.exx[..n], &mut self.exy[..n]), &mut self.eyy[..n]),
+                Optional(if strain_continuity {
+                    &mut self.drho[..n]
+                } else {
+                    &mut []
+                }),
+            );
+            exec::fill_with(exec, 0, out, n, &StrainScratch::new, &|w, i| {
+                let ((xx, xy, yy), d) = ctx.strain_rate::<K>(w, i, strain_continuity);
+                ((((xx, xy), yy), d), ())
+            });
+        }
+        // forces
+        exec.stage(Stage::Forces);
+        let ctx = Ctx {
+            c,
+            grid,
+            bins: bins(),
+            near,
+            f: Fields {
+                p: &self.p[..n],
+                exx: &self.exx[..n],
+                exy: &self.exy[..n],
+                eyy: &self.eyy[..n],
+                gvx,
+                gvy,
+                tvx,
+                tvy,
+                grx,
+                gry,
+                ..Fields::base(&self.kind[..n], &self.x[..n], &self.y[..n], &self.vpx[..n], &self.vpy[..n], &self.rhoe[..n], &self.m[..n])
+            },
+        };
+        let na = if self.aux() { n } else { 0 };
+        let out = (
+            (
+                (&mut self.ax[..n], &mut self.ay[..n]),
+                Optional(if fused { &mut self.drho[..n] } else { &mut [] }),
+            ),
+            (
+                (
+                    (Optional(&mut self.du[..na]), Optional(&mut self.xsx[..na])),
+                    Optional(&mut self.xsy[..na]),
+                ),
+                (Optional(&mut self.fbx[..na]), Optional(&mut self.fby[..na])),
+            ),
+        );
+        let pairs: PairStats = exec::fill_with(exec, 0, out, n, &ForceScratch::new, &|w, i| {
+            let (o, st) = ctx.forces::<K>(w, i, fused);
+            ((((o.ax, o.ay), o.drho), (((o.du, o.xsx), o.xsy), (o.bx, o.by))), st)
+        });
+        // force on the measured walls, summed serially in index order (deterministic)
+        exec.stage(Stage::Reduce);
+        let mut body = [R::ZERO; 2];
+        if self.params.measured_walls.is_some() {
+            for i in 0..na {
+                if self.kind[i] == Kind::Fluid {
+                    body[0] -= self.m[i] * self.fbx[i];
+                    body[1] -= self.m[i] * self.fby[i];
+                }
+            }
+        }
+
+        // reductions for the time-step limits
+        let mut vmax2 = R::ZERO;
+        let mut amax2 = R::ZERO;
+        for i in 0..n {
+            vmax2 = vmax2.max(self.vpx[i] * self.vpx[i] + self.vpy[i] * self.vpy[i]);
+            if self.kind[i] == Kind::Fluid {
+                amax2 = amax2.max(self.ax[i] * self.ax[i] + self.ay[i] * self.ay[i]);
+            }
+        }
+        EvalSummary {
+            body_force: [body[0].to_f64(), body[1].to_f64()],
+            vmax: vmax2.sqrt(),
+            amax: amax2.sqrt(),
+            max_neighbours: pairs.max_neighbours,
+            coincident: pairs.coincident,
+            pairs: pairs.pairs,
+        }
+    }
+}

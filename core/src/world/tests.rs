@@ -1,0 +1,226 @@
+//! The world's unit tests: batched against scalar pair loops, the continuity pass in the force loop.
+
+use super::*;
+use crate::exec::Serial;
+use crate::grid::Bins;
+use crate::kernel::{CubicSpline, Kernel, KernelKind, Quintic, WendlandC2};
+use crate::geometry::Aabb;
+use crate::params::{DiffusionForm, Params, WallSums};
+use crate::particle::Kind;
+use crate::real::Real;
+use crate::batch::Near;
+use crate::stages::{Ctx, Fields, ForceScratch, StrainScratch};
+use crate::params::{Eos, Viscosity};
+use crate::scenes::{paper_cavity, paper_cavity_particles};
+use crate::wall::WallModel;
+use crate::stages::ForceOut;
+
+/// The continuity rate summed in the force loop has the bits of the separate continuity
+/// pass (`Ctx::continuity`), particle by particle, as the state evolves; walls as sources
+/// and not.
+#[test]
+fn continuity_in_the_force_loop_has_the_bits_of_the_separate_pass() {
+    for sources in [true, false] {
+        let mut p = paper_cavity(12, WallModel::None);
+        p.viscosity = Viscosity::Artificial { alpha: 0.1, beta: 0.0 };
+        p.eos = Eos::Tait { gamma: 7 };
+        p.walls_are_sources = sources;
+        p.body_force = [0.0, -1e-2];
+        let mut w = World::<f32, 256, 1024>::new();
+        w.configure(&p).expect("configure");
+        let mut err = None;
+        paper_cavity_particles(12, |k, mut init| {
+            // a compressing, non-uniform start, so the fluid-fluid rates are not zero
+            if k == Kind::Fluid {
+                init.v = [-3.0 * (init.x[0] - 1.5e-4), 2.0 * (init.x[1] - 1.5e-4)];
+            }
+            let r = if k == Kind::Fluid { w.push_fluid(&init) } else { w.push_wall(&init) };
+            err = err.or(r.err());
+        });
+        assert_eq!(err, None);
+        let mut compared = 0;
+        for _ in 0..30 {
+            let r = w.step().expect("step");
+            assert!(r.pairs > 0 && r.non_finite == 0, "{r:?}");
+            let _ = w.evaluate(&Serial);
+            let n = w.n;
+            let ctx = w.evaluated();
+            for i in 0..n {
+                let separate = ctx.continuity::<Quintic>(i);
+                assert_eq!(separate.to_bits(), w.drho[i].to_bits(), "particle {i}");
+                compared += usize::from(separate != 0.0);
+            }
+        }
+        assert!(compared > 1000, "only {compared} non-zero rates compared");
+    }
+}
+
+impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> World<R, N, C, A, S> {
+    /// What the stages read after [`World::evaluate`]: every field at the evaluation level.
+    fn evaluated(&self) -> Ctx<'_, R> {
+        let n = self.n;
+        let cells = self.grid.cells();
+        Ctx {
+            c: &self.consts,
+            grid: &self.grid,
+            bins: Bins { start: &self.start[..cells + 1], sorted: &self.sorted[..n] },
+            near: if S >= n {
+                Near::CellOrder { x: &self.xs[..n], y: &self.ys[..n] }
+            } else {
+                Near::Indexed { x: &self.x[..n], y: &self.y[..n] }
+            },
+            f: Fields {
+                p: &self.p[..n],
+                exx: &self.exx[..n],
+                exy: &self.exy[..n],
+                eyy: &self.eyy[..n],
+                gvx: self.viscous_velocity().0,
+                gvy: self.viscous_velocity().1,
+                tvx: self.transport_shift().0,
+                tvy: self.transport_shift().1,
+                grx: self.density_gradient().0,
+                gry: self.density_gradient().1,
+                lam: self.surface_lambda(),
+                ..Fields::base(&self.kind[..n], &self.x[..n], &self.y[..n], &self.vpx[..n], &self.vpy[..n], &self.rhoe[..n], &self.m[..n])
+            },
+        }
+    }
+}
+
+/// Runs a compressing, sheared paper cavity and, after every step, compares the batched
+/// strain-rate and force loops with the one-pair-at-a-time loops, bit for bit, for every
+/// particle.
+fn batched_loops_match_the_scalar_ones<R: Real, K: Kernel, const S: usize>(
+    p: &Params,
+    steps: usize,
+) -> usize {
+    let mut w = World::<R, 256, 1024, 256, S>::new();
+    w.configure(p).expect("configure");
+    let mut err = None;
+    paper_cavity_particles(12, |k, mut init| {
+        if k == Kind::Fluid {
+            init.v = [-3.0 * (init.x[0] - 1.5e-4), 2.0 * (init.x[1] - 1.5e-4) + 0.5 * init.x[0]];
+        }
+        let r = if k == Kind::Fluid { w.push_fluid(&init) } else { w.push_wall(&init) };
+        err = err.or(r.err());
+    });
+    assert_eq!(err, None);
+    let mut compared = 0;
+    for _ in 0..steps {
+        let r = w.step().expect("step");
+        if r.out_of_domain > 0 || r.non_finite > 0 {
+            // a scene without viscosity or walls comes apart; what was compared counts
+            break;
+        }
+        let _ = w.evaluate(&Serial);
+        let n = w.n;
+        let ctx = w.evaluated();
+        let bits = |v: R| v.to_bits64();
+        let mut sw = StrainScratch::new();
+        let mut fw = ForceScratch::new();
+        for i in 0..n {
+            for cont in [false, true] {
+                let (a, da) = ctx.strain_rate::<K>(&mut sw, i, cont);
+                let (b, db) = ctx.strain_rate_scalar::<K>(i, cont);
+                assert_eq!(
+                    [bits(a.0), bits(a.1), bits(a.2), bits(da)],
+                    [bits(b.0), bits(b.1), bits(b.2), bits(db)],
+                    "strain rate, particle {i}, {p:?}"
+                );
+                let (a, sa) = ctx.forces::<K>(&mut fw, i, cont);
+                let (b, sb) = ctx.forces_scalar::<K>(i, cont);
+                let v = |o: ForceOut<R>| {
+                    [o.ax, o.ay, o.du, o.xsx, o.xsy, o.drho, o.bx, o.by].map(bits)
+                };
+                assert_eq!(v(a), v(b), "forces, particle {i}, {p:?}");
+                assert_eq!(
+                    (sa.max_neighbours, sa.coincident, sa.pairs),
+                    (sb.max_neighbours, sb.coincident, sb.pairs)
+                );
+                compared += usize::from(a.ax != R::ZERO);
+            }
+        }
+    }
+    compared
+}
+
+#[test]
+fn batched_pair_loops_have_the_bits_of_the_scalar_loops() {
+    let walls = [
+        WallModel::None,
+        WallModel::Collision { r0: 2.5e-5, d_p: 2.5e-5, approach_only: false, form: crate::CollisionForm::Literal },
+        WallModel::LennardJones { d: 1e-2, r0: 2.5e-5, n1: 12, n2: 4 },
+    ];
+    let viscs = [
+        Viscosity::None,
+        Viscosity::Stress,
+        Viscosity::Morris,
+        Viscosity::Artificial { alpha: 0.1, beta: 0.05 },
+    ];
+    let mut compared = 0;
+    for (k, wall) in walls.into_iter().enumerate() {
+        for (v, visc) in viscs.into_iter().enumerate() {
+            let mut p = paper_cavity(12, wall);
+            p.viscosity = visc;
+            p.eos = if v % 2 == 0 { Eos::Tait { gamma: 7 } } else { Eos::Linear };
+            p.body_force = [0.0, -1e-2];
+            p.walls_are_sources = (k + v) % 2 == 0;
+            p.energy = v == 1 || v == 3;
+            p.xsph = if k == 1 { 0.3 } else { 0.0 };
+            // the lid's wall particles (stored after the fluid) are measured in two scenes
+            p.measured_walls = if v >= 2 { Some((144, 160)) } else { None };
+            // the generalised wall (no-slip and free-slip) and the transport velocity
+            if p.walls_are_sources && k != 1 {
+                p.wall_sums = WallSums::Generalised { no_slip: v != 3 };
+            }
+            if v == 1 || k == 2 {
+                p.transport_pressure = 1e-3;
+            }
+            compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 256>(&p, 6);
+            compared += batched_loops_match_the_scalar_ones::<f64, Quintic, 256>(&p, 2);
+            // without the cell-order copy of the positions
+            compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 0>(&p, 2);
+        }
+    }
+    // periodic axes: the scan's runs across the bounds, with their image shifts
+    for periodic in [[true, false], [false, true], [true, true]] {
+        let mut p = paper_cavity(12, walls[1]);
+        p.viscosity = Viscosity::Artificial { alpha: 0.1, beta: 0.05 };
+        p.domain.periodic = periodic;
+        // the domain half a spacing around the walls, so that pairs cross the periodic bounds
+        let (side, d) = (crate::scenes::paper_cavity_side(12), crate::scenes::PAPER_DX);
+        p.domain.bounds = Aabb::new([-0.5 * d, -0.5 * d], [side + 0.5 * d, side + 0.5 * d]);
+        compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 256>(&p, 6);
+        compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 0>(&p, 3);
+    }
+    // density diffusion (summed in the force loop whatever the viscosity)
+    for (v, visc) in viscs.into_iter().enumerate() {
+        let mut p = paper_cavity(12, walls[v % 3]);
+        p.viscosity = visc;
+        p.eos = Eos::Tait { gamma: 7 };
+        p.density_diffusion = 0.1;
+        // the hydrostatic correction of the diffusion, along both axes
+        p.body_force = [3e-3, -1e-2];
+        p.walls_are_sources = v % 2 == 0;
+        p.xsph = if v == 1 { 0.3 } else { 0.0 };
+        // the δ-SPH form (with shifting in two scenes, which moves the particles off the lattice)
+        for form in [DiffusionForm::MolteniColagrossi, DiffusionForm::DeltaSph] {
+            p.diffusion_form = form;
+            p.shifting = crate::params::Shifting { factor: if v >= 2 { 1.0 } else { 0.0 }, dx: 2.5e-5 };
+            compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 256>(&p, 6);
+            compared += batched_loops_match_the_scalar_ones::<f64, Quintic, 256>(&p, 2);
+            compared += batched_loops_match_the_scalar_ones::<f32, Quintic, 0>(&p, 2);
+        }
+    }
+    for kernel in [KernelKind::CubicSpline, KernelKind::WendlandC2] {
+        let mut p = paper_cavity(12, walls[1]);
+        p.kernel = kernel;
+        p.h *= 1.3;
+        p.viscosity = Viscosity::Artificial { alpha: 0.1, beta: 0.0 };
+        compared += match kernel {
+            KernelKind::CubicSpline => batched_loops_match_the_scalar_ones::<f32, CubicSpline, 256>(&p, 6),
+            _ => batched_loops_match_the_scalar_ones::<f32, WendlandC2, 256>(&p, 6),
+        };
+    }
+    assert!(compared > 20_000, "only {compared} non-zero forces compared");
+}
