@@ -1,5 +1,5 @@
 """σ of a PySPH lid-driven cavity run (pysph.examples.cavity) against Ghia et al. (1982),
-measured as `wcsph validate` measures its own cavities (host/src/validate.rs,
+measured as `wcsph validate` measures its own cavities (host/src/studies/validate/mod.rs,
 `cavity_ghia_rows`).
 
     $PEERS_VENV/bin/python scripts/peers_cavity.py OUTPUT_DIR [REFERENCE_DIR]

@@ -1,5 +1,5 @@
 """Surge front of a PySPH dam_break_2d run against Martin & Moyce (1952), measured as
-`wcsph dambreak` measures its own (host/src/dambreak.rs, `measure` and `errors`).
+`wcsph dambreak` measures its own (host/src/studies/dambreak.rs, `measure` and `errors`).
 
     PYTHONPATH= $PEERS_VENV/bin/python scripts/peers_front.py OUTPUT_DIR [REFERENCE_CSV]
 

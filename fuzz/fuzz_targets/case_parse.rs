@@ -2,19 +2,19 @@
 //!
 //! Bytes that are not UTF-8 are skipped (a case file is read with `read_to_string`, which
 //! refuses them before the parser sees them). For a scene that parses, the promises of
-//! `host/src/case.rs` are checked: the parameters validate, there is fluid, every particle is
+//! `host/src/scenes/case.rs` are checked: the parameters validate, there is fluid, every particle is
 //! finite with mass > 0 and lies in the domain, the wall choices are the declared models.
 //! Every error formats without panicking and names its origin.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use wcsph::scene::Kind;
+use wcsph::scenes::Kind;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    match wcsph::case::parse(text, "fuzz.toml") {
+    match wcsph::scenes::case::parse(text, "fuzz.toml") {
         Err(e) => {
             let shown = e.to_string();
             assert!(

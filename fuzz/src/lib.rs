@@ -6,7 +6,7 @@
 //!   report's counters recounted from the state, no unreported non-finite value, every
 //!   particle still integrated (never dropped), walls untouched.
 //! - [`walls`]: the `wall_penetration` target's input, decoded into the host's wall scenes
-//!   (`wcsph::walls`, re-exported) and run with the step checks.
+//!   (`wcsph::scenes::walls`, re-exported) and run with the step checks.
 
 pub mod check;
 pub mod num;

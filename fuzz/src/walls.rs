@@ -1,11 +1,11 @@
 //! The `wall_penetration` target's input: a wall scene from fuzzer bytes. The scenes, their
-//! runs and the envelope live in the host crate (`wcsph::walls`, shared with `wcsph envelope`)
+//! runs and the envelope live in the host crate (`wcsph::scenes::walls`, shared with `wcsph envelope`)
 //! and are re-exported here; [`run`] takes every step through the step checks of [`check`].
 
 use arbitrary::Arbitrary;
 use wcsph_core::{Eos, KernelKind, Real, StepReport, Viscosity, WorldError};
 
-pub use wcsph::walls::*;
+pub use wcsph::scenes::walls::*;
 
 use crate::check;
 use crate::num::{lin, log, signed};

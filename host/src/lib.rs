@@ -6,30 +6,10 @@
 // sample lists are tuples of numbers, plainer than a type per call site
 #![allow(clippy::type_complexity)]
 
-pub mod backends;
 pub mod analysis;
-pub mod bench;
-pub mod case;
-pub mod checkpoint;
-pub mod cli;
-pub mod compare;
-pub mod cylinder;
-pub mod dambreak;
+pub mod cmd;
 pub mod engine;
-pub mod envelope;
-pub mod info;
-pub mod output;
-pub mod paper;
-pub mod perf;
 pub mod plot;
-pub mod probe;
 pub mod reference;
-pub mod refine;
-pub mod reference_cli;
-pub mod run;
-pub mod scene;
-pub mod sim;
-pub mod stability;
-pub mod sweep;
-pub mod validate;
-pub mod walls;
+pub mod scenes;
+pub mod studies;

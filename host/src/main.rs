@@ -3,8 +3,8 @@
 use clap::Parser;
 
 fn main() {
-    let cli = wcsph::cli::Cli::parse();
-    if let Err(e) = wcsph::cli::main_with(cli) {
+    let cli = wcsph::cmd::Cli::parse();
+    if let Err(e) = wcsph::cmd::main_with(cli) {
         eprintln!("Error: {e:#}");
         std::process::exit(1);
     }

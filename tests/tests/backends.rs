@@ -1,19 +1,19 @@
 //! The scalar backends on the Liu & Liu cavity: fixed point tracks f64 closely, f32 within its
 //! rounding, micromath's approximate square root visibly perturbs the flow.
 
-use wcsph::backends::run_backend;
-use wcsph::compare::sigma;
-use wcsph::scene::Units;
+use wcsph::studies::backends::run_backend;
+use wcsph::analysis::compare::sigma;
+use wcsph::scenes::Units;
 use wcsph_core::real::{Approx32, Fix};
 use wcsph_tests::repo;
 
 #[test]
 fn backends_against_f64() {
-    let mut scene = wcsph::case::load(&repo("cases/cavity_liu.toml")).expect("case");
+    let mut scene = wcsph::scenes::case::load(&repo("cases/cavity_liu.toml")).expect("case");
     scene.steps = 300;
     let units = Units::natural(&scene);
     let u = scene.u_ref;
-    let lines = |o: wcsph::backends::Outcome| o.lines.expect("finished");
+    let lines = |o: wcsph::studies::backends::Outcome| o.lines.expect("finished");
     let (bv, bh) = lines(run_backend::<f64>("f64", &scene, units).expect("f64"));
     let d = |(v, h): (Vec<_>, Vec<_>)| (sigma(&v, &bv, false, u, true), sigma(&h, &bh, true, u, true));
     let f32s = d(lines(run_backend::<f32>("f32", &scene, units).expect("f32")));

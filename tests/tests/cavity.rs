@@ -2,10 +2,10 @@
 //!
 //! These step the solver for thousands of steps; the test profile builds with opt-level 3.
 
-use wcsph::case;
-use wcsph::run::{run, RunOptions, Summary};
-use wcsph::scene::Scene;
-use wcsph::sim::{with_engine, Engine, Snapshot};
+use wcsph::scenes::case;
+use wcsph::engine::run::{run, RunOptions, Summary};
+use wcsph::scenes::Scene;
+use wcsph::engine::sim::{with_engine, Engine, Snapshot};
 use wcsph_tests::repo;
 
 fn load(name: &str) -> Scene {

@@ -2,13 +2,13 @@
 //! Boltzmann channel reference (against the laminar channel solution and Sohankar et al. 1998),
 //! and a short SPH run of the paper case.
 
-use wcsph::case;
+use wcsph::scenes::case;
 use wcsph::analysis::signal::{
     fit_log, force_stats, read_forces, spectrum_peaks, strouhal, windowed_strouhal,
 };
-use wcsph::cylinder;
+use wcsph::studies::cylinder;
 use wcsph::engine::observers::SpeedController;
-use wcsph::run::RunOptions;
+use wcsph::engine::run::RunOptions;
 use wcsph::reference::channel::{self, ChannelConfig, Layout};
 use wcsph_tests::repo;
 
@@ -218,11 +218,11 @@ fn lattice_fringe_relaxes_to_poiseuille() {
 }
 
 /// The paper case with its averaged probes sampling from t = 0.2 L/U every 10 steps.
-fn short_case(steps: u64) -> wcsph::scene::Scene {
+fn short_case(steps: u64) -> wcsph::scenes::Scene {
     let mut scene = case::load(&repo("cases/square_cylinder_paper.toml")).expect("case");
     scene.steps = steps;
     for p in &mut scene.probes {
-        p.average = Some(wcsph::scene::Average { from: 0.2, every: 10 });
+        p.average = Some(wcsph::scenes::Average { from: 0.2, every: 10 });
     }
     scene
 }
@@ -281,15 +281,15 @@ fn short_sph_cylinder_run_writes_finite_forces() {
 fn a_resumed_cylinder_run_has_the_uninterrupted_bits() {
     let tmp = tempfile::tempdir().expect("tmp");
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
-    let full = wcsph::run::run(&short_case(300), &options(&a)).expect("uninterrupted run");
+    let full = wcsph::engine::run::run(&short_case(300), &options(&a)).expect("uninterrupted run");
     // the interrupted run: a checkpoint at step 150, then it went on to 200 and stopped
-    let origin = wcsph::checkpoint::Origin { refine: 1, ..Default::default() };
+    let origin = wcsph::engine::checkpoint::Origin { refine: 1, ..Default::default() };
     let first = RunOptions { checkpoint_every: 150, origin: Some(origin), ..options(&b) };
-    wcsph::run::run(&short_case(200), &first).expect("first part");
-    let ck = wcsph::checkpoint::read(&b).expect("checkpoint");
+    wcsph::engine::run::run(&short_case(200), &first).expect("first part");
+    let ck = wcsph::engine::checkpoint::read(&b).expect("checkpoint");
     assert_eq!(ck.step, 150);
     let rest = RunOptions { resume: Some(ck), ..options(&b) };
-    let resumed = wcsph::run::run(&short_case(300), &rest).expect("resumed part");
+    let resumed = wcsph::engine::run::run(&short_case(300), &rest).expect("resumed part");
     assert_eq!(resumed.final_digest, full.final_digest);
     for f in ["wall_force.csv", "control.csv", "line_recovery.csv", "line_tau.csv", "particles_final.csv"] {
         let (x, y) = (std::fs::read_to_string(a.join(f)).expect(f), std::fs::read_to_string(b.join(f)).expect(f));

@@ -1,6 +1,6 @@
-//! The dam break (host/src/dambreak.rs): a coarse column (a/20) to T = 1 with each wall model.
+//! The dam break (host/src/studies/dambreak.rs): a coarse column (a/20) to T = 1 with each wall model.
 
-use wcsph::dambreak::{self, Geometry};
+use wcsph::studies::dambreak::{self, Geometry};
 use wcsph_tests::repo;
 
 /// `cases/dam_break.toml` is what `case_toml(40)` writes (regenerate with
@@ -14,7 +14,7 @@ fn case_file_is_generated() {
     }
     let on_disk = std::fs::read_to_string(&path).expect("read case");
     assert_eq!(on_disk, text, "cases/dam_break.toml is stale");
-    let scene = wcsph::case::parse(&text, "dam_break.toml").expect("parses");
+    let scene = wcsph::scenes::case::parse(&text, "dam_break.toml").expect("parses");
     assert_eq!(scene.n_fluid(), 40 * 80);
     let g = Geometry::of(&scene).expect("geometry");
     assert!((g.a - 1.0).abs() < 1e-9 && (g.g - 9.81).abs() < 1e-12);
@@ -26,7 +26,7 @@ fn case_file_is_generated() {
 /// the report in the commit), no particle through the floor or the walls, none lost.
 #[test]
 fn coarse_dam_break_front_and_no_penetration() {
-    let base = wcsph::case::parse(&dambreak::case_toml(20), "dam_break_a20.toml").expect("parses");
+    let base = wcsph::scenes::case::parse(&dambreak::case_toml(20), "dam_break_a20.toml").expect("parses");
     let refs = dambreak::references(&wcsph_tests::reference("")).expect("references");
     for wall in ["collision", "lennard-jones"] {
         let mut s = base.clone();

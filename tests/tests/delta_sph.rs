@@ -189,19 +189,19 @@ fn shifting_does_not_push_particles_out_of_a_free_surface() {
 /// same in natural units, after 40 steps in f64, agrees to 1e-9 of the flow speed.
 #[test]
 fn a_scaled_scene_with_the_ingredients_computes_the_same_flow() {
-    let form = wcsph::validate::gen::Form::DeltaPlus { delta: 0.1, shift: 1.0 };
-    let text = wcsph::validate::gen::taylor_green_form(20, 0.1, form)
+    let form = wcsph::scenes::gen::Form::DeltaPlus { delta: 0.1, shift: 1.0 };
+    let text = wcsph::scenes::gen::taylor_green_form(20, 0.1, form)
         .replace("rho0 = 1.0\n", "rho0 = 1000.0\n")
         .replace("eos = \"affine\"\n", "eos = \"affine\"\np0 = 50.0\n")
         .replace("[sph]\n", "[sph]\ntransport_pressure = 2e4\n");
     // ρ0 = 1000 so that the unit of pressure, ρ0 U², is not 1
     assert!(text.contains("rho0 = 1000.0") && text.contains("p0 = 50.0") && text.contains("shifting = "), "the generated case has changed");
-    let mut si = wcsph::case::parse(&text, "taylor-green").expect("case");
-    wcsph::validate::taylor_green_init(&mut si);
-    let units = wcsph::scene::Units::natural(&si);
+    let mut si = wcsph::scenes::case::parse(&text, "taylor-green").expect("case");
+    wcsph::studies::validate::taylor_green_init(&mut si);
+    let units = wcsph::scenes::Units::natural(&si);
     assert!((units.length - si.params.h).abs() < 1e-15 && units.length != 1.0);
     let nat = si.scaled(units);
-    let run = |s: &wcsph::scene::Scene| {
+    let run = |s: &wcsph::scenes::Scene| {
         let mut w = Box::new(World::<f64, 4096, 8192, 4096>::new());
         w.configure(&s.params).expect("configure");
         for p in &s.particles {

@@ -16,7 +16,7 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use wcsph::scene::{Kind as SceneKind, Scene};
+use wcsph::scenes::{Kind as SceneKind, Scene};
 use wcsph_core::real::{Approx32, Fix};
 use wcsph_core::scenes::{self, PAPER_COLLISION};
 use wcsph_core::{Kind, ParticleInit, Real, State, World};
@@ -110,8 +110,8 @@ fn repeated_runs_give_the_same_digest_in_every_backend() {
 /// The host's run loop (case file, presets, engine) twice: the same final digest.
 #[test]
 fn repeated_host_runs_of_a_case_give_the_same_digest() {
-    use wcsph::run::{run, RunOptions};
-    let mut s = wcsph::case::load(&repo("cases/cavity_liu.toml")).expect("case");
+    use wcsph::engine::run::{run, RunOptions};
+    let mut s = wcsph::scenes::case::load(&repo("cases/cavity_liu.toml")).expect("case");
     s.steps = 100;
     let opts = RunOptions {
         threads: 1,
@@ -238,14 +238,14 @@ fn scene_parts(s: &Scene) -> Vec<(Kind, ParticleInit)> {
 fn checkpoint_and_restore_mid_run_continue_bit_for_bit() {
     big_stack(|| {
         // the paper cavity (continuity density, collision wall, no auxiliary arrays) ...
-        let paper = wcsph::case::load(&repo("cases/cavity_paper.toml")).expect("case");
+        let paper = wcsph::scenes::case::load(&repo("cases/cavity_paper.toml")).expect("case");
         let parts = scene_parts(&paper);
         restore_check::<f32>("paper f32", &paper.params, &parts, 40, 80);
         // ... in fixed point, natural units
-        let nat = paper.scaled(wcsph::scene::Units::natural(&paper));
+        let nat = paper.scaled(wcsph::scenes::Units::natural(&paper));
         restore_check::<Fix>("paper fixed", &nat.params, &scene_parts(&nat), 10, 20);
         // the Liu & Liu cavity (summation density, XSPH: the auxiliary arrays are in use)
-        let liu = wcsph::case::load(&repo("cases/cavity_liu.toml")).expect("case");
+        let liu = wcsph::scenes::case::load(&repo("cases/cavity_liu.toml")).expect("case");
         restore_check::<f32>("liu f32", &liu.params, &scene_parts(&liu), 40, 80);
         restore_check::<f64>("liu f64", &liu.params, &scene_parts(&liu), 20, 40);
     });

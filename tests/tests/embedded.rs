@@ -15,8 +15,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use wcsph::info::{firmware_size, Layout};
-use wcsph::scene::{Kind as SceneKind, Units};
+use wcsph::engine::memory::{firmware_size, Layout};
+use wcsph::scenes::{Kind as SceneKind, Units};
 use wcsph_core::real::Fix;
 use wcsph_core::scenes::{self, PAPER_COLLISION};
 use wcsph_core::{Kind, ParticleInit, World};
@@ -195,9 +195,9 @@ fn host(per_side: u32, steps: u64) -> (u64, usize, u64) {
 /// I32F32 fixed point after `steps`, the way `wcsph backends` runs it: the case file loaded
 /// by the host and scaled to natural units by `Scene::scaled(Units::natural(…))`.
 fn host_fixed(steps: u64) -> (u64, usize, u64) {
-    let scene = wcsph::case::load(&wcsph_tests::repo("cases/cavity_paper.toml")).expect("case");
+    let scene = wcsph::scenes::case::load(&wcsph_tests::repo("cases/cavity_paper.toml")).expect("case");
     let scaled = scene.scaled(Units::natural(&scene));
-    wcsph::sim::with_small_engine::<Fix, _, _>(&scaled, |e| {
+    wcsph::engine::sim::with_small_engine::<Fix, _, _>(&scaled, |e| {
         let mut ke = 0.0f64;
         for _ in 0..steps {
             ke = e
@@ -359,7 +359,7 @@ fn thumbv6m_soft_float_paper_cavity_on_an385_matches_host_bit_for_bit() {
 /// `Scene::scaled(Units::natural(…))`.
 #[test]
 fn natural_unit_paper_cavity_equals_the_hosts_scaled_case() {
-    let scene = wcsph::case::load(&wcsph_tests::repo("cases/cavity_paper.toml")).expect("case");
+    let scene = wcsph::scenes::case::load(&wcsph_tests::repo("cases/cavity_paper.toml")).expect("case");
     let units = Units::natural(&scene);
     let core_units = scenes::paper_natural_units();
     assert_eq!(

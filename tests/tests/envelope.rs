@@ -6,7 +6,7 @@
 
 use std::collections::BTreeMap;
 
-use wcsph::envelope::{Grid, BRACKET, DT, H, HEADER};
+use wcsph::studies::envelope::{Grid, BRACKET, DT, H, HEADER};
 
 type Rec = BTreeMap<String, String>;
 

@@ -1,11 +1,11 @@
-//! Found by the `case_parse` fuzz target: `wcsph::case::parse` panics with "attempt to add
+//! Found by the `case_parse` fuzz target: `wcsph::scenes::case::parse` panics with "attempt to add
 //! with overflow" (in builds with overflow checks: debug, tests, fuzzing) on a valid-looking
 //! case whose domain is huge compared with the overlap tolerance `1e-3 fluid.dx`.
 //!
 //! **Fixed** in ece8797: `check_overlaps` now uses at most 1e15 cells across a non-periodic axis.
 //! The test guards the fix.
 //!
-//! `check_overlaps` (host/src/case.rs) sorts particles into cells of side `tol = 1e-3 dx`:
+//! `check_overlaps` (host/src/scenes/case.rs) sorts particles into cells of side `tol = 1e-3 dx`:
 //! `((x - domain.min) / tol).floor() as i64` saturates at `i64::MAX` once the quotient passes
 //! 9.2e18 (here `1e18 / 1e-7`), and the neighbour search then computes `c[0] + ox` with
 //! `ox = 1`: overflow. Without overflow checks (release) it wraps and the search degrades to
@@ -42,7 +42,7 @@ max = [1e-3, 1e-3]
 #[test]
 fn a_huge_domain_is_an_error_or_a_scene_not_a_panic() {
     let r = std::panic::catch_unwind(|| {
-        wcsph::case::parse(CASE, "huge_domain.toml").map(|s| s.particles.len())
+        wcsph::scenes::case::parse(CASE, "huge_domain.toml").map(|s| s.particles.len())
     });
     assert!(r.is_ok(), "case::parse panicked");
 }

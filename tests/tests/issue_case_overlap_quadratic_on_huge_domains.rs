@@ -3,7 +3,7 @@
 //! count when the domain is more than 1e15 overlap tolerances (`1e-3 fluid.dx`) across.
 //!
 //! **Fixed** in 4b8e410: the overlap check bins the particles over their own extent, not the
-//! domain's. What was wrong: `check_overlaps` (host/src/case.rs) capped a non-periodic axis at 1e15
+//! domain's. What was wrong: `check_overlaps` (host/src/scenes/case.rs) capped a non-periodic axis at 1e15
 //! cells: `size = tol.max(extent / 1e15)`. With `domain.min = [-6e87, ..]` the cells are 6e72 m
 //! wide, every particle falls in one column of cells, and the 3×3 search compares each particle
 //! with every other one in its column and the two next to it: O(N √N) for a square block (the
@@ -46,7 +46,7 @@ max = [1e-3, 2.5e-8]
 fn parse_time(domain_min_x: &str) -> Duration {
     let text = case(domain_min_x);
     let t = Instant::now();
-    let scene = wcsph::case::parse(&text, "huge_domain.toml").expect("valid case");
+    let scene = wcsph::scenes::case::parse(&text, "huge_domain.toml").expect("valid case");
     assert_eq!(scene.particles.len(), 40_000);
     t.elapsed()
 }

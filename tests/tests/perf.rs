@@ -1,8 +1,8 @@
 //! Measurement paths: a timed step changes nothing, and `wcsph bench --perf --quick` writes a
 //! well-formed perf.csv.
 
-use wcsph::case;
-use wcsph::sim::{with_engine, StageClock, Threads};
+use wcsph::scenes::case;
+use wcsph::engine::sim::{with_engine, StageClock, Threads};
 use wcsph_core::Stage;
 use wcsph_tests::{repo, wcsph};
 

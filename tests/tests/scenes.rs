@@ -1,9 +1,9 @@
 //! `wcsph_core::scenes::paper_cavity*` (the built-in scene the firmware runs) against the
 //! host's case loader: for 40 × 40 it is `cases/cavity_paper.toml`, bit for bit.
 
-use wcsph::case;
-use wcsph::scene::{Kind as SceneKind, Scene};
-use wcsph::sim::with_engine;
+use wcsph::scenes::case;
+use wcsph::scenes::{Kind as SceneKind, Scene};
+use wcsph::engine::sim::with_engine;
 use wcsph_core::scenes::{self, PAPER_COLLISION, PAPER_LENNARD_JONES};
 use wcsph_core::{Kind, ParticleInit, World};
 use wcsph_tests::repo;

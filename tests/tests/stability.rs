@@ -1,6 +1,6 @@
-//! Quick cases of the stability suite (host/src/stability.rs).
+//! Quick cases of the stability suite (host/src/studies/stability.rs).
 
-use wcsph::stability::{self, StabilityRow};
+use wcsph::studies::stability::{self, StabilityRow};
 
 fn rows(case: &str) -> Vec<StabilityRow> {
     let dir = tempfile::tempdir().expect("tempdir");

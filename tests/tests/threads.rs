@@ -1,7 +1,7 @@
 //! The digest does not depend on the thread count: every stage is in gather form.
 
-use wcsph::case;
-use wcsph::run::{run, RunOptions};
+use wcsph::scenes::case;
+use wcsph::engine::run::{run, RunOptions};
 use wcsph_tests::repo;
 
 #[test]
@@ -19,7 +19,7 @@ fn digest_is_the_same_for_1_2_and_4_threads() {
         scenes.push((name.to_string(), s));
     }
     // δ-SPH and δ⁺ shifting (with its serial largest-speed reduction) under a free surface
-    let text = wcsph::validate::gen::hydrostatic(9, "collision+generalised+delta-plus", 1.0);
+    let text = wcsph::scenes::gen::hydrostatic(9, "collision+generalised+delta-plus", 1.0);
     let mut s = case::parse(&text, "tank").expect("case");
     s.steps = 300;
     scenes.push(("δ⁺ tank".to_string(), s));

@@ -9,10 +9,10 @@
 
 use std::fs;
 
-use wcsph::case;
-use wcsph::validate::drive::channel_analytic;
-use wcsph::validate::gen::{morris, Channel};
-use wcsph::validate::{channel_run, generated_cases, CHANNEL_TIMES};
+use wcsph::scenes::case;
+use wcsph::studies::validate::drive::channel_analytic;
+use wcsph::scenes::gen::{morris, Channel};
+use wcsph::studies::validate::{channel_run, generated_cases, CHANNEL_TIMES};
 use wcsph_tests::{reference, repo};
 
 /// cases/*.toml written by `wcsph validate --write-cases` are what the generators produce.

@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use serde::Serialize;
 
-use crate::output::{fmt, write_atomic};
+use crate::engine::output::{fmt, write_atomic};
 
 
 /// Force statistics over a window.
@@ -355,7 +355,7 @@ pub fn sigma_against(x: &[f64], y: &[f64], reference: &[[f64; 2]], x_from: f64) 
     let mut k = 0usize;
     for (a, b) in x.iter().zip(y) {
         if *a > x_from && b.is_finite() {
-            let d = b - crate::compare::interp(&rx, &ry, *a);
+            let d = b - crate::analysis::compare::interp(&rx, &ry, *a);
             s += d * d;
             k += 1;
         }

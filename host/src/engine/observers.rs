@@ -11,10 +11,10 @@ use serde_json::{json, Value};
 use wcsph_core::StepReport;
 
 use super::{Observer, RunOutcome};
-use crate::output::{self, fmt, write_atomic, Log};
-use crate::probe;
-use crate::scene::{Control, LineProbe, Scene};
-use crate::sim::Engine;
+use crate::engine::output::{self, fmt, write_atomic, Log};
+use crate::engine::probe;
+use crate::scenes::{Control, LineProbe, Scene};
+use crate::engine::sim::Engine;
 
 /// A CSV file of one row per step (first column: the step), appended with a buffer and cut
 /// back to a checkpoint's step on resume.

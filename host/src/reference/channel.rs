@@ -8,7 +8,7 @@
 //! * [`Layout::Periodic`] — the SPH case of SPEC §5.2: a channel `length × height` (default
 //!   20 × 5), periodic in x, no-slip walls at `y = 0` and `y = height`, a no-slip square obstacle
 //!   (default `[7.5, 8.5] × [2, 3]`), driven by a uniform body force that a PI controller
-//!   ([`crate::cylinder::SpeedController`], the same one the SPH driver uses) adjusts every step
+//!   ([`crate::studies::cylinder::SpeedController`], the same one the SPH driver uses) adjusts every step
 //!   so that the mean fluid velocity follows `U` (ramped from 0 over `ramp`, as the SPH run).
 //!   `U` is the mean over the fluid area, which is what the SPH controller measures.
 //! * [`Layout::Open`] — the set-up of Sohankar, Norberg & Davidson (1998) for the cross-check
@@ -79,7 +79,7 @@ use serde::Serialize;
 
 use crate::analysis::signal;
 use crate::engine::observers::SpeedController;
-use crate::output::{fmt, write_atomic};
+use crate::engine::output::{fmt, write_atomic};
 
 const C: [(i32, i32); 9] = [
     (0, 0),

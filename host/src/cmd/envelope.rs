@@ -1,0 +1,76 @@
+//! `wcsph envelope`: where each wall model lets a lone particle through (the study: [`crate::studies::envelope`]).
+
+use std::path::PathBuf;
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use wcsph_core::CollisionForm;
+use crate::studies::envelope::*;
+
+/// Options of `wcsph envelope`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Output directory.
+    #[arg(long, default_value = "out/envelope")]
+    pub out: PathBuf,
+    /// A small grid (seconds) instead of the full one (minutes).
+    #[arg(long)]
+    pub quick: bool,
+    /// Wall spacing s/h.
+    #[arg(long, default_value_t = 1.0)]
+    pub spacing: f64,
+    /// Compute in f64 instead of f32.
+    #[arg(long)]
+    pub f64: bool,
+    /// Threads (0: all cores). The results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// The collision wall's form: the capped impulse (approaching pairs) or the literal
+    /// acceleration (every pair).
+    #[arg(long, default_value = "impulse", value_parser = ["impulse", "literal"])]
+    pub collision_form: String,
+}
+
+/// Runs the sweep and writes its outputs.
+pub fn run(a: &Args) -> Result<()> {
+    anyhow::ensure!(
+        a.spacing.is_finite() && (0.25..=2.0).contains(&a.spacing),
+        "--spacing must be in 0.25..=2 (units of h)"
+    );
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("{}: cannot create the output directory", a.out.display()))?;
+    let mut g = if a.quick { Grid::quick() } else { Grid::full() };
+    g.col_form = if a.collision_form == "literal" {
+        CollisionForm::Literal
+    } else {
+        CollisionForm::Impulse
+    };
+    let cases = g.cases();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()
+        .context("thread pool")?;
+    let start = std::time::Instant::now();
+    println!(
+        "envelope: {} cases (bisection of u dt/h in {:?} to a ratio {BRACKET}), s = {} h, {}",
+        cases.len(),
+        SPEED_RANGE,
+        a.spacing,
+        if a.f64 { "f64" } else { "f32" }
+    );
+    let rows: Vec<Row> = pool.install(|| {
+        cases
+            .par_iter()
+            .map(|&(p, t, k)| run_case(p, t, k, a.spacing, a.f64))
+            .collect()
+    });
+    write_csv(&a.out.join("envelope.csv"), &rows)?;
+    print_tables(&rows, &g);
+    draw(&a.out.join("envelope_collision.png"), &rows, &g, false)?;
+    draw(&a.out.join("envelope_lj.png"), &rows, &g, true)?;
+    println!(
+        "\n{:.1} s; envelope.csv, envelope_collision.png, envelope_lj.png in {}",
+        start.elapsed().as_secs_f64(),
+        a.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,145 @@
+//! `wcsph run` and `wcsph resume`: one case file through the engine, its outputs in a directory.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use crate::engine::checkpoint::Origin;
+use crate::engine::run::{self, Precision, RunOptions};
+
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// Case file (TOML).
+    pub case: PathBuf,
+    /// Output directory (default out/NAME).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Wall model, overriding the case: none, lennard-jones, collision.
+    #[arg(long)]
+    pub wall: Option<String>,
+    /// Steps, overriding the case.
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Write particles and a log row every N steps (0: final state only), overriding the case.
+    #[arg(long)]
+    pub output_every: Option<u64>,
+    /// Run even if dt exceeds a stability limit.
+    #[arg(long)]
+    pub allow_unstable: bool,
+    /// Also write VTK files.
+    #[arg(long)]
+    pub vtk: bool,
+    /// Compute in f64 instead of f32.
+    #[arg(long)]
+    f64: bool,
+    /// Print the summary as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Threads for the particle loops (0: all cores). Results are bit-identical for any count.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Re-sort fluid particles into cell order every N steps (0: never). Part of the numerics:
+    /// the digest depends on it.
+    #[arg(long, default_value_t = 0)]
+    pub sort_every: u64,
+    /// Divide every spacing by K (K² times the particles, same geometry and end time).
+    #[arg(long, default_value_t = 1)]
+    pub refine: u32,
+    /// Write a checkpoint (DIR/checkpoint.bin, atomic) every N steps; `wcsph resume DIR` continues.
+    #[arg(long, default_value_t = 0)]
+    pub checkpoint_every: u64,
+}
+
+fn execute(
+    scene: &crate::scenes::Scene,
+    origin: &Origin,
+    out: PathBuf,
+    threads: usize,
+    json: bool,
+    resume: Option<crate::engine::checkpoint::Checkpoint>,
+) -> Result<()> {
+    anyhow::ensure!(
+        origin.checkpoint_every == 0 || origin.refine >= 1,
+        "--checkpoint-every needs a case file"
+    );
+    let opts = RunOptions {
+        out: Some(out.clone()),
+        allow_unstable: origin.allow_unstable,
+        progress: true,
+        precision: if origin.f64 { Precision::F64 } else { Precision::F32 },
+        threads,
+        sort_every: origin.sort_every,
+        checkpoint_every: origin.checkpoint_every,
+        origin: Some(origin.clone()),
+        resume,
+    };
+    let s = run::run(scene, &opts)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&s)?);
+    } else {
+        println!(
+            "{}: {} fluid + {} wall particles, {} steps ({} s simulated) with wall model {}\n  \
+             {:.2} s, {:.3e} particle-steps/s; penetrations {} (max {}), out of domain {} (max {}); \
+             digest {}\n  output in {}",
+            s.name,
+            s.fluid_particles,
+            s.wall_particles,
+            s.steps,
+            s.simulated_time,
+            s.wall_model,
+            s.wall_seconds,
+            s.particle_steps_per_second,
+            s.penetrations,
+            s.max_penetrations,
+            s.out_of_domain,
+            s.max_out_of_domain,
+            s.final_digest,
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+/// Arguments of `wcsph resume`.
+#[derive(clap::Args, Debug)]
+pub struct ResumeArgs {
+    /// The run's output directory (holding checkpoint.bin).
+    pub dir: PathBuf,
+    /// Threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Print the summary as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `wcsph run`.
+pub fn run(a: RunArgs) -> Result<()> {
+    let text = std::fs::read_to_string(&a.case)
+        .with_context(|| format!("{}: cannot read the case file", a.case.display()))?;
+    let origin = Origin {
+        case_path: a.case.display().to_string(),
+        case_text: text,
+        wall: a.wall.clone(),
+        steps: a.steps,
+        output_every: a.output_every,
+        refine: a.refine,
+        vtk: a.vtk,
+        f64: a.f64,
+        allow_unstable: a.allow_unstable,
+        sort_every: a.sort_every,
+        checkpoint_every: a.checkpoint_every,
+    };
+    let scene = crate::engine::scene_of(&origin, Some(&a.case))?;
+    let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+    execute(&scene, &origin, out, a.threads, a.json, None)
+}
+
+/// `wcsph resume`.
+pub fn resume(a: ResumeArgs) -> Result<()> {
+    let ResumeArgs { dir, threads, json } = a;
+    let ck = crate::engine::checkpoint::read(&dir)?;
+    let origin = ck.origin.clone();
+    let scene = crate::engine::scene_of(&origin, None)?;
+    execute(&scene, &origin, dir, threads, json, Some(ck))
+}

@@ -1,0 +1,442 @@
+//! Building a core world from a scene: capacity presets and a type-erased engine.
+//!
+//! The core's capacity is a compile-time constant, so the host compiles a few presets and
+//! picks the smallest that fits the scene. A world lives on the stack of the thread that runs
+//! it (a preset can be tens of megabytes, more than a default stack and more than a `Box` can
+//! be built without a temporary), so [`with_engine`] runs the caller's closure on a scoped
+//! thread with a stack sized for the preset.
+
+use anyhow::{anyhow, Context, Result};
+use wcsph_core::{DtLimits, Kind as CoreKind, ParticleInit, Real, StepReport, World, WorldError};
+
+use crate::scenes::{Kind, Scene};
+
+/// Particle and cell capacities compiled into the host, smallest first.
+pub const PRESETS: [(usize, usize); 6] = [
+    (2_048, 4_096),
+    (8_192, 16_384),
+    (32_768, 65_536),
+    (131_072, 262_144),
+    (524_288, 1_048_576),
+    (1_310_720, 2_097_152),
+];
+
+/// The particle data of a world, in `f64`, for output.
+#[derive(Clone, Debug, Default)]
+pub struct Snapshot {
+    /// Steps taken.
+    pub step: u64,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Kinds.
+    pub kind: Vec<Kind>,
+    /// Positions.
+    pub x: Vec<f64>,
+    /// Positions.
+    pub y: Vec<f64>,
+    /// Velocities (half-step velocity for fluid; prescribed for walls).
+    pub vx: Vec<f64>,
+    /// Velocities.
+    pub vy: Vec<f64>,
+    /// Densities.
+    pub rho: Vec<f64>,
+    /// Pressures.
+    pub p: Vec<f64>,
+    /// Masses.
+    pub mass: Vec<f64>,
+    /// Shear stress τ_xy = μ ε_xy (0 unless the stress viscosity is on).
+    pub tau_xy: Vec<f64>,
+}
+
+impl Snapshot {
+    /// The particles back in their original order, given `ids[i]` = original index of the
+    /// particle stored at i (see [`Engine::sort_by_cell`]).
+    pub fn unpermuted(self, ids: &[u32]) -> Snapshot {
+        if ids.iter().enumerate().all(|(i, &o)| i as u32 == o) || ids.len() != self.len() {
+            return self;
+        }
+        let mut inv = vec![0usize; ids.len()];
+        for (i, &o) in ids.iter().enumerate() {
+            inv[o as usize] = i;
+        }
+        let g = |v: &[f64]| inv.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        Snapshot {
+            step: self.step,
+            time: self.time,
+            kind: inv.iter().map(|&i| self.kind[i]).collect(),
+            x: g(&self.x),
+            y: g(&self.y),
+            vx: g(&self.vx),
+            vy: g(&self.vy),
+            rho: g(&self.rho),
+            p: g(&self.p),
+            mass: g(&self.mass),
+            tau_xy: g(&self.tau_xy),
+        }
+    }
+
+    /// Particle count.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    /// No particles.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+}
+
+/// Runs the core's per-particle loops over a rayon thread pool.
+///
+/// The core's stages are in gather form, so the result is bit-identical for every thread
+/// count (tested). With one thread no pool is made and the serial path runs.
+pub struct Threads {
+    pool: Option<rayon::ThreadPool>,
+    threads: usize,
+}
+
+impl Threads {
+    /// A pool of `n` threads (`0`: all cores).
+    pub fn new(n: usize) -> Result<Self> {
+        let n = if n == 0 { std::thread::available_parallelism().map_or(1, |v| v.get()) } else { n };
+        let pool = if n > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .thread_name(|i| format!("wcsph-{i}"))
+                    .build()
+                    .context("starting the thread pool")?,
+            )
+        } else {
+            None
+        };
+        Ok(Self { pool, threads: n })
+    }
+
+    /// One thread, no pool.
+    pub fn serial() -> Self {
+        Self { pool: None, threads: 1 }
+    }
+
+    /// Thread count.
+    pub fn count(&self) -> usize {
+        self.threads
+    }
+}
+
+/// `rayon::join` as the core's executor, splitting ranges down to `grain` particles.
+struct Join {
+    grain: usize,
+}
+
+impl wcsph_core::Executor for Join {
+    fn join<A, B, RA, RB>(&self, a: A, b: B) -> (RA, RB)
+    where
+        A: FnOnce() -> RA + Send,
+        B: FnOnce() -> RB + Send,
+        RA: Send,
+        RB: Send,
+    {
+        rayon::join(a, b)
+    }
+    fn grain(&self) -> usize {
+        self.grain
+    }
+}
+
+/// Seconds spent in each stage of the step ([`wcsph_core::Stage`]), accumulated over the steps
+/// run with [`Engine::step_timed`], and in the host's cell-order sort.
+///
+/// The core announces each stage to its executor; [`Timed`] reads the clock there. Only the
+/// stepping thread calls the hook, so the lock is never contended. Timing does not touch the
+/// numerics: a timed step gives the same digest as a plain one (tested).
+#[derive(Debug, Default)]
+pub struct StageClock {
+    inner: std::sync::Mutex<ClockState>,
+}
+
+#[derive(Debug, Default)]
+struct ClockState {
+    seconds: [f64; wcsph_core::Stage::COUNT],
+    current: Option<(wcsph_core::Stage, std::time::Instant)>,
+}
+
+impl StageClock {
+    /// Marks the start of `stage` (ending the one before it).
+    pub fn mark(&self, stage: wcsph_core::Stage) {
+        let now = std::time::Instant::now();
+        let mut g = self.inner.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((s, t0)) = g.current.take() {
+            g.seconds[s as usize] += (now - t0).as_secs_f64();
+        }
+        if stage != wcsph_core::Stage::Done {
+            g.current = Some((stage, now));
+        }
+    }
+
+    /// Accumulated seconds per stage, indexed by `Stage as usize` (`Done` holds the sort).
+    pub fn seconds(&self) -> [f64; wcsph_core::Stage::COUNT] {
+        self.inner.lock().unwrap_or_else(|e| e.into_inner()).seconds
+    }
+
+    /// Adds time spent outside the step (the cell-order sort) under [`wcsph_core::Stage::Done`].
+    pub fn add_sort(&self, s: f64) {
+        self.inner.lock().unwrap_or_else(|e| e.into_inner()).seconds[wcsph_core::Stage::Done as usize] += s;
+    }
+
+    /// Clears the totals.
+    pub fn reset(&self) {
+        *self.inner.lock().unwrap_or_else(|e| e.into_inner()) = ClockState::default();
+    }
+}
+
+/// An executor that reports each stage to a [`StageClock`] and otherwise does what `inner` does.
+pub struct Timed<'a, E> {
+    /// The executor that runs the loops.
+    pub inner: &'a E,
+    /// Where the stage times go.
+    pub clock: &'a StageClock,
+}
+
+impl<E: wcsph_core::Executor> wcsph_core::Executor for Timed<'_, E> {
+    #[inline]
+    fn join<A, B, RA, RB>(&self, a: A, b: B) -> (RA, RB)
+    where
+        A: FnOnce() -> RA + Send,
+        B: FnOnce() -> RB + Send,
+        RA: Send,
+        RB: Send,
+    {
+        self.inner.join(a, b)
+    }
+    fn grain(&self) -> usize {
+        self.inner.grain()
+    }
+    fn stage(&self, stage: wcsph_core::Stage) {
+        self.clock.mark(stage);
+    }
+}
+
+/// A world of any capacity and scalar type.
+pub trait Engine: Send {
+    /// One step, serial.
+    fn step(&mut self) -> Result<StepReport, WorldError>;
+    /// One step on `threads`.
+    fn step_on(&mut self, threads: &Threads) -> Result<StepReport, WorldError>;
+    /// One step on `threads`, adding each stage's time to `clock` (same result as
+    /// [`Engine::step_on`]).
+    fn step_timed(&mut self, threads: &Threads, clock: &StageClock) -> Result<StepReport, WorldError>;
+    /// State digest.
+    fn digest(&self) -> u64;
+    /// The state as exact bit patterns (see [`crate::engine::checkpoint`]).
+    fn state_arrays(&self) -> Vec<Vec<u64>>;
+    /// Restores a state written by [`Engine::state_arrays`].
+    fn restore_arrays(&mut self, params: &wcsph_core::Params, step: u64, arrays: &[Vec<u64>]) -> Result<()>;
+    /// Reorders fluid particles into cell order; `ids` is permuted alongside.
+    fn sort_by_cell(&mut self, ids: &mut [u32]) -> Result<(), WorldError>;
+    /// Sets the body force from the next step on.
+    fn set_body_force(&mut self, f: [f64; 2]) -> Result<(), WorldError>;
+    /// Time-step limits at the initial state.
+    fn initial_limits(&mut self) -> Result<DtLimits, WorldError>;
+    /// Copy of the particle data.
+    fn snapshot(&self) -> Snapshot;
+    /// `(particles, cells)` capacity.
+    fn capacity(&self) -> (usize, usize);
+    /// Static memory of the world (bytes).
+    fn static_bytes(&self) -> usize;
+    /// Bytes per particle slot of the scalar type (for reports).
+    fn scalar_bytes(&self) -> usize;
+    /// Steps taken.
+    fn step_count(&self) -> u64;
+    /// Particles stored.
+    fn particle_count(&self) -> usize;
+    /// `(Σ m vx, Σ m)` over the fluid, in storage order, in f64.
+    fn fluid_momentum_x(&self) -> (f64, f64);
+}
+
+impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R, N, C, A> {
+    fn step(&mut self) -> Result<StepReport, WorldError> {
+        World::step(self)
+    }
+    fn step_on(&mut self, threads: &Threads) -> Result<StepReport, WorldError> {
+        match &threads.pool {
+            None => World::step(self),
+            Some(pool) => {
+                let grain = (self.len() / (4 * threads.threads)).max(64);
+                pool.install(|| self.step_with(&Join { grain }))
+            }
+        }
+    }
+    fn step_timed(&mut self, threads: &Threads, clock: &StageClock) -> Result<StepReport, WorldError> {
+        match &threads.pool {
+            None => self.step_with(&Timed { inner: &wcsph_core::Serial, clock }),
+            Some(pool) => {
+                let join = Join { grain: (self.len() / (4 * threads.threads)).max(64) };
+                pool.install(|| self.step_with(&Timed { inner: &join, clock }))
+            }
+        }
+    }
+    fn digest(&self) -> u64 {
+        World::digest(self)
+    }
+    fn initial_limits(&mut self) -> Result<DtLimits, WorldError> {
+        World::initial_limits(self)
+    }
+    fn sort_by_cell(&mut self, ids: &mut [u32]) -> Result<(), WorldError> {
+        World::sort_by_cell(self, ids)
+    }
+    fn state_arrays(&self) -> Vec<Vec<u64>> {
+        crate::engine::state::state_arrays(&self.state())
+    }
+    fn restore_arrays(&mut self, params: &wcsph_core::Params, step: u64, arrays: &[Vec<u64>]) -> Result<()> {
+        crate::engine::state::restore(self, params, step, arrays)
+    }
+    fn set_body_force(&mut self, f: [f64; 2]) -> Result<(), WorldError> {
+        World::set_body_force(self, f)
+    }
+    fn snapshot(&self) -> Snapshot {
+        let f = |s: &[R]| s.iter().map(|v| v.to_f64()).collect::<Vec<f64>>();
+        let mu = self.params().mu();
+        let (_, exy, _) = self.strain_rate();
+        Snapshot {
+            step: self.step_count(),
+            time: self.time(),
+            kind: self
+                .kinds()
+                .iter()
+                .map(|k| if *k == CoreKind::Fluid { Kind::Fluid } else { Kind::Wall })
+                .collect(),
+            x: f(self.x()),
+            y: f(self.y()),
+            vx: f(self.vx()),
+            vy: f(self.vy()),
+            rho: f(self.rho()),
+            p: f(self.p()),
+            mass: f(self.mass()),
+            tau_xy: exy.iter().map(|v| mu * v.to_f64()).collect(),
+        }
+    }
+    fn capacity(&self) -> (usize, usize) {
+        (N, C)
+    }
+    fn static_bytes(&self) -> usize {
+        World::<R, N, C, A>::static_bytes()
+    }
+    fn scalar_bytes(&self) -> usize {
+        R::BYTES
+    }
+    fn step_count(&self) -> u64 {
+        World::step_count(self)
+    }
+    fn particle_count(&self) -> usize {
+        self.len()
+    }
+    fn fluid_momentum_x(&self) -> (f64, f64) {
+        let (mut m, mut mtot) = (0.0, 0.0);
+        for ((k, ms), v) in self.kinds().iter().zip(self.mass()).zip(self.vx()) {
+            if *k == CoreKind::Fluid {
+                m += ms.to_f64() * v.to_f64();
+                mtot += ms.to_f64();
+            }
+        }
+        (m, mtot)
+    }
+}
+
+/// Grid cells the scene needs (its cell count + 1 slots).
+pub fn cells_needed(scene: &Scene) -> usize {
+    let p = &scene.params;
+    let s = p.support();
+    let mut cells = 1usize;
+    for a in 0..2 {
+        let len = p.domain.bounds.max[a] - p.domain.bounds.min[a];
+        cells = cells.saturating_mul(((len / s).floor().max(1.0)) as usize);
+    }
+    cells.saturating_add(1)
+}
+
+/// The smallest preset that holds the scene.
+pub fn pick_preset(scene: &Scene) -> Result<(usize, usize)> {
+    let n = scene.particles.len();
+    let cells = cells_needed(scene);
+    PRESETS.iter().copied().find(|&(pn, pc)| n <= pn && cells <= pc).ok_or_else(|| {
+        let (pn, pc) = PRESETS[PRESETS.len() - 1];
+        anyhow!(
+            "the scene needs {n} particles and {cells} grid cells; the largest capacity compiled \
+             in is {pn} particles and {pc} cells (use a coarser dx or a smaller domain)"
+        )
+    })
+}
+
+fn fill<R: Real, const N: usize, const C: usize, const A: usize>(
+    w: &mut World<R, N, C, A>,
+    scene: &Scene,
+) -> Result<()> {
+    w.configure(&scene.params).map_err(|e| anyhow!("{e}"))?;
+    for (i, p) in scene.particles.iter().enumerate() {
+        let init = ParticleInit { x: p.x, v: p.v, rho: p.rho, mass: p.mass };
+        match p.kind {
+            Kind::Fluid => w.push_fluid(&init),
+            Kind::Wall => w.push_wall(&init),
+        }
+        .map_err(|e| anyhow!("{e}"))
+        .with_context(|| format!("adding particle {i}"))?;
+    }
+    Ok(())
+}
+
+fn run_on<R, const N: usize, const C: usize, T, F>(scene: &Scene, f: F) -> Result<T>
+where
+    R: Real + Send,
+    T: Send,
+    F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
+{
+    let stack = World::<R, N, C, N>::static_bytes() * 2 + (16 << 20);
+    std::thread::scope(|s| {
+        let h = std::thread::Builder::new()
+            .name("wcsph-world".into())
+            .stack_size(stack)
+            .spawn_scoped(s, move || {
+                // the host always carries the auxiliary arrays (A = N), so any scene fits
+                let mut w = World::<R, N, C, N>::new();
+                fill(&mut w, scene)?;
+                f(&mut w)
+            })
+            .context("starting the simulation thread")?;
+        h.join().map_err(|_| anyhow!("the simulation thread panicked"))?
+    })
+}
+
+/// Like [`with_engine`] but with the smallest preset only (for the extra scalar backends, so
+/// that they are not compiled for every capacity).
+pub fn with_small_engine<R, T, F>(scene: &Scene, f: F) -> Result<T>
+where
+    R: Real + Send,
+    T: Send,
+    F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
+{
+    let (n, c) = PRESETS[0];
+    let cells = cells_needed(scene);
+    anyhow::ensure!(
+        scene.particles.len() <= n && cells <= c,
+        "this backend is compiled for at most {n} particles and {c} cells; the scene needs {} and {cells}",
+        scene.particles.len()
+    );
+    run_on::<R, 2_048, 4_096, T, F>(scene, f)
+}
+
+/// Builds the scene in the smallest preset world of scalar `R` and runs `f` on it.
+pub fn with_engine<R, T, F>(scene: &Scene, f: F) -> Result<T>
+where
+    R: Real + Send,
+    T: Send,
+    F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
+{
+    match pick_preset(scene)? {
+        (2_048, _) => run_on::<R, 2_048, 4_096, T, F>(scene, f),
+        (8_192, _) => run_on::<R, 8_192, 16_384, T, F>(scene, f),
+        (32_768, _) => run_on::<R, 32_768, 65_536, T, F>(scene, f),
+        (131_072, _) => run_on::<R, 131_072, 262_144, T, F>(scene, f),
+        (524_288, _) => run_on::<R, 524_288, 1_048_576, T, F>(scene, f),
+        _ => run_on::<R, 1_310_720, 2_097_152, T, F>(scene, f),
+    }
+}
