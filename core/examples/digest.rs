@@ -1,6 +1,6 @@
 //! Prints the state digest of the paper cavity (`wcsph_core::scenes`) after N steps, using
 //! only `wcsph-core`: the same program in a debug and a release build must print the same
-//! line (`tests/tests/determinism.rs` builds it in debug and compares).
+//! line (`tests/tests/determinism/determinism.rs` builds it in debug and compares).
 //!
 //! ```text
 //! cargo run -p wcsph-core --example digest -- [PER_SIDE] [STEPS] [f32|f64|micromath|fixed]

@@ -17,7 +17,7 @@
 //! - container = the cavity box; grid domain = the cavity box with a margin of 8h on each side.
 //!
 //! For `per_side = 40` the parameters and the particles, in order, are bit for bit those that
-//! the host's loader builds from `cases/cavity_paper.toml` (checked by `tests/tests/scenes.rs`):
+//! the host's loader builds from `cases/cavity_paper.toml` (checked by `tests/tests/physics/scenes.rs`):
 //! fluid first (x the outer loop, y the inner one), then the wall lines lid, bottom, left,
 //! right, each from its `from` to its `to` point as the loader computes it.
 //!
@@ -276,7 +276,7 @@ pub fn build_paper_cavity<R: Real, const N: usize, const C: usize, const A: usiz
 /// [`paper_natural_units`] gives the paper cavity's natural units, and [`scale_params`] and
 /// [`scale_particle`] rewrite a scene in them with the same floating-point operations, in the
 /// same order, as the host's `Scene::scaled` (so the scaled scene is the same bits as the
-/// host's `scene.scaled(Units::natural(&scene))`; checked by `tests/tests/embedded.rs`).
+/// host's `scene.scaled(Units::natural(&scene))`; checked by `tests/tests/embedded/embedded.rs`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Units {
     /// Unit of length (m).

@@ -43,11 +43,16 @@ pub struct Args {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Set a case key before the case is validated, e.g. `--set wall.collision.r0=0.09375`
+    /// (repeatable; not with a run directory).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
 }
 
 /// `wcsph cylinder`.
 pub fn run(a: &Args) -> Result<()> {
     let (scene, out) = if a.input.is_dir() {
+        anyhow::ensure!(a.sets.is_empty(), "--set edits a case file; {} is a run directory", a.input.display());
         (scene_of_dir(&a.input)?, a.input.clone())
     } else {
         let text = std::fs::read_to_string(&a.input)
@@ -61,6 +66,7 @@ pub fn run(a: &Args) -> Result<()> {
             allow_unstable: a.allow_unstable,
             checkpoint_every: a.checkpoint_every,
             refine: 1,
+            sets: a.sets.clone(),
             ..Default::default()
         };
         let scene = crate::engine::scene_of(&origin, Some(&a.input))?;

@@ -2,7 +2,6 @@
 
 use std::path::PathBuf;
 use anyhow::Result;
-use crate::scenes::case;
 use crate::engine::memory::*;
 
 /// Arguments of `wcsph info`.
@@ -17,11 +16,14 @@ pub struct Args {
     /// under `firmware/target/` and `target/firmware/`).
     #[arg(long = "firmware", value_name = "ELF")]
     pub firmware: Vec<PathBuf>,
+    /// Set a case key before the case is validated (repeatable), as for `wcsph run`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
 }
 
 /// `wcsph info`.
 pub fn run(a: &Args) -> Result<()> {
-    let scene = case::load(&a.case)?;
+    let scene = crate::scenes::overrides::load(&a.case, &a.sets)?;
     let firmware = if a.firmware.is_empty() {
         find_firmware(&checkout_root())
     } else {

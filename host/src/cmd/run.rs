@@ -48,6 +48,10 @@ pub struct RunArgs {
     /// Write a checkpoint (DIR/checkpoint.bin, atomic) every N steps; `wcsph resume DIR` continues.
     #[arg(long, default_value_t = 0)]
     pub checkpoint_every: u64,
+    /// Set a case key before the case is validated, e.g. `--set time.dt=1e-4`,
+    /// `--set wall.collision.r0=0.1`, `--set probe[0].points=50` (repeatable, applied in order).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
 }
 
 fn execute(
@@ -129,6 +133,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         allow_unstable: a.allow_unstable,
         sort_every: a.sort_every,
         checkpoint_every: a.checkpoint_every,
+        sets: a.sets.clone(),
     };
     let scene = crate::engine::scene_of(&origin, Some(&a.case))?;
     let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));

@@ -31,6 +31,8 @@ pub struct Args {
 /// Runs `wcsph sweep`.
 pub fn run(a: &Args) -> Result<()> {
     let base = case::load(&a.case)?;
+    let text = fs::read_to_string(&a.case).with_context(|| format!("reading {}", a.case.display()))?;
+    let origin = a.case.display().to_string();
     let mut axes: Vec<(String, Vec<String>)> = Vec::new();
     for p in &a.params {
         let Some((k, vs)) = p.split_once('=') else {
@@ -65,14 +67,9 @@ pub fn run(a: &Args) -> Result<()> {
             rem /= vals.len();
         }
         combo.reverse();
-        let mut scene = base.clone();
-        let mut setup = Ok(());
-        for ((k, _), v) in axes.iter().zip(&combo) {
-            if let Err(e) = set(&mut scene, k, v) {
-                setup = Err(e);
-                break;
-            }
-        }
+        let pairs: Vec<(&str, &str)> =
+            axes.iter().zip(&combo).map(|((k, _), v)| (k.as_str(), v.as_str())).collect();
+        let setup = scene_for(&text, &origin, base.params.wall.name(), &pairs);
         eprintln!(
             "sweep: {} ...",
             axes.iter()
@@ -83,7 +80,7 @@ pub fn run(a: &Args) -> Result<()> {
         );
         let (err, pen, status) = match setup {
             Err(e) => (f64::NAN, 0, format!("invalid: {e:#}")),
-            Ok(()) => {
+            Ok(scene) => {
                 let r = validate::cavity_run_opts(
                     scene.clone(),
                     &[scene.steps],

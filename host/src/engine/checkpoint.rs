@@ -54,6 +54,9 @@ pub struct Origin {
     pub sort_every: u64,
     /// `--checkpoint-every`.
     pub checkpoint_every: u64,
+    /// `--set KEY=VALUE`, in order ([`crate::scenes::overrides`]).
+    #[serde(default)]
+    pub sets: Vec<String>,
 }
 
 /// Run statistics carried across a restart.

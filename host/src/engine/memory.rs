@@ -13,7 +13,7 @@
 //!   the scene needs them), per scalar backend (f32 and micromath: 4-byte values; f64 and I32F32
 //!   fixed point: 8);
 //! - the firmware: flash and static RAM of every firmware ELF found (built by `cargo build` in
-//!   `firmware/` or by `tests/tests/embedded.rs` under `target/firmware/`), from the ELF's
+//!   `firmware/` or by `tests/tests/embedded/embedded.rs` under `target/firmware/`), from the ELF's
 //!   section headers (flash = allocated sections with contents; static RAM = writable
 //!   allocated sections, `.data` + `.bss` + `.uninit`). The stack is not in the ELF: the
 //!   firmware measures it at run time (`stack_used=` in its output line).

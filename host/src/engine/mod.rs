@@ -31,15 +31,18 @@ pub const ORIGIN_FILE: &str = "case.json";
 
 /// The scene of a run: the case text with the command-line overrides applied.
 pub fn scene_of(o: &Origin, path: Option<&std::path::Path>) -> Result<crate::scenes::Scene> {
-    let mut scene = match path {
+    let (text, origin) = match path {
         // a fresh run reads the file (so errors name it and its lines)
-        Some(p) => crate::scenes::refine::load(p, o.refine)?,
+        Some(p) => (
+            std::fs::read_to_string(p)
+                .map_err(|e| anyhow::anyhow!("{}: cannot read the case file: {e}", p.display()))?,
+            p.display().to_string(),
+        ),
         // a resumed run uses the text stored in the checkpoint
-        None => {
-            let text = crate::scenes::refine::refine_text(&o.case_text, o.refine)?;
-            crate::scenes::case::parse(&text, &o.case_path).map_err(|e| anyhow::anyhow!("{e}"))?
-        }
+        None => (o.case_text.clone(), o.case_path.clone()),
     };
+    let text = crate::scenes::overrides::apply(&text, &o.sets)?;
+    let mut scene = crate::scenes::refine::parse(&text, &origin, o.refine)?;
     if let Some(w) = &o.wall {
         scene.set_wall(w).map_err(anyhow::Error::msg).context("--wall")?;
     }

@@ -50,7 +50,7 @@
 //! | 8 | 10 | 80 | 0.1565 (+7.2 %) | 1.426 (−3.5 %) | 0.177 (+15 %) |
 //! | 10 | 20 | 120 | 0.1471 (+0.8 %) | 1.413 (−4.4 %) | 0.163 (+6 %) |
 //!
-//! (the first is the test in `tests/tests/cylinder.rs`). The start from a uniform stream sends
+//! (the first is the test in `tests/tests/physics/cylinder.rs`). The start from a uniform stream sends
 //! a pressure pulse (max |ρ − 1| 0.17 at n = 10, `u_lat = 0.08`) that decays long before the
 //! window.
 //!

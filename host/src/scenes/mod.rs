@@ -3,6 +3,7 @@
 
 pub mod case;
 pub mod gen;
+pub mod overrides;
 pub mod refine;
 pub mod walls;
 

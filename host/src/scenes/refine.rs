@@ -104,15 +104,21 @@ pub fn refine_text(text: &str, k: u32) -> Result<String> {
 
 /// Loads a case refined by `k`.
 pub fn load(path: &std::path::Path, k: u32) -> Result<crate::scenes::Scene> {
-    // the case must be valid as written first, so errors point at the user's lines
-    let scene = crate::scenes::case::load(path)?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| anyhow!("{}: cannot read the case file: {e}", path.display()))?;
+    parse(&text, &path.display().to_string(), k)
+}
+
+/// Parses a case text refined by `k`. The text must be valid as written first, so errors
+/// point at the user's lines.
+pub fn parse(text: &str, origin: &str, k: u32) -> Result<crate::scenes::Scene> {
+    let scene = crate::scenes::case::parse(text, origin)?;
     if k == 1 {
         return Ok(scene);
     }
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let refined = refine_text(&text, k)?;
-    let origin = format!("{} (refined ×{k})", path.display());
-    let mut s = crate::scenes::case::parse(&refined, &origin).map_err(|e| anyhow!("{e}"))?;
+    let refined = refine_text(text, k)?;
+    let mut s = crate::scenes::case::parse(&refined, &format!("{origin} (refined ×{k})"))
+        .map_err(|e| anyhow!("{e}"))?;
     s.name = scene.name;
     Ok(s)
 }

@@ -214,3 +214,42 @@ fn summary_stop_round_trips() {
     assert_eq!(Stop::from_summary(&old), None);
     assert_eq!(Stop::from_summary(&serde_json::json!({ "stop": { "stop": "no_such_stop" } })), None);
 }
+
+/// `--set` edits the case document before validation: a set wall model gives the bits of
+/// `--wall`, and a bad value is refused with the file, its line and the key.
+#[test]
+fn set_overrides_are_validated_like_the_file() {
+    let digest = |extra: &[&str]| {
+        let dir = tempfile::tempdir().expect("tmp");
+        let out = wcsph()
+            .args(["run", "cases/cavity_paper.toml", "--steps", "20", "--json", "--out"])
+            .arg(dir.path())
+            .args(extra)
+            .current_dir(repo(""))
+            .output()
+            .expect("runs");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let s: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+        s["final_digest"].as_str().unwrap_or("").to_string()
+    };
+    let set = digest(&["--set", "wall.model=lennard-jones"]);
+    assert_eq!(set, digest(&["--wall", "lennard-jones"]));
+    assert_ne!(set, digest(&[]));
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = wcsph()
+        .args(["run", "cases/cavity_paper.toml", "--set", "time.dt=-1e-5", "--out"])
+        .arg(dir.path())
+        .current_dir(repo(""))
+        .output()
+        .expect("runs");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("cases/cavity_paper.toml:28:") && err.contains("`time.dt`"), "{err}");
+    let out = wcsph()
+        .args(["run", "cases/cavity_paper.toml", "--set", "probe[9].points=3"])
+        .current_dir(repo(""))
+        .output()
+        .expect("runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("`[[probe]]` tables"), "{err}");
+}

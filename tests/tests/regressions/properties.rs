@@ -2,7 +2,7 @@
 //! and what particle order does to a run.
 //!
 //! Runtime: a few seconds in the opt-level-3 test profile (`cargo test --release -p
-//! wcsph-tests --test properties`); the case counts below are sized for that.
+//! wcsph-tests --test regressions properties`); the case counts below are sized for that.
 
 use proptest::prelude::*;
 use wcsph_core::kernel::eval_f64;

@@ -6,8 +6,8 @@
 //! **Fixed** in f9dd7f0: `configure` returns `WorldError::NotRepresentable` when a constant it
 //! derives is not finite in `R`. The tests guard the fix.
 //!
-//! `configure` (core/src/world.rs) runs `Params::validate` on the `f64` values and then builds
-//! `Consts::new` (core/src/stages.rs) and `Grid::new` (core/src/grid.rs) in `R` without checking
+//! `configure` (core/src/world/) runs `Params::validate` on the `f64` values and then builds
+//! `Consts::new` (core/src/stages/) and `Grid::new` (core/src/grid.rs) in `R` without checking
 //! the results: in `f32`, `c = 1e20` gives `c² = inf` (every pressure infinite from the first
 //! step); a domain 1e-313 m wide (valid: finite, max > min, with `h` below it) has an infinite cell
 //! scale in `f64`, so no particle is ever binned. Nothing is silent afterwards — the step reports

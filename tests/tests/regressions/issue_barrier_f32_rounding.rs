@@ -5,7 +5,7 @@
 //! **Fixed** in ece8797: `configure` now rounds the barriers to `R` once, so a particle on a line
 //! stays on it. The test guards the fix.
 //!
-//! The penetration test (`World::diagnose`, core/src/world.rs) compares the stored position,
+//! The penetration test (`World::diagnose`, core/src/world/) compares the stored position,
 //! rounded to `f32` when the particle was pushed, with the barrier in `f64`, which was not
 //! rounded. `f32(1.5e-4) = 1.50000007e-4 > 1.5e-4`, so a particle pushed at `y = 1.5e-4` on the
 //! lower edge of a solid `[.., 1.5e-4] ..` is strictly inside it after rounding; likewise

@@ -6,7 +6,7 @@
 //! half, `issue_configure_accepts_params_unrepresentable_in_r`, in f9dd7f0). The tests guard
 //! the fix.
 //!
-//! `push` (core/src/world.rs) checks `p.x, p.v, p.rho, p.mass` with `f64::is_finite` and then
+//! `push` (core/src/world/) checks `p.x, p.v, p.rho, p.mass` with `f64::is_finite` and then
 //! stores `R::from_f64` of them. In an `f32` world a mass of `1e301` (or a coordinate of `1e39`)
 //! becomes `inf`. The crate's non-finite policy says inputs are checked where they enter; the
 //! step report counts position, velocity, density and pressure but not mass, so an infinite

@@ -4,7 +4,7 @@ use wcsph::studies::dambreak::{self, Geometry};
 use wcsph_tests::repo;
 
 /// `cases/dam_break.toml` is what `case_toml(40)` writes (regenerate with
-/// `WCSPH_WRITE_CASES=1 cargo test -p wcsph-tests --test dambreak`).
+/// `WCSPH_WRITE_CASES=1 cargo test -p wcsph-tests --test physics dambreak`).
 #[test]
 fn case_file_is_generated() {
     let text = dambreak::case_toml(40);

@@ -1,0 +1,5 @@
+//! The command line: runs, summaries, errors, sweeps and the perf benchmark's quick mode.
+
+mod cli;
+mod perf;
+mod sweep;
