@@ -60,4 +60,6 @@ pub use report::{DtLimits, StepReport};
 pub use particle::Kind;
 pub use wall::{CollisionForm, WallModel};
 pub use error::{CapacityError, Resource, WorldError};
-pub use world::{ParticleInit, State, World};
+#[cfg(feature = "fixed")]
+pub use world::LeanFixedWorld;
+pub use world::{LeanWorld, ParticleInit, State, World};

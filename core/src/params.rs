@@ -264,7 +264,7 @@ pub struct Params {
     pub walls_are_sources: bool,
     /// Wall particles whose reaction is measured: indices `start..end` (e.g. a cylinder). The
     /// force the fluid exerts on them (pressure, viscous and wall-model terms) is reported in
-    /// [`crate::StepReport::body_force`]; this needs the world's auxiliary arrays.
+    /// [`crate::StepReport::wall_force`]; this needs the world's auxiliary arrays.
     pub measured_walls: Option<(u32, u32)>,
     /// Velocity relaxation zone (off by default).
     pub fringe: Fringe,
@@ -314,6 +314,17 @@ impl Params {
     /// Support radius κh.
     pub fn support(&self) -> f64 {
         self.kernel.support() * self.h
+    }
+
+    /// The cell slots `C` a world needs for these parameters: the neighbour grid's cells (each
+    /// axis of the domain cut into cells of at least one support radius) plus one, so a
+    /// firmware author can size `World<R, N, C>` without the host. `usize::MAX` when an axis
+    /// would need more than 10⁶ cells (which no world can hold).
+    pub fn grid_cells(&self) -> usize {
+        match crate::grid::Grid::<f64>::new(&self.domain, self.support()) {
+            Ok(g) => g.cells().saturating_add(1),
+            Err(_) => usize::MAX,
+        }
     }
 
     /// Dynamic viscosity μ = ρ0 ν.

@@ -56,7 +56,7 @@ pub struct StepReport {
     pub first_non_finite: Option<u32>,
     /// Force of the fluid on the measured wall particles (N per unit depth), at this step's
     /// evaluation: `-Σ_i m_i a_i(from measured walls)`; zero when none are measured.
-    pub body_force: [f64; 2],
+    pub wall_force: [f64; 2],
     /// Fluid–wall pairs at r = 0 that the Lennard-Jones model skipped (no direction).
     pub coincident_pairs: u32,
     /// Largest fluid speed (m/s).

@@ -343,6 +343,13 @@ pub fn scale_params(params: &Params, u: Units) -> Params {
         p.body_force[1] / (l / (t * t)),
     ];
     p.fringe = p.fringe.scaled(l, t);
+    // pressures: density × velocity²
+    let pressure = m / (l * l) * vel * vel;
+    if let Eos::Affine { p0 } = p.eos {
+        p.eos = Eos::Affine { p0: p0 / pressure };
+    }
+    p.transport_pressure /= pressure;
+    p.shifting.dx /= l;
     p.domain.bounds = bx(p.domain.bounds);
     p.barriers.container = p.barriers.container.map(bx);
     for b in p.barriers.solids.iter_mut().flatten() {

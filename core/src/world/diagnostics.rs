@@ -49,7 +49,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             max_neighbours: eval.max_neighbours,
             coincident_pairs: eval.coincident,
             pairs: eval.pairs,
-            body_force: eval.body_force,
+            wall_force: eval.wall_force,
             limits: self.limits(eval.vmax, eval.amax),
             rho_min: f64::INFINITY,
             rho_max: f64::NEG_INFINITY,

@@ -62,6 +62,16 @@ pub struct State<'a, R> {
     pub mass: &'a [R],
 }
 
+/// The lean configuration: `f32`, no auxiliary arrays (`A = 0`: no energy equation, XSPH,
+/// measured wall, generalised wall, δ-SPH or transport velocity) and no cell-ordered copy of the
+/// positions (`S = 0`): the smallest world for the scenes it can hold (the paper's cavity), with
+/// the same bits as a world of any other `S`. `C` is [`Params::grid_cells`].
+pub type LeanWorld<const N: usize, const C: usize> = World<f32, N, C, 0, 0>;
+
+/// [`LeanWorld`] in I32F32 fixed point, for targets without a floating-point unit.
+#[cfg(feature = "fixed")]
+pub type LeanFixedWorld<const N: usize, const C: usize> = World<crate::real::Fix, N, C, 0, 0>;
+
 /// A fluid world of at most `N` particles on a grid of at most `C - 1` cells, computing in `R`.
 ///
 /// `A` is the capacity of the auxiliary arrays that only some scenes need: the internal energy
@@ -259,7 +269,10 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         Ok(())
     }
 
-    fn push(&mut self, kind: Kind, p: &ParticleInit) -> Result<u32, WorldError> {
+    /// Adds a particle of `kind` ([`World::push_fluid`], [`World::push_wall`]); returns its
+    /// index. Refused: no parameters yet, a full world, a value that is not finite (or not
+    /// representable in `R`), a mass or (fluid) density that is not > 0.
+    pub fn push(&mut self, kind: Kind, p: &ParticleInit) -> Result<u32, WorldError> {
         if !self.configured {
             return Err(WorldError::NotConfigured);
         }
@@ -503,7 +516,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> De
 }
 
 struct EvalSummary<R> {
-    body_force: [f64; 2],
+    wall_force: [f64; 2],
     vmax: R,
     amax: R,
     max_neighbours: u32,

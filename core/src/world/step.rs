@@ -98,8 +98,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         }
         if let Some(k) = impulse {
             let f = self.collide(exec, k);
-            eval.body_force[0] += f[0];
-            eval.body_force[1] += f[1];
+            eval.wall_force[0] += f[0];
+            eval.wall_force[1] += f[1];
             for i in 0..n {
                 if self.kind[i] != Kind::Fluid {
                     continue;
@@ -410,7 +410,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             }
         }
         EvalSummary {
-            body_force: [body[0].to_f64(), body[1].to_f64()],
+            wall_force: [body[0].to_f64(), body[1].to_f64()],
             vmax: vmax2.sqrt(),
             amax: amax2.sqrt(),
             max_neighbours: pairs.max_neighbours,

@@ -224,3 +224,24 @@ fn batched_pair_loops_have_the_bits_of_the_scalar_loops() {
     }
     assert!(compared > 20_000, "only {compared} non-zero forces compared");
 }
+
+/// `Params::grid_cells` is the `C` a world needs: the lean paper cavity configures with exactly
+/// that many cell slots and is refused with one fewer, naming the same count.
+#[test]
+fn grid_cells_sizes_the_world() {
+    let p = paper_cavity(40, WallModel::None);
+    let c = p.grid_cells();
+    // the domain is 1.4 mm wide, the quintic support 3h = 75 µm: 18 cells per axis, plus one slot
+    assert_eq!(c, 18 * 18 + 1);
+    let mut fits = crate::LeanWorld::<2048, { 18 * 18 + 1 }>::new();
+    assert!(fits.configure(&p).is_ok());
+    let mut short = crate::LeanWorld::<2048, { 18 * 18 }>::new();
+    let e = short.configure(&p).expect_err("one cell short");
+    assert_eq!(
+        e,
+        WorldError::Capacity(crate::CapacityError { what: crate::Resource::Cells, needed: c, capacity: c - 1 })
+    );
+    let mut wide = p;
+    wide.domain.bounds.max[0] = 1e9;
+    assert_eq!(wide.grid_cells(), usize::MAX);
+}

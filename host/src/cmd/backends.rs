@@ -5,7 +5,7 @@ use wcsph_core::real::{Approx32, Fix};
 use crate::analysis::compare::sigma;
 use crate::engine::probe::{self};
 use crate::reference::cavity::{self, CavityConfig, End};
-use crate::scenes::Units;
+use crate::scenes::natural_units;
 use crate::studies::backends::*;
 
 /// Arguments of `wcsph backends`.
@@ -33,7 +33,7 @@ pub fn run(a: &Args) -> Result<()> {
     if let Some(s) = a.steps {
         scene.steps = s;
     }
-    let units = Units::natural(&scene);
+    let units = natural_units(&scene);
     let want = |n: &str| a.only.as_deref().is_none_or(|o| o == n);
     let mut outs = Vec::new();
     if want("f64") {

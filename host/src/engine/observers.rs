@@ -340,7 +340,7 @@ impl Observer for WallForce {
         self.file.open(resumed.then(|| e.step_count()))
     }
     fn step(&mut self, _e: &mut dyn Engine, r: &StepReport, _ids: &[u32]) -> Result<()> {
-        let f = r.body_force;
+        let f = r.wall_force;
         self.file.row(&format!("{},{},{},{}", r.step, fmt(r.step as f64 * self.dt), fmt(f[0]), fmt(f[1])))
     }
     fn end(&mut self, _e: &mut dyn Engine, _o: &RunOutcome) -> Result<()> {

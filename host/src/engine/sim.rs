@@ -7,7 +7,7 @@
 //! thread with a stack sized for the preset.
 
 use anyhow::{anyhow, Context, Result};
-use wcsph_core::{DtLimits, Kind as CoreKind, ParticleInit, Real, StepReport, World, WorldError};
+use wcsph_core::{DtLimits, ParticleInit, Real, StepReport, World, WorldError};
 
 use crate::scenes::{Kind, Scene};
 
@@ -300,11 +300,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R
         Snapshot {
             step: self.step_count(),
             time: self.time(),
-            kind: self
-                .kinds()
-                .iter()
-                .map(|k| if *k == CoreKind::Fluid { Kind::Fluid } else { Kind::Wall })
-                .collect(),
+            kind: self.kinds().to_vec(),
             x: f(self.x()),
             y: f(self.y()),
             vx: f(self.vx()),
@@ -333,7 +329,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R
     fn fluid_momentum_x(&self) -> (f64, f64) {
         let (mut m, mut mtot) = (0.0, 0.0);
         for ((k, ms), v) in self.kinds().iter().zip(self.mass()).zip(self.vx()) {
-            if *k == CoreKind::Fluid {
+            if *k == Kind::Fluid {
                 m += ms.to_f64() * v.to_f64();
                 mtot += ms.to_f64();
             }
@@ -342,16 +338,9 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R
     }
 }
 
-/// Grid cells the scene needs (its cell count + 1 slots).
+/// Grid cells the scene needs (its cell count + 1 slots; [`wcsph_core::Params::grid_cells`]).
 pub fn cells_needed(scene: &Scene) -> usize {
-    let p = &scene.params;
-    let s = p.support();
-    let mut cells = 1usize;
-    for a in 0..2 {
-        let len = p.domain.bounds.max[a] - p.domain.bounds.min[a];
-        cells = cells.saturating_mul(((len / s).floor().max(1.0)) as usize);
-    }
-    cells.saturating_add(1)
+    scene.params.grid_cells()
 }
 
 /// The smallest preset that holds the scene.
@@ -360,6 +349,11 @@ pub fn pick_preset(scene: &Scene) -> Result<(usize, usize)> {
     let cells = cells_needed(scene);
     PRESETS.iter().copied().find(|&(pn, pc)| n <= pn && cells <= pc).ok_or_else(|| {
         let (pn, pc) = PRESETS[PRESETS.len() - 1];
+        let cells = if cells == usize::MAX {
+            "more than 10⁶ × 10⁶".to_string()
+        } else {
+            cells.to_string()
+        };
         anyhow!(
             "the scene needs {n} particles and {cells} grid cells; the largest capacity compiled \
              in is {pn} particles and {pc} cells (use a coarser dx or a smaller domain)"
@@ -374,10 +368,7 @@ fn fill<R: Real, const N: usize, const C: usize, const A: usize>(
     w.configure(&scene.params).map_err(|e| anyhow!("{e}"))?;
     for (i, p) in scene.particles.iter().enumerate() {
         let init = ParticleInit { x: p.x, v: p.v, rho: p.rho, mass: p.mass };
-        match p.kind {
-            Kind::Fluid => w.push_fluid(&init),
-            Kind::Wall => w.push_wall(&init),
-        }
+        w.push(p.kind, &init)
         .map_err(|e| anyhow!("{e}"))
         .with_context(|| format!("adding particle {i}"))?;
     }

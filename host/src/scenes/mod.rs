@@ -9,14 +9,8 @@ pub mod walls;
 
 use wcsph_core::{Params, WallModel};
 
-/// Fluid or wall.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
-    /// Integrated fluid particle.
-    Fluid,
-    /// Fixed wall (dummy) particle with a prescribed velocity.
-    Wall,
-}
+/// Fluid or wall: the core's particle kind.
+pub use wcsph_core::Kind;
 
 /// One particle of a scene, SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -130,76 +124,32 @@ impl Scene {
     }
 }
 
-/// Units a scene can be rewritten in: a length, a time and a mass (SI values of the new units).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Units {
-    /// Unit of length (m).
-    pub length: f64,
-    /// Unit of time (s).
-    pub time: f64,
-    /// Unit of mass (kg per unit depth).
-    pub mass: f64,
-}
+/// Units a scene can be rewritten in (the core's; [`Scene::scaled`]).
+pub use wcsph_core::scenes::Units;
 
-impl Units {
-    /// Lengths in h, velocities in `u_ref`, masses in `ρ0 h²`: every value of a WCSPH scene of
-    /// order 1 to 10³, which suits fixed point.
-    pub fn natural(scene: &Scene) -> Self {
-        let h = scene.params.h;
-        let u = if scene.u_ref > 0.0 { scene.u_ref } else { 1.0 };
-        Self { length: h, time: h / u, mass: scene.params.rho0 * h * h }
-    }
+/// Lengths in h, velocities in `u_ref`, masses in `ρ0 h²`: every value of a WCSPH scene of
+/// order 1 to 10³, which suits fixed point.
+pub fn natural_units(scene: &Scene) -> Units {
+    let h = scene.params.h;
+    let u = if scene.u_ref > 0.0 { scene.u_ref } else { 1.0 };
+    Units { length: h, time: h / u, mass: scene.params.rho0 * h * h }
 }
 
 impl Scene {
     /// The same scene in other units. The SPH equations are dimensionally consistent, so the
     /// scaled scene computes the same flow in exact arithmetic; only rounding differs.
     pub fn scaled(&self, u: Units) -> Scene {
-        use wcsph_core::{Aabb, Viscosity, WallModel};
-        let (l, t, m) = (u.length, u.time, u.mass);
+        use wcsph_core::scenes::{scale_params, scale_particle, scale_wall};
+        use wcsph_core::ParticleInit;
+        let (l, t) = (u.length, u.time);
         let vel = l / t;
-        let bx = |b: Aabb| Aabb::new([b.min[0] / l, b.min[1] / l], [b.max[0] / l, b.max[1] / l]);
         let mut s = self.clone();
-        let p = &mut s.params;
-        p.h /= l;
-        p.dt /= t;
-        p.rho0 /= m / (l * l);
-        p.c /= vel;
-        p.nu /= l * l / t;
-        p.body_force = [p.body_force[0] / (l / (t * t)), p.body_force[1] / (l / (t * t))];
-        p.fringe = p.fringe.scaled(l, t);
-        // pressures: density × velocity²
-        let pressure = m / (l * l) * vel * vel;
-        if let wcsph_core::Eos::Affine { p0 } = p.eos {
-            p.eos = wcsph_core::Eos::Affine { p0: p0 / pressure };
-        }
-        p.transport_pressure /= pressure;
-        p.shifting.dx /= l;
-        p.domain.bounds = bx(p.domain.bounds);
-        p.barriers.container = p.barriers.container.map(bx);
-        for b in p.barriers.solids.iter_mut().flatten() {
-            *b = bx(*b);
-        }
-        if let Viscosity::Artificial { .. } = p.viscosity {
-            // α and β are dimensionless
-        }
-        let wall = |w: WallModel| match w {
-            WallModel::None => WallModel::None,
-            WallModel::LennardJones { d, r0, n1, n2 } => {
-                WallModel::LennardJones { d: d / (vel * vel), r0: r0 / l, n1, n2 }
-            }
-            WallModel::Collision { r0, d_p, approach_only, form } => {
-                WallModel::Collision { r0: r0 / l, d_p: d_p / l, approach_only, form }
-            }
-        };
-        p.wall = wall(p.wall);
-        s.wall_choices.lennard_jones = wall(s.wall_choices.lennard_jones);
-        s.wall_choices.collision = wall(s.wall_choices.collision);
+        s.params = scale_params(&self.params, u);
+        s.wall_choices.lennard_jones = scale_wall(s.wall_choices.lennard_jones, u);
+        s.wall_choices.collision = scale_wall(s.wall_choices.collision, u);
         for q in &mut s.particles {
-            q.x = [q.x[0] / l, q.x[1] / l];
-            q.v = [q.v[0] / vel, q.v[1] / vel];
-            q.rho /= m / (l * l);
-            q.mass /= m;
+            let p = scale_particle(ParticleInit { x: q.x, v: q.v, rho: q.rho, mass: q.mass }, u);
+            (q.x, q.v, q.rho, q.mass) = (p.x, p.v, p.rho, p.mass);
         }
         for pr in &mut s.probes {
             pr.from = [pr.from[0] / l, pr.from[1] / l];

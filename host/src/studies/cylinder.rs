@@ -29,7 +29,7 @@
 //!
 //! * `forces.csv`: `t, Fx, Fy, Cd, Cl` every step, `F` the force of the fluid on the cylinder
 //!   (pressure, viscous and wall-model terms, N per unit depth, from the core's
-//!   `StepReport::body_force`), `Cd = Fx / (½ ρ0 U² L)`, `Cl = Fy / (½ ρ0 U² L)`;
+//!   `StepReport::wall_force`), `Cd = Fx / (½ ρ0 U² L)`, `Cl = Fy / (½ ρ0 U² L)`;
 //! * `recovery.csv`: time-mean `u/U` along `y = 2.5 L` behind the cylinder (Shepard kernel
 //!   interpolation over fluid and wall particles, minimum image in x), with the grid
 //!   reference's value where `--reference` is given; `tau_xy.csv`: time-mean `τ_xy/(ρ0 U²)`

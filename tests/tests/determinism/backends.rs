@@ -3,7 +3,7 @@
 
 use wcsph::studies::backends::run_backend;
 use wcsph::analysis::compare::sigma;
-use wcsph::scenes::Units;
+use wcsph::scenes::natural_units;
 use wcsph_core::real::{Approx32, Fix};
 use wcsph_tests::repo;
 
@@ -11,7 +11,7 @@ use wcsph_tests::repo;
 fn backends_against_f64() {
     let mut scene = wcsph::scenes::case::load(&repo("cases/cavity_liu.toml")).expect("case");
     scene.steps = 300;
-    let units = Units::natural(&scene);
+    let units = natural_units(&scene);
     let u = scene.u_ref;
     let lines = |o: wcsph::studies::backends::Outcome| o.lines.expect("finished");
     let (bv, bh) = lines(run_backend::<f64>("f64", &scene, units).expect("f64"));

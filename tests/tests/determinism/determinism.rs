@@ -16,7 +16,7 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use wcsph::scenes::{Kind as SceneKind, Scene};
+use wcsph::scenes::Scene;
 use wcsph_core::real::{Approx32, Fix};
 use wcsph_core::scenes::{self, PAPER_COLLISION};
 use wcsph_core::{Kind, ParticleInit, Real, State, World};
@@ -217,10 +217,7 @@ fn scene_parts(s: &Scene) -> Vec<(Kind, ParticleInit)> {
     s.particles
         .iter()
         .map(|p| {
-            let k = match p.kind {
-                SceneKind::Fluid => Kind::Fluid,
-                SceneKind::Wall => Kind::Wall,
-            };
+            let k = p.kind;
             (
                 k,
                 ParticleInit {
@@ -242,7 +239,7 @@ fn checkpoint_and_restore_mid_run_continue_bit_for_bit() {
         let parts = scene_parts(&paper);
         restore_check::<f32>("paper f32", &paper.params, &parts, 40, 80);
         // ... in fixed point, natural units
-        let nat = paper.scaled(wcsph::scenes::Units::natural(&paper));
+        let nat = paper.scaled(wcsph::scenes::natural_units(&paper));
         restore_check::<Fix>("paper fixed", &nat.params, &scene_parts(&nat), 10, 20);
         // the Liu & Liu cavity (summation density, XSPH: the auxiliary arrays are in use)
         let liu = wcsph::scenes::case::load(&repo("cases/cavity_liu.toml")).expect("case");

@@ -16,7 +16,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use wcsph::engine::memory::{firmware_size, Layout};
-use wcsph::scenes::{Kind as SceneKind, Units};
+use wcsph::scenes::natural_units;
 use wcsph_core::real::Fix;
 use wcsph_core::scenes::{self, PAPER_COLLISION};
 use wcsph_core::{Kind, ParticleInit, World};
@@ -193,10 +193,10 @@ fn host(per_side: u32, steps: u64) -> (u64, usize, u64) {
 
 /// The host's digest, particle count and kinetic-energy bits of `cases/cavity_paper.toml` in
 /// I32F32 fixed point after `steps`, the way `wcsph backends` runs it: the case file loaded
-/// by the host and scaled to natural units by `Scene::scaled(Units::natural(…))`.
+/// by the host and scaled to natural units by `Scene::scaled(natural_units(…))`.
 fn host_fixed(steps: u64) -> (u64, usize, u64) {
     let scene = wcsph::scenes::case::load(&wcsph_tests::repo("cases/cavity_paper.toml")).expect("case");
-    let scaled = scene.scaled(Units::natural(&scene));
+    let scaled = scene.scaled(natural_units(&scene));
     wcsph::engine::sim::with_small_engine::<Fix, _, _>(&scaled, |e| {
         let mut ke = 0.0f64;
         for _ in 0..steps {
@@ -356,11 +356,11 @@ fn thumbv6m_soft_float_paper_cavity_on_an385_matches_host_bit_for_bit() {
 
 /// The natural-unit cavity the fixed-point firmware builds (`scenes::paper_cavity_natural`,
 /// `scenes::scale_particle`) is, bit for bit, the host's `cases/cavity_paper.toml` scaled by
-/// `Scene::scaled(Units::natural(…))`.
+/// `Scene::scaled(natural_units(…))`.
 #[test]
 fn natural_unit_paper_cavity_equals_the_hosts_scaled_case() {
     let scene = wcsph::scenes::case::load(&wcsph_tests::repo("cases/cavity_paper.toml")).expect("case");
-    let units = Units::natural(&scene);
+    let units = natural_units(&scene);
     let core_units = scenes::paper_natural_units();
     assert_eq!(
         (units.length, units.time, units.mass),
@@ -377,11 +377,7 @@ fn natural_unit_paper_cavity_equals_the_hosts_scaled_case() {
     });
     assert_eq!(ours.len(), scaled.particles.len());
     for (i, ((k, p), q)) in ours.iter().zip(&scaled.particles).enumerate() {
-        let qk = match q.kind {
-            SceneKind::Fluid => Kind::Fluid,
-            SceneKind::Wall => Kind::Wall,
-        };
-        assert_eq!(*k, qk, "particle {i}");
+        assert_eq!(*k, q.kind, "particle {i}");
         assert_eq!(
             (p.x, p.v, p.rho, p.mass),
             (q.x, q.v, q.rho, q.mass),

@@ -163,7 +163,7 @@ fn measured_wall_force_balances_the_fluid() {
             sy += w.mass()[i] * ay[i];
             scale += w.mass()[i] * (ax[i].abs() + ay[i].abs());
         }
-        let f = r.body_force;
+        let f = r.wall_force;
         assert!(f[0].abs() + f[1].abs() > 1e-6 * scale, "{wall:?}: no force measured {f:?}");
         assert!((sx + f[0]).abs() < 1e-10 * scale, "{wall:?}: x {sx} + {} ", f[0]);
         assert!((sy + f[1]).abs() < 1e-10 * scale, "{wall:?}: y {sy} + {} ", f[1]);
@@ -211,7 +211,7 @@ fn measured_wall_force_includes_the_impulse() {
                 let (p0x, p0y) = momentum(&w);
                 let r = w.step().expect("step");
                 let (p1x, p1y) = momentum(&w);
-                let f = r.body_force;
+                let f = r.wall_force;
                 let scale = p0x.abs() + p0y.abs() + 1e-30;
                 assert!(f[0].abs() + f[1].abs() > 0.0, "{form:?}: no force measured");
                 assert!((p1x - p0x + f[0] * p.dt).abs() < 1e-9 * scale, "{form:?} x: {} vs {}", p1x - p0x, -f[0] * p.dt);

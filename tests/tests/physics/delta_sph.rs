@@ -198,7 +198,7 @@ fn a_scaled_scene_with_the_ingredients_computes_the_same_flow() {
     assert!(text.contains("rho0 = 1000.0") && text.contains("p0 = 50.0") && text.contains("shifting = "), "the generated case has changed");
     let mut si = wcsph::scenes::case::parse(&text, "taylor-green").expect("case");
     wcsph::studies::validate::taylor_green_init(&mut si);
-    let units = wcsph::scenes::Units::natural(&si);
+    let units = wcsph::scenes::natural_units(&si);
     assert!((units.length - si.params.h).abs() < 1e-15 && units.length != 1.0);
     let nat = si.scaled(units);
     let run = |s: &wcsph::scenes::Scene| {

@@ -2,7 +2,7 @@
 //! host's case loader: for 40 × 40 it is `cases/cavity_paper.toml`, bit for bit.
 
 use wcsph::scenes::case;
-use wcsph::scenes::{Kind as SceneKind, Scene};
+use wcsph::scenes::Scene;
 use wcsph::engine::sim::with_engine;
 use wcsph_core::scenes::{self, PAPER_COLLISION, PAPER_LENNARD_JONES};
 use wcsph_core::{Kind, ParticleInit, World};
@@ -57,11 +57,7 @@ fn paper_cavity_particles_equal_the_case_file() {
     assert_eq!(ours.len(), s.particles.len());
     assert_eq!(ours.len(), scenes::paper_cavity_len(40));
     for (i, ((k, p), q)) in ours.iter().zip(&s.particles).enumerate() {
-        let qk = match q.kind {
-            SceneKind::Fluid => Kind::Fluid,
-            SceneKind::Wall => Kind::Wall,
-        };
-        assert_eq!(*k, qk, "particle {i}");
+        assert_eq!(*k, q.kind, "particle {i}");
         // exact: the same f64 bits
         assert_eq!(
             (p.x, p.v, p.rho, p.mass),
