@@ -52,11 +52,11 @@ fuzz_target!(|data: &[u8]| {
                 }
             }
             assert!(matches!(
-                scene.wall_choices.collision,
+                scene.wall_choices.get("collision").unwrap_or_default(),
                 wcsph_core::WallModel::Collision { .. }
             ));
             assert!(matches!(
-                scene.wall_choices.lennard_jones,
+                scene.wall_choices.get("lennard-jones").unwrap_or_default(),
                 wcsph_core::WallModel::LennardJones { .. }
             ));
         }

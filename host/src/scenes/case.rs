@@ -1363,10 +1363,7 @@ impl Builder<'_, '_> {
                 forces: raw.output.forces,
             },
             u_ref: raw.output.u_ref,
-            wall_choices: WallChoices {
-                lennard_jones,
-                collision,
-            },
+            wall_choices: WallChoices(vec![lennard_jones, collision]),
             control,
         })
     }
@@ -1894,7 +1891,7 @@ mod tests {
             }
         );
         assert_eq!(
-            s.wall_choices.lennard_jones,
+            s.wall_choices.get("lennard-jones").unwrap_or_default(),
             WallModel::LennardJones {
                 d: 1e-2,
                 r0: 1.25e-5,
@@ -1978,7 +1975,7 @@ mod tests {
         );
         let mut s2 = s.clone();
         s2.set_wall("collision").expect("switch");
-        assert_eq!(s2.params.wall, s.wall_choices.collision);
+        assert_eq!(s2.params.wall, s.wall_choices.get("collision").unwrap_or_default());
     }
 
     #[test]
@@ -2069,7 +2066,7 @@ max = [1e-3, 1e-3]
         assert_eq!(s.n_fluid(), 100);
         assert_eq!(s.params.wall, WallModel::None);
         assert_eq!(
-            s.wall_choices.collision,
+            s.wall_choices.get("collision").unwrap_or_default(),
             WallModel::Collision {
                 r0: 1e-4,
                 d_p: 1e-4,
@@ -2097,7 +2094,7 @@ max = [1e-3, 1e-3]
         let e = parse(&text, "dir/form.toml").expect_err("unknown form");
         assert_eq!(e.key(), Some("wall.collision.form"), "{e}");
         assert_eq!(
-            s.wall_choices.lennard_jones,
+            s.wall_choices.get("lennard-jones").unwrap_or_default(),
             WallModel::LennardJones {
                 d: 1e-2,
                 r0: 5e-5,

@@ -98,28 +98,32 @@ pub struct Scene {
     pub control: Option<Control>,
 }
 
-/// The wall-model parameter sets a scene carries (from the case file, or defaults).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WallChoices {
-    /// A `WallModel::LennardJones`.
-    pub lennard_jones: WallModel,
-    /// A `WallModel::Collision`.
-    pub collision: WallModel,
+/// The parameter set of every wall model a scene can switch to (from the case file's
+/// `[wall.*]` tables, or their defaults), one per model, each known by [`WallModel::name`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct WallChoices(pub Vec<WallModel>);
+
+impl WallChoices {
+    /// The parameter set of the model named `name` (`lj` is `lennard-jones`; `none` has none).
+    pub fn get(&self, name: &str) -> Option<WallModel> {
+        let name = if name == "lj" { "lennard-jones" } else { name };
+        if name == WallModel::None.name() {
+            return Some(WallModel::None);
+        }
+        self.0.iter().copied().find(|w| w.name() == name)
+    }
 }
 
 impl Scene {
-    /// Switches the wall model by its command-line name: `none`, `lennard-jones`, `collision`.
+    /// Switches the wall model by its name ([`WallModel::name`]): `none` or one of the models
+    /// the scene carries parameters for (`lennard-jones`, `collision`).
     pub fn set_wall(&mut self, name: &str) -> Result<(), String> {
-        self.params.wall = match name {
-            "none" => WallModel::None,
-            "lennard-jones" | "lj" => self.wall_choices.lennard_jones,
-            "collision" => self.wall_choices.collision,
-            other => {
-                return Err(format!(
-                    "unknown wall model `{other}` (expected none, lennard-jones or collision)"
-                ))
-            }
-        };
+        self.params.wall = self.wall_choices.get(name).ok_or_else(|| {
+            let mut names = vec![WallModel::None.name()];
+            names.extend(self.wall_choices.0.iter().map(|w| w.name()));
+            let last = names.pop().unwrap_or_default();
+            format!("unknown wall model `{name}` (expected {} or {last})", names.join(", "))
+        })?;
         Ok(())
     }
 }
@@ -145,8 +149,9 @@ impl Scene {
         let vel = l / t;
         let mut s = self.clone();
         s.params = scale_params(&self.params, u);
-        s.wall_choices.lennard_jones = scale_wall(s.wall_choices.lennard_jones, u);
-        s.wall_choices.collision = scale_wall(s.wall_choices.collision, u);
+        for w in &mut s.wall_choices.0 {
+            *w = scale_wall(*w, u);
+        }
         for q in &mut s.particles {
             let p = scale_particle(ParticleInit { x: q.x, v: q.v, rho: q.rho, mass: q.mass }, u);
             (q.x, q.v, q.rho, q.mass) = (p.x, p.v, p.rho, p.mass);

@@ -63,13 +63,13 @@ pub fn refine_text(text: &str, k: u32) -> Result<String> {
     if let Some(s) = table(&mut t, "sph") {
         scale_key(s, "h", l);
     }
+    // every wall model's table: its lengths are `r0` and `d_p`
     if let Some(w) = table(&mut t, "wall") {
-        if let Some(c) = table(w, "collision") {
-            scale_key(c, "r0", l);
-            scale_key(c, "d_p", l);
-        }
-        if let Some(c) = table(w, "lennard_jones") {
-            scale_key(c, "r0", l);
+        for (_, model) in w.iter_mut() {
+            if let Some(m) = model.as_table_mut() {
+                scale_key(m, "r0", l);
+                scale_key(m, "d_p", l);
+            }
         }
     }
     for (list, spacing) in [("fluid_block", "dx"), ("wall_line", "spacing"), ("wall_box", "spacing")] {

@@ -44,9 +44,9 @@ fn scene_digests(per_side: u32, steps: u64) -> Vec<u64> {
 #[test]
 fn paper_cavity_params_equal_the_case_file() {
     let s = case_scene();
-    assert_eq!(scenes::paper_cavity(40, s.wall_choices.collision), s.params);
-    assert_eq!(s.wall_choices.collision, PAPER_COLLISION);
-    assert_eq!(s.wall_choices.lennard_jones, PAPER_LENNARD_JONES);
+    assert_eq!(scenes::paper_cavity(40, s.wall_choices.get("collision").unwrap_or_default()), s.params);
+    assert_eq!(s.wall_choices.get("collision").unwrap_or_default(), PAPER_COLLISION);
+    assert_eq!(s.wall_choices.get("lennard-jones").unwrap_or_default(), PAPER_LENNARD_JONES);
     assert_eq!(s.params.wall, PAPER_COLLISION);
 }
 
