@@ -845,25 +845,10 @@ fn perr<E: std::fmt::Display>(e: E) -> anyhow::Error {
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
-/// 8 × 8 bitmap text (font8x8), so no system font is needed.
+
+/// 8 × 8 bitmap text at scale 1 ([`crate::plot::text`]).
 fn text(area: &Area, s: &str, x: i32, y: i32, color: &RGBColor) -> Result<()> {
-    for (k, ch) in s.chars().enumerate() {
-        let code = if ch.is_ascii() {
-            ch as usize
-        } else {
-            '?' as usize
-        };
-        let glyph = font8x8::legacy::BASIC_LEGACY[code];
-        for (row, bits) in glyph.iter().enumerate() {
-            for col in 0..8 {
-                if bits & (1 << col) != 0 {
-                    area.draw_pixel((x + k as i32 * 8 + col, y + row as i32), color)
-                        .map_err(perr)?;
-                }
-            }
-        }
-    }
-    Ok(())
+    crate::plot::text(area, s, x, y, 1, color, false)
 }
 
 struct Panel {
