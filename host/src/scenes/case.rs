@@ -137,6 +137,11 @@
 //! time_constant = 1.0               # s
 //! ramp = 5.0                        # s: the target ramps from 0 (default 0: no ramp)
 //!
+//! [initial]                         # optional
+//! hydrostatic = false               # start the fluid at the hydrostatic density of its own
+//!                                   #   column (gravity -sph.body_force[1] > 0; the surface at
+//!                                   #   the highest fluid particle + dx/2), masses kept at ρ V
+//!
 //! [fringe]                          # optional: relax the fluid's velocity to a target profile
 //! from = 17.0                       #   in from <= x <= to (m) at the rate
 //! to = 20.0                         #   rate (4 ξ (1 − ξ))², ξ across the zone (1/s; rate dt <= 1)
@@ -565,6 +570,14 @@ struct RawCase {
     output: RawOutput,
     control: Option<RawControl>,
     fringe: Option<RawFringe>,
+    initial: Option<RawInitial>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawInitial {
+    #[serde(default)]
+    hydrostatic: bool,
 }
 
 #[derive(Deserialize, Default, Clone, Copy, PartialEq)]
@@ -1315,7 +1328,17 @@ impl Builder<'_, '_> {
         };
 
         // --- particles
-        let (particles, sources) = self.particles(rho0, dx)?;
+        let (mut particles, sources) = self.particles(rho0, dx)?;
+        if raw.initial.as_ref().is_some_and(|i| i.hydrostatic) {
+            let g = -params.body_force[1];
+            if !(g > 0.0) {
+                return Err(doc.err(
+                    "initial.hydrostatic",
+                    "a hydrostatic start needs gravity along -y (`sph.body_force[1]` < 0)",
+                ));
+            }
+            crate::scenes::hydrostatic_start(&mut particles, &params, g);
+        }
         let mut params = params;
         let mut measured = raw.wall_box.iter().enumerate().filter(|(_, b)| b.measure);
         if let Some((k, _)) = measured.next() {
@@ -1365,6 +1388,7 @@ impl Builder<'_, '_> {
             u_ref: raw.output.u_ref,
             wall_choices: WallChoices(vec![lennard_jones, collision]),
             control,
+            hydrostatic: raw.initial.as_ref().is_some_and(|i| i.hydrostatic),
         })
     }
 

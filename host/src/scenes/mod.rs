@@ -96,6 +96,34 @@ pub struct Scene {
     pub wall_choices: WallChoices,
     /// The mean-speed controller, if the case asks for one.
     pub control: Option<Control>,
+    /// The fluid starts at its hydrostatic density (`[initial] hydrostatic`).
+    pub hydrostatic: bool,
+}
+
+/// Sets the fluid particles to the hydrostatic density of their column under gravity `g`
+/// (m/s² along -y), from the EOS inverted at `p = ρ0 g (top - y)` with the surface `top` half a
+/// spacing above the highest fluid particle, and their masses to the new density times their
+/// volume (`[initial] hydrostatic = true`; the dam break's start).
+pub fn hydrostatic_start(particles: &mut [ParticleSpec], params: &Params, g: f64) {
+    let (rho0, c) = (params.rho0, params.c);
+    let gamma = match params.eos {
+        wcsph_core::Eos::Tait { gamma } => f64::from(gamma),
+        wcsph_core::Eos::Linear | wcsph_core::Eos::Affine { .. } => 1.0,
+    };
+    let fluid = || particles.iter().filter(|p| p.kind == Kind::Fluid);
+    let Some(first) = fluid().next() else { return };
+    let dx = (first.mass / first.rho).sqrt();
+    let top = fluid().map(|p| p.x[1]).fold(f64::NEG_INFINITY, f64::max) + 0.5 * dx;
+    for p in particles.iter_mut().filter(|p| p.kind == Kind::Fluid) {
+        let vol = p.mass / p.rho;
+        let dp = rho0 * g * (top - p.x[1]);
+        p.rho = if gamma == 1.0 {
+            rho0 * (1.0 + dp / (rho0 * c * c))
+        } else {
+            rho0 * (1.0 + gamma * dp / (rho0 * c * c)).powf(1.0 / gamma)
+        };
+        p.mass = p.rho * vol;
+    }
 }
 
 /// The parameter set of every wall model a scene can switch to (from the case file's

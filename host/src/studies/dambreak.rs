@@ -257,31 +257,14 @@ impl Geometry {
     }
 }
 
-/// Sets the Tait hydrostatic density of a column of depth `depth` (from the floor), masses
-/// `ρ × initial volume`.
+/// The dam break's geometry; starts the fluid at its hydrostatic density
+/// ([`crate::scenes::hydrostatic_start`]) unless the case already does (`[initial]
+/// hydrostatic = true`).
 pub fn prepare(scene: &mut Scene) -> Result<Geometry> {
     let geo = Geometry::of(scene)?;
-    let (rho0, c) = (scene.params.rho0, scene.params.c);
-    let gamma = match scene.params.eos {
-        wcsph_core::Eos::Tait { gamma } => f64::from(gamma),
-        wcsph_core::Eos::Linear | wcsph_core::Eos::Affine { .. } => 1.0,
-    };
-    let top = scene
-        .particles
-        .iter()
-        .filter(|p| p.kind == Kind::Fluid)
-        .map(|p| p.x[1])
-        .fold(f64::NEG_INFINITY, f64::max)
-        + 0.5 * geo.dx;
-    for p in scene.particles.iter_mut().filter(|p| p.kind == Kind::Fluid) {
-        let vol = p.mass / p.rho;
-        let dp = rho0 * geo.g * (top - p.x[1]);
-        p.rho = if gamma == 1.0 {
-            rho0 * (1.0 + dp / (rho0 * c * c))
-        } else {
-            rho0 * (1.0 + gamma * dp / (rho0 * c * c)).powf(1.0 / gamma)
-        };
-        p.mass = p.rho * vol;
+    if !scene.hydrostatic {
+        crate::scenes::hydrostatic_start(&mut scene.particles, &scene.params, geo.g);
+        scene.hydrostatic = true;
     }
     Ok(geo)
 }

@@ -48,3 +48,20 @@ fn coarse_dam_break_front_and_no_penetration() {
         }
     }
 }
+
+/// `[initial] hydrostatic = true` starts a case the way `wcsph dambreak` does: the same
+/// densities and masses, bit for bit, so `wcsph run` of such a case is the dam break's run.
+#[test]
+fn hydrostatic_case_key_is_the_dam_breaks_start() {
+    let text = dambreak::case_toml(20);
+    let mut by_study = wcsph::scenes::case::parse(&text, "dam_break_a20.toml").expect("parses");
+    dambreak::prepare(&mut by_study).expect("prepare");
+    let keyed = wcsph::scenes::case::parse(&format!("{text}\n[initial]\nhydrostatic = true\n"), "keyed.toml")
+        .expect("parses");
+    assert!(keyed.hydrostatic);
+    assert_eq!(keyed.particles, by_study.particles);
+    // the study does not apply it twice
+    let mut again = keyed.clone();
+    dambreak::prepare(&mut again).expect("prepare");
+    assert_eq!(again.particles, keyed.particles);
+}
