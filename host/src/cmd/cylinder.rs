@@ -1,7 +1,7 @@
 //! `wcsph cylinder`: the square cylinder in a channel (the study: [`crate::studies::cylinder`]).
 
 use std::path::PathBuf;
-use anyhow::{ensure, Context, Result};
+use anyhow::{ensure, Result};
 use crate::engine::run::{Precision, RunOptions};
 use crate::studies::cylinder::*;
 
@@ -55,8 +55,7 @@ pub fn run(a: &Args) -> Result<()> {
         anyhow::ensure!(a.sets.is_empty(), "--set edits a case file; {} is a run directory", a.input.display());
         (scene_of_dir(&a.input)?, a.input.clone())
     } else {
-        let text = std::fs::read_to_string(&a.input)
-            .with_context(|| format!("{}: cannot read the case file", a.input.display()))?;
+        let text = crate::scenes::case::read(&a.input)?;
         let origin = crate::engine::checkpoint::Origin {
             case_path: a.input.display().to_string(),
             case_text: text,
@@ -69,7 +68,7 @@ pub fn run(a: &Args) -> Result<()> {
             sets: a.sets.clone(),
             ..Default::default()
         };
-        let scene = crate::engine::scene_of(&origin, Some(&a.input))?;
+        let scene = crate::engine::scene_of(&origin)?;
         check_case(&scene)?;
         let out = a.out.clone().unwrap_or_else(|| {
             PathBuf::from("out").join(format!("{}_{}", scene.name, scene.params.wall.name()))

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
 use crate::engine::checkpoint::Origin;
 use crate::engine::run::{self, Precision, RunOptions};
@@ -119,8 +119,7 @@ pub struct ResumeArgs {
 
 /// `wcsph run`.
 pub fn run(a: RunArgs) -> Result<()> {
-    let text = std::fs::read_to_string(&a.case)
-        .with_context(|| format!("{}: cannot read the case file", a.case.display()))?;
+    let text = crate::scenes::case::read(&a.case)?;
     let origin = Origin {
         case_path: a.case.display().to_string(),
         case_text: text,
@@ -135,7 +134,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         checkpoint_every: a.checkpoint_every,
         sets: a.sets.clone(),
     };
-    let scene = crate::engine::scene_of(&origin, Some(&a.case))?;
+    let scene = crate::engine::scene_of(&origin)?;
     let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
     execute(&scene, &origin, out, a.threads, a.json, None)
 }
@@ -145,6 +144,6 @@ pub fn resume(a: ResumeArgs) -> Result<()> {
     let ResumeArgs { dir, threads, json } = a;
     let ck = crate::engine::checkpoint::read(&dir)?;
     let origin = ck.origin.clone();
-    let scene = crate::engine::scene_of(&origin, None)?;
+    let scene = crate::engine::scene_of(&origin)?;
     execute(&scene, &origin, dir, threads, json, Some(ck))
 }

@@ -30,9 +30,9 @@ pub struct Args {
 
 /// Runs `wcsph sweep`.
 pub fn run(a: &Args) -> Result<()> {
-    let base = case::load(&a.case)?;
-    let text = fs::read_to_string(&a.case).with_context(|| format!("reading {}", a.case.display()))?;
+    let text = case::read(&a.case)?;
     let origin = a.case.display().to_string();
+    let base = case::parse(&text, &origin)?;
     let mut axes: Vec<(String, Vec<String>)> = Vec::new();
     for p in &a.params {
         let Some((k, vs)) = p.split_once('=') else {

@@ -29,20 +29,11 @@ pub use outcome::{RunOutcome, RunStats, Stop};
 /// (the [`Origin`] as JSON), so that analyses of the directory rebuild the same scene.
 pub const ORIGIN_FILE: &str = "case.json";
 
-/// The scene of a run: the case text with the command-line overrides applied.
-pub fn scene_of(o: &Origin, path: Option<&std::path::Path>) -> Result<crate::scenes::Scene> {
-    let (text, origin) = match path {
-        // a fresh run reads the file (so errors name it and its lines)
-        Some(p) => (
-            std::fs::read_to_string(p)
-                .map_err(|e| anyhow::anyhow!("{}: cannot read the case file: {e}", p.display()))?,
-            p.display().to_string(),
-        ),
-        // a resumed run uses the text stored in the checkpoint
-        None => (o.case_text.clone(), o.case_path.clone()),
-    };
-    let text = crate::scenes::overrides::apply(&text, &o.sets)?;
-    let mut scene = crate::scenes::refine::parse(&text, &origin, o.refine)?;
+/// The scene of a run: the case text it records with the command-line overrides applied
+/// (errors name the case file and its lines, for a fresh run and a resumed one alike).
+pub fn scene_of(o: &Origin) -> Result<crate::scenes::Scene> {
+    let text = crate::scenes::overrides::apply(&o.case_text, &o.sets)?;
+    let mut scene = crate::scenes::refine::parse(&text, &o.case_path, o.refine)?;
     if let Some(w) = &o.wall {
         scene.set_wall(w).map_err(anyhow::Error::msg).context("--wall")?;
     }

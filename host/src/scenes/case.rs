@@ -210,11 +210,15 @@ const WHOLE_TOL: f64 = 1e-9;
 /// Two particles closer than this many `fluid.dx` overlap.
 const OVERLAP_FRACTION: f64 = 1e-3;
 
+/// Reads a case file's text; the error starts with the file path.
+pub fn read(path: &Path) -> anyhow::Result<String> {
+    std::fs::read_to_string(path)
+        .map_err(|e| anyhow::anyhow!("{}: cannot read the case file: {e}", path.display()))
+}
+
 /// Reads and parses a case file. Errors start with the file path.
 pub fn load(path: &Path) -> anyhow::Result<Scene> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| anyhow::anyhow!("{}: cannot read the case file: {e}", path.display()))?;
-    Ok(parse(&text, &path.display().to_string())?)
+    Ok(parse(&read(path)?, &path.display().to_string())?)
 }
 
 /// Parses and validates the text of a case file. `origin` names the file in messages and

@@ -73,9 +73,8 @@ pub fn apply(text: &str, sets: &[String]) -> Result<String> {
 
 /// Reads a case file, applies the `sets` and parses it; errors name the file.
 pub fn load(path: &std::path::Path, sets: &[String]) -> Result<crate::scenes::Scene> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| anyhow!("{}: cannot read the case file: {e}", path.display()))?;
-    Ok(crate::scenes::case::parse(&apply(&text, sets)?, &path.display().to_string())?)
+    let text = apply(&crate::scenes::case::read(path)?, sets)?;
+    Ok(crate::scenes::case::parse(&text, &path.display().to_string())?)
 }
 
 fn set_in(root: &mut Table, s: &Set) -> Result<()> {

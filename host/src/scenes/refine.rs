@@ -104,9 +104,7 @@ pub fn refine_text(text: &str, k: u32) -> Result<String> {
 
 /// Loads a case refined by `k`.
 pub fn load(path: &std::path::Path, k: u32) -> Result<crate::scenes::Scene> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| anyhow!("{}: cannot read the case file: {e}", path.display()))?;
-    parse(&text, &path.display().to_string(), k)
+    parse(&crate::scenes::case::read(path)?, &path.display().to_string(), k)
 }
 
 /// Parses a case text refined by `k`. The text must be valid as written first, so errors

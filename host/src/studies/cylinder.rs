@@ -299,7 +299,7 @@ pub fn scene_of_dir(dir: &Path) -> Result<Scene> {
         .with_context(|| format!("reading {} (is {} a run's output directory?)", path.display(), dir.display()))?;
     let origin: crate::engine::checkpoint::Origin =
         serde_json::from_str(&text).with_context(|| format!("{} is not a run's case record", path.display()))?;
-    crate::engine::scene_of(&origin, None)
+    crate::engine::scene_of(&origin)
 }
 
 /// Runs a cylinder case into `out` (with `opts`' threads and precision) and analyses it.
