@@ -128,8 +128,20 @@ pub enum ParamError {
         /// Time step (s).
         dt: f64,
     },
-    /// A fringe zone (or its Poiseuille channel) with no extent.
-    EmptyFringe,
+    /// A fringe zone with no extent (`to <= from`).
+    EmptyFringe {
+        /// Start of the zone (m).
+        from: f64,
+        /// End of the zone (m).
+        to: f64,
+    },
+    /// A Poiseuille fringe profile whose channel has no height (`y1 <= y0`).
+    EmptyFringeChannel {
+        /// Lower wall (m).
+        y0: f64,
+        /// Upper wall (m).
+        y1: f64,
+    },
 }
 
 impl core::fmt::Display for ParamError {
@@ -171,12 +183,15 @@ impl core::fmt::Display for ParamError {
             ),
             ParamError::FringeTooStiff { rate, dt } => write!(
                 f,
-                "`fringe.rate` = {rate} 1/s times dt = {dt} s is {} > 1: the relaxation would overshoot (lower the rate or dt)",
+                "the fringe's rate × dt = {rate} × {dt} = {} > 1: the relaxation would overshoot (lower the rate or dt)",
                 rate * dt
             ),
-            ParamError::EmptyFringe => write!(
+            ParamError::EmptyFringe { from, to } => {
+                write!(f, "the fringe zone's `to` must be > `from` = {from}, got {to}")
+            }
+            ParamError::EmptyFringeChannel { y0, y1 } => write!(
                 f,
-                "the fringe zone needs `to` > `from` (and a Poiseuille profile `channel[1]` > `channel[0]`)"
+                "the Poiseuille channel's `channel[1]` must be > `channel[0]`, got [{y0}, {y1}]"
             ),
         }
     }

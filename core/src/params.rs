@@ -398,8 +398,11 @@ impl Params {
                     return Err(E::NotFinite { what: Param::Fringe, index: k as u8, value: *v });
                 }
             }
-            if !(f.x[1] > f.x[0] && ys[1] > ys[0]) {
-                return Err(E::EmptyFringe);
+            if f.x[1] <= f.x[0] {
+                return Err(E::EmptyFringe { from: f.x[0], to: f.x[1] });
+            }
+            if ys[1] <= ys[0] {
+                return Err(E::EmptyFringeChannel { y0: ys[0], y1: ys[1] });
             }
         }
         if let Eos::Tait { gamma } = self.eos {

@@ -300,32 +300,6 @@ pub fn paper_natural_units() -> Units {
     }
 }
 
-/// A wall model in units `u` (the host's `Scene::scaled` arithmetic).
-pub fn scale_wall(w: WallModel, u: Units) -> WallModel {
-    let (l, t) = (u.length, u.time);
-    let vel = l / t;
-    match w {
-        WallModel::None => WallModel::None,
-        WallModel::LennardJones { d, r0, n1, n2 } => WallModel::LennardJones {
-            d: d / (vel * vel),
-            r0: r0 / l,
-            n1,
-            n2,
-        },
-        WallModel::Collision {
-            r0,
-            d_p,
-            approach_only,
-            form,
-        } => WallModel::Collision {
-            r0: r0 / l,
-            d_p: d_p / l,
-            approach_only,
-            form,
-        },
-    }
-}
-
 /// Parameters in units `u` (the host's `Scene::scaled` arithmetic). The SPH equations are
 /// dimensionally consistent, so the scaled scene is the same flow; only rounding differs.
 pub fn scale_params(params: &Params, u: Units) -> Params {
@@ -355,7 +329,7 @@ pub fn scale_params(params: &Params, u: Units) -> Params {
     for b in p.barriers.solids.iter_mut().flatten() {
         *b = bx(*b);
     }
-    p.wall = scale_wall(p.wall, u);
+    p.wall = p.wall.scaled(u.length, u.time);
     p
 }
 

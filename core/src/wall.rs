@@ -110,6 +110,21 @@ pub enum CollisionForm {
 }
 
 impl CollisionForm {
+    /// Every form's name, in declaration order (the case files' and the command line's values).
+    pub const NAMES: [&'static str; 4] = ["impulse", "impulse-unguarded", "impulse-normal", "literal"];
+
+    /// The form of a name in [`CollisionForm::NAMES`].
+    pub fn from_name(name: &str) -> Option<CollisionForm> {
+        [
+            CollisionForm::Impulse,
+            CollisionForm::ImpulseUnguarded,
+            CollisionForm::ImpulseNormal,
+            CollisionForm::Literal,
+        ]
+        .into_iter()
+        .find(|f| f.name() == name)
+    }
+
     /// Name, as in case files.
     pub const fn name(self) -> &'static str {
         match self {
@@ -127,6 +142,31 @@ impl WallModel {
         match *self {
             WallModel::None => 0.0,
             WallModel::LennardJones { r0, .. } | WallModel::Collision { r0, .. } => r0,
+        }
+    }
+
+    /// Every model's name, in declaration order (the values of the command line's `--wall`).
+    pub const NAMES: [&'static str; 3] = ["none", "lennard-jones", "collision"];
+
+    /// The same model in units of `length` (m) and `time` (s): lengths divided by `length`,
+    /// the Lennard-Jones strength (a velocity squared) by `(length/time)²`. Exponents and
+    /// switches are unit-free.
+    pub fn scaled(self, length: f64, time: f64) -> WallModel {
+        let vel = length / time;
+        match self {
+            WallModel::None => WallModel::None,
+            WallModel::LennardJones { d, r0, n1, n2 } => WallModel::LennardJones {
+                d: d / (vel * vel),
+                r0: r0 / length,
+                n1,
+                n2,
+            },
+            WallModel::Collision { r0, d_p, approach_only, form } => WallModel::Collision {
+                r0: r0 / length,
+                d_p: d_p / length,
+                approach_only,
+                form,
+            },
         }
     }
 
@@ -606,6 +646,31 @@ impl<R: Real> NearWalls<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenes::PAPER_COLLISION;
+
+    #[test]
+    fn names_list_every_model_and_form() {
+        let lj = WallModel::LennardJones { d: 1.0, r0: 1.0, n1: 12, n2: 4 };
+        let models = [WallModel::None, lj, PAPER_COLLISION];
+        assert_eq!(models.map(|m| m.name()), WallModel::NAMES);
+        for n in CollisionForm::NAMES {
+            assert_eq!(CollisionForm::from_name(n).map(CollisionForm::name), Some(n));
+        }
+        assert_eq!(CollisionForm::from_name("elastic"), None);
+    }
+
+    #[test]
+    fn scaling_divides_lengths_and_the_strength() {
+        let lj = WallModel::LennardJones { d: 8.0, r0: 3.0, n1: 12, n2: 4 };
+        // length 2, time 4: velocity 0.5, so d / 0.25
+        assert_eq!(lj.scaled(2.0, 4.0), WallModel::LennardJones { d: 32.0, r0: 1.5, n1: 12, n2: 4 });
+        let c = WallModel::Collision { r0: 1.0, d_p: 2.0, approach_only: true, form: CollisionForm::Literal };
+        assert_eq!(
+            c.scaled(2.0, 1.0),
+            WallModel::Collision { r0: 0.5, d_p: 1.0, approach_only: true, form: CollisionForm::Literal }
+        );
+        assert_eq!(WallModel::None.scaled(2.0, 1.0), WallModel::None);
+    }
 
     #[test]
     fn collision_impulse_matches_closed_form() {

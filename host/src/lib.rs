@@ -7,6 +7,7 @@
 #![allow(clippy::type_complexity)]
 
 pub mod analysis;
+pub mod cli;
 pub mod cmd;
 pub mod engine;
 pub mod plot;

@@ -16,36 +16,52 @@ pub struct Args {
     /// Steps (default: the case's).
     #[arg(long)]
     pub steps: Option<u64>,
-    /// Only this backend: f64, f32, micromath, fixed (e.g. to count instructions with callgrind).
-    #[arg(long)]
-    pub only: Option<String>,
+    /// Only this backend (e.g. to count instructions with callgrind).
+    #[arg(long, value_enum)]
+    pub only: Option<Backend>,
     /// Grid reference resolution.
     #[arg(long, default_value_t = 128)]
     pub reference_n: usize,
     /// Skip the grid reference.
     #[arg(long)]
     pub no_reference: bool,
+    /// Set a case key before the case is validated (repeatable), as for `wcsph run`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+/// The scalar backends `wcsph backends` compares.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    /// f64 with libm.
+    F64,
+    /// f32 with libm.
+    F32,
+    /// f32 with micromath's approximations.
+    Micromath,
+    /// I32F32 fixed point.
+    Fixed,
 }
 
 /// `wcsph backends`.
 pub fn run(a: &Args) -> Result<()> {
-    let mut scene = crate::scenes::case::load(&a.case)?;
+    let mut scene = crate::scenes::overrides::load(&a.case, &a.sets)?;
     if let Some(s) = a.steps {
         scene.steps = s;
     }
     let units = natural_units(&scene);
-    let want = |n: &str| a.only.as_deref().is_none_or(|o| o == n);
+    let want = |b: Backend| a.only.is_none_or(|o| o == b);
     let mut outs = Vec::new();
-    if want("f64") {
+    if want(Backend::F64) {
         outs.push(run_backend::<f64>("f64", &scene, units)?);
     }
-    if want("f32") {
+    if want(Backend::F32) {
         outs.push(run_backend::<f32>("f32", &scene, units)?);
     }
-    if want("micromath") {
+    if want(Backend::Micromath) {
         outs.push(run_backend::<Approx32>("micromath", &scene, units)?);
     }
-    if want("fixed") {
+    if want(Backend::Fixed) {
         outs.push(run_backend::<Fix>("fixed", &scene, units)?);
     }
     let u = scene.u_ref;

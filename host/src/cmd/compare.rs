@@ -1,7 +1,7 @@
 //! `wcsph compare`: σ between two line probes ([`crate::analysis::compare`]).
 
 use std::path::PathBuf;
-use anyhow::{bail, Result};
+use anyhow::Result;
 use crate::engine::probe::{self};
 use crate::analysis::compare::*;
 
@@ -12,9 +12,9 @@ pub struct CompareArgs {
     pub probe: PathBuf,
     /// The reference (same layout).
     pub reference: PathBuf,
-    /// Velocity component: vx or vy.
-    #[arg(long, default_value = "vx")]
-    pub component: String,
+    /// Velocity component.
+    #[arg(long, value_enum, default_value_t = Component::Vx)]
+    pub component: Component,
     /// Velocity scale to normalise by (e.g. the lid speed).
     #[arg(long, default_value_t = 1.0)]
     pub scale: f64,
@@ -23,13 +23,18 @@ pub struct CompareArgs {
     pub interior: bool,
 }
 
+/// A velocity component.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Component {
+    /// The x component.
+    Vx,
+    /// The y component.
+    Vy,
+}
+
 /// `wcsph compare`.
 pub fn run(a: &CompareArgs) -> Result<()> {
-    let vy = match a.component.as_str() {
-        "vx" => false,
-        "vy" => true,
-        other => bail!("unknown component `{other}` (vx or vy)"),
-    };
+    let vy = a.component == Component::Vy;
     let p = probe::read(&a.probe)?;
     let r = probe::read(&a.reference)?;
     println!("{:.6}", sigma(&p, &r, vy, a.scale, a.interior));

@@ -12,8 +12,8 @@ pub struct Args {
     /// the run. Or the output directory of a run of such a case (`wcsph run`, `wcsph resume`):
     /// analyse it only.
     pub input: PathBuf,
-    /// Wall model, overriding the case: none, lennard-jones, collision.
-    #[arg(long)]
+    /// Wall model, overriding the case.
+    #[arg(long, value_parser = crate::cli::wall_names())]
     pub wall: Option<String>,
     /// Output directory (default out/NAME_WALL).
     #[arg(long)]

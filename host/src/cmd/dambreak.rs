@@ -16,9 +16,8 @@ pub struct Args {
     /// the column (repeatable, e.g. --n 20 --n 40 --n 80), each in OUT/nN.
     #[arg(long, conflicts_with = "case")]
     pub n: Vec<usize>,
-    /// Wall models to run (repeatable): collision, lennard-jones, none. Default: collision and
-    /// lennard-jones.
-    #[arg(long)]
+    /// Wall models to run (repeatable). Default: collision and lennard-jones.
+    #[arg(long, value_parser = crate::cli::wall_names())]
     pub wall: Vec<String>,
     /// Output directory.
     #[arg(long, default_value = "out/dambreak")]
@@ -29,6 +28,10 @@ pub struct Args {
     /// Threads for the particle loops (0: all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Set a case key before the case is validated, e.g. `--set wall.sums=generalised`
+    /// (repeatable; with `--n`, applied to every resolution's case, which is written with them).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
 }
 
 
@@ -46,7 +49,7 @@ pub fn run(a: &Args) -> Result<()> {
         .case
         .as_ref()
         .ok_or_else(|| anyhow!("give a case file or --n"))?;
-    let (runs, errs) = run_case(case, &walls, &a.out, a.tau_end, a.threads)?;
+    let (runs, errs) = run_case(case, &a.sets, &walls, &a.out, a.tau_end, a.threads)?;
     print(&runs, &errs);
     plot_pressure(&a.out.join("dambreak_pressure.png"), &runs)?;
     println!("output in {}", a.out.display());
@@ -73,8 +76,9 @@ fn series(a: &Args, walls: &[String]) -> Result<()> {
         let dir = a.out.join(format!("n{n}"));
         fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         let case = dir.join("dam_break.toml");
-        fs::write(&case, case_toml(n)).with_context(|| format!("writing {}", case.display()))?;
-        let (runs, errs) = run_case(&case, walls, &dir, a.tau_end, a.threads)?;
+        let text = crate::scenes::overrides::apply(&case_toml(n), &a.sets)?;
+        fs::write(&case, text).with_context(|| format!("writing {}", case.display()))?;
+        let (runs, errs) = run_case(&case, &[], walls, &dir, a.tau_end, a.threads)?;
         println!("--- a/{n}");
         print(&runs, &errs);
         for e in &errs {

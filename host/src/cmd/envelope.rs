@@ -26,8 +26,17 @@ pub struct Args {
     pub threads: usize,
     /// The collision wall's form: the capped impulse (approaching pairs) or the literal
     /// acceleration (every pair).
-    #[arg(long, default_value = "impulse", value_parser = ["impulse", "literal"])]
-    pub collision_form: String,
+    #[arg(long, value_enum, default_value_t = EnvelopeForm::Impulse)]
+    pub collision_form: EnvelopeForm,
+}
+
+/// The collision forms the envelope sweeps.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EnvelopeForm {
+    /// The capped impulse on approaching pairs.
+    Impulse,
+    /// The paper's literal acceleration on every pair.
+    Literal,
 }
 
 /// Runs the sweep and writes its outputs.
@@ -39,10 +48,9 @@ pub fn run(a: &Args) -> Result<()> {
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("{}: cannot create the output directory", a.out.display()))?;
     let mut g = if a.quick { Grid::quick() } else { Grid::full() };
-    g.col_form = if a.collision_form == "literal" {
-        CollisionForm::Literal
-    } else {
-        CollisionForm::Impulse
+    g.col_form = match a.collision_form {
+        EnvelopeForm::Literal => CollisionForm::Literal,
+        EnvelopeForm::Impulse => CollisionForm::Impulse,
     };
     let cases = g.cases();
     let pool = rayon::ThreadPoolBuilder::new()

@@ -14,8 +14,8 @@ pub struct RunArgs {
     /// Output directory (default out/NAME).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Wall model, overriding the case: none, lennard-jones, collision.
-    #[arg(long)]
+    /// Wall model, overriding the case.
+    #[arg(long, value_parser = crate::cli::wall_names())]
     pub wall: Option<String>,
     /// Steps, overriding the case.
     #[arg(long)]

@@ -26,18 +26,23 @@ pub struct Args {
     pub write_cases: Option<PathBuf>,
     /// `validation` (the cases above, default) or `stability` (the hard cases of
     /// `wcsph stability`, with `--quick` and `--out` passed on).
-    #[arg(long, default_value = "validation")]
-    pub suite: String,
+    #[arg(long, value_enum, default_value_t = Suite::Validation)]
+    pub suite: Suite,
+}
+
+/// The suites of `wcsph validate`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Suite {
+    /// The validation cases against references.
+    Validation,
+    /// The hard cases of `wcsph stability`.
+    Stability,
 }
 
 /// Runs `wcsph validate`.
 pub fn run(a: &Args) -> Result<()> {
-    match a.suite.as_str() {
-        "validation" => {}
-        "stability" => {
-            return crate::studies::stability::suite(&a.out, a.quick, &a.cases)
-        }
-        other => bail!("unknown suite `{other}`: validation or stability"),
+    if a.suite == Suite::Stability {
+        return crate::studies::stability::suite(&a.out, a.quick, &a.cases);
     }
     if let Some(dir) = &a.write_cases {
         fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;

@@ -976,6 +976,13 @@ impl Builder<'_, '_> {
     /// Maps a core parameter error to the case-file key it concerns.
     fn param_error(&self, e: &ParamError, wall_block: &str) -> CaseError {
         let key = match *e {
+            ParamError::NotFinite { what: wcsph_core::Param::Fringe, index, value } => {
+                let key = ["fringe.from", "fringe.to", "fringe.speed", "fringe.channel[0]", "fringe.channel[1]"]
+                    .get(index as usize)
+                    .copied()
+                    .unwrap_or("fringe");
+                return self.doc.err(key, format!("must be finite, got {value}"));
+            }
             ParamError::NotPositive { what, .. }
             | ParamError::Negative { what, .. }
             | ParamError::BadExponent { what, .. } => param_key(what.name(), wall_block),
@@ -987,6 +994,9 @@ impl Builder<'_, '_> {
             ParamError::WallRangeTooLarge { .. } => format!("wall.{wall_block}.r0"),
             ParamError::NeedsContinuity { what } => param_key(what.name(), wall_block),
             ParamError::GeneralisedNeedsSources => "wall.sources".to_string(),
+            ParamError::FringeTooStiff { .. } => "fringe.rate".to_string(),
+            ParamError::EmptyFringe { .. } => "fringe.to".to_string(),
+            ParamError::EmptyFringeChannel { .. } => "fringe.channel".to_string(),
             // boxes are checked before, with their keys; anything newer names no key
             _ => return CaseError::new(self.doc.origin, None, e.to_string()),
         };
@@ -1163,25 +1173,9 @@ impl Builder<'_, '_> {
         let fringe = match &raw.fringe {
             None => wcsph_core::Fringe::OFF,
             Some(f) => {
-                self.finite2("fringe.from", V2([f.from, f.to]))?;
-                if !(f.to > f.from) {
-                    return Err(doc.err("fringe.to", format!("must be > fringe.from = {}, got {}", f.from, f.to)));
-                }
+                // a [fringe] table is a zone that acts (the core reads rate 0 as no fringe); the
+                // rest of the zone is checked by Params::validate below
                 self.positive("fringe.rate", f.rate)?;
-                if f.rate * raw.time.dt > 1.0 {
-                    return Err(doc.err(
-                        "fringe.rate",
-                        format!(
-                            "rate × dt = {} × {} = {} > 1: the relaxation would overshoot (lower the rate or dt)",
-                            f.rate,
-                            raw.time.dt,
-                            f.rate * raw.time.dt
-                        ),
-                    ));
-                }
-                if !f.speed.is_finite() {
-                    return Err(doc.err("fringe.speed", format!("must be finite, got {}", f.speed)));
-                }
                 let profile = match (f.profile, f.channel) {
                     (RawFringeProfile::Uniform, None) => wcsph_core::FringeProfile::Uniform,
                     (RawFringeProfile::Uniform, Some(_)) => {
@@ -1194,13 +1188,6 @@ impl Builder<'_, '_> {
                         ))
                     }
                     (RawFringeProfile::Poiseuille, Some(c)) => {
-                        self.finite2("fringe.channel", c)?;
-                        if !(c.0[1] > c.0[0]) {
-                            return Err(doc.err(
-                                "fringe.channel",
-                                format!("channel[1] must be > channel[0], got {:?}", c.0),
-                            ));
-                        }
                         wcsph_core::FringeProfile::Poiseuille { y: c.0 }
                     }
                 };

@@ -171,14 +171,14 @@ impl Scene {
     /// The same scene in other units. The SPH equations are dimensionally consistent, so the
     /// scaled scene computes the same flow in exact arithmetic; only rounding differs.
     pub fn scaled(&self, u: Units) -> Scene {
-        use wcsph_core::scenes::{scale_params, scale_particle, scale_wall};
+        use wcsph_core::scenes::{scale_params, scale_particle};
         use wcsph_core::ParticleInit;
         let (l, t) = (u.length, u.time);
         let vel = l / t;
         let mut s = self.clone();
         s.params = scale_params(&self.params, u);
         for w in &mut s.wall_choices.0 {
-            *w = scale_wall(*w, u);
+            *w = w.scaled(u.length, u.time);
         }
         for q in &mut s.particles {
             let p = scale_particle(ParticleInit { x: q.x, v: q.v, rho: q.rho, mass: q.mass }, u);

@@ -1000,15 +1000,17 @@ pub fn plot(path: &Path, runs: &[DamRun], refs: &[RefSeries]) -> Result<()> {
 
 // ---------------------------------------------------------------- command
 
-/// Loads, prepares and runs the case with each wall model; writes the outputs.
+/// Loads the case (with the `sets`, each `KEY=VALUE`, applied), prepares and runs it with
+/// each wall model; writes the outputs.
 pub fn run_case(
     case: &Path,
+    sets: &[String],
     walls: &[String],
     out: &Path,
     tau_end: Option<f64>,
     threads: usize,
 ) -> Result<(Vec<DamRun>, Vec<RefError>)> {
-    let base = crate::scenes::case::load(case)?;
+    let base = crate::scenes::overrides::load(case, sets)?;
     let refs = references(&reference_dir())?;
     fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut runs = Vec::new();

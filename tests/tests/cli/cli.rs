@@ -102,8 +102,9 @@ fn unknown_wall_model_is_refused() {
         .args(["run", "cases/cavity_paper.toml", "--wall", "mirror"])
         .current_dir(repo(""))
         .assert()
-        .code(1)
-        .stderr(predicate::str::contains("unknown wall model `mirror`"));
+        .code(2)
+        .stderr(predicate::str::contains("invalid value 'mirror' for '--wall"))
+        .stderr(predicate::str::contains("[possible values: none, lennard-jones, collision]"));
 }
 
 #[test]
@@ -252,4 +253,23 @@ fn set_overrides_are_validated_like_the_file() {
         .expect("runs");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("`[[probe]]` tables"), "{err}");
+}
+
+/// Every command that reads a case file takes `--set`, with the same checks and the same
+/// `FILE:LINE:` error as `wcsph run`.
+#[test]
+fn every_case_command_validates_its_sets() {
+    for cmd in ["run", "info", "cylinder", "dambreak", "backends"] {
+        let dir = tempfile::tempdir().expect("tmp");
+        let mut c = wcsph();
+        c.args([cmd, "cases/cavity_paper.toml", "--set", "time.dt=-1e-5"]);
+        if cmd != "info" && cmd != "backends" {
+            c.arg("--out").arg(dir.path().join("out"));
+        }
+        let out = c.current_dir(repo("")).output().expect("runs");
+        assert_eq!(out.status.code(), Some(1), "{cmd}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("cases/cavity_paper.toml:28:") && err.contains("`time.dt`"), "{cmd}: {err}");
+        assert!(!dir.path().join("out").exists(), "{cmd} wrote output before refusing its case");
+    }
 }

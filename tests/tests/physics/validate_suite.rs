@@ -25,5 +25,6 @@ fn an_unknown_suite_is_refused() {
         .assert()
         .failure();
     let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
-    assert!(err.contains("unknown suite `speed`"), "{err}");
+    assert!(err.contains("invalid value 'speed' for '--suite"), "{err}");
+    assert!(err.contains("[possible values: validation, stability]"), "{err}");
 }

@@ -214,7 +214,7 @@ fn dam_break(ctx: &Ctx) -> Result<Vec<Row>> {
         let case = dir.join("dam_break.toml");
         fs::write(&case, crate::studies::dambreak::case_toml(n))
             .with_context(|| format!("writing {}", case.display()))?;
-        let (runs, errs) = crate::studies::dambreak::run_case(&case, &walls, &dir, None, 0)?;
+        let (runs, errs) = crate::studies::dambreak::run_case(&case, &[], &walls, &dir, None, 0)?;
         if n == 80 {
             crate::studies::dambreak::plot_pressure(&ctx.out.join("dam_break_pressure.png"), &runs)?;
         }
