@@ -437,7 +437,8 @@ impl<R: Real> Contacts<'_, R> {
                 return;
             }
             if self.guard && r2 < self.guard_r2 {
-                near.push(j as u32, xij, yij, r2);
+                // a full list keeps the first NEAR_WALLS in pair order
+                let _ = near.push(Near { j: j as u32, xij, yij, r2 });
             }
             if r2 >= self.r0sq {
                 return;
@@ -492,7 +493,8 @@ impl<R: Real> Contacts<'_, R> {
                 return;
             }
             if self.guard && r2 < self.guard_r2 {
-                near.push(j as u32, xij, yij, r2);
+                // a full list keeps the first NEAR_WALLS in pair order
+                let _ = near.push(Near { j: j as u32, xij, yij, r2 });
             }
             // a coincident pair has no line of centres: it exchanges nothing
             if r2 >= self.r0sq || r2 <= R::ZERO {
@@ -545,23 +547,23 @@ impl<R: Real> Contacts<'_, R> {
     /// particles do not stack on the line `d = d_min` exactly. The velocity change counts in
     /// the measured-wall force when `k1` is measured.
     fn guard(&self, near: &NearWalls<R>, out: &mut Impulse<R>) {
-        let n = near.n;
+        let n = near.len();
         if n == 0 {
             return;
         }
         // the nearest wall particle (the first in pair order among equals), if in contact
         let mut k1 = 0;
         for k in 1..n {
-            if near.r2[k] < near.r2[k1] {
+            if near[k].r2 < near[k1].r2 {
                 k1 = k;
             }
         }
-        if near.r2[k1] >= self.r0sq {
+        if near[k1].r2 >= self.r0sq {
             return;
         }
         // wall positions relative to i
-        let (p1x, p1y) = (-near.xij[k1], -near.yij[k1]);
-        let rel = |k: usize| (-near.xij[k] - p1x, -near.yij[k] - p1y);
+        let (p1x, p1y) = (-near[k1].xij, -near[k1].yij);
+        let rel = |k: usize| (-near[k].xij - p1x, -near[k].yij - p1y);
         // the local wall spacing: k1's distance to its nearest wall neighbour
         let mut s2 = R::ZERO;
         for k in 0..n {
@@ -576,7 +578,7 @@ impl<R: Real> Contacts<'_, R> {
         }
         let adjacent = R::from_f64(1.21) * s2;
         let dmin = R::from_f64(0.25) * s2.sqrt();
-        let j1 = near.j[k1] as usize;
+        let j1 = near[k1].j as usize;
         let (mlo, mhi) = self.measured;
         let measured = (j1 as u32) >= mlo && (j1 as u32) < mhi;
         for k in 0..n {
@@ -600,7 +602,7 @@ impl<R: Real> Contacts<'_, R> {
             let (nx, ny) = (-fx / d, -fy / d);
             // the segment's normal speed: the larger of its ends' (a moving lid's corner
             // particle slides along the side wall, it does not move the side wall)
-            let j = near.j[k] as usize;
+            let j = near[k].j as usize;
             let wn = (self.vx[j1] * nx + self.vy[j1] * ny).max(self.vx[j] * nx + self.vy[j] * ny);
             let vn = out.vx * nx + out.vy * ny - wn;
             let lim = if d > dmin { (dmin - d) * self.inv_dt } else { R::ZERO };
@@ -617,31 +619,21 @@ impl<R: Real> Contacts<'_, R> {
     }
 }
 
-/// Wall particles near a fluid particle, for the drift guard.
+/// Wall particles near a fluid particle, for the drift guard: at most this many (the guard
+/// uses the nearest and its neighbours; at a lattice wall with `r0 = dx` a fluid particle has
+/// at most about 13 wall particles within `2 r0`; a full list keeps the first in pair order).
 const NEAR_WALLS: usize = 32;
 
-struct NearWalls<R> {
-    n: usize,
-    j: [u32; NEAR_WALLS],
-    xij: [R; NEAR_WALLS],
-    yij: [R; NEAR_WALLS],
-    r2: [R; NEAR_WALLS],
+/// A wall particle near a fluid particle: its index, `x_ij` and `r²`.
+#[derive(Clone, Copy)]
+struct Near<R> {
+    j: u32,
+    xij: R,
+    yij: R,
+    r2: R,
 }
 
-impl<R: Real> NearWalls<R> {
-    fn new() -> Self {
-        Self { n: 0, j: [0; NEAR_WALLS], xij: [R::ZERO; NEAR_WALLS], yij: [R::ZERO; NEAR_WALLS], r2: [R::ZERO; NEAR_WALLS] }
-    }
-    fn push(&mut self, j: u32, xij: R, yij: R, r2: R) {
-        if self.n < NEAR_WALLS {
-            self.j[self.n] = j;
-            self.xij[self.n] = xij;
-            self.yij[self.n] = yij;
-            self.r2[self.n] = r2;
-            self.n += 1;
-        }
-    }
-}
+type NearWalls<R> = heapless::Vec<Near<R>, NEAR_WALLS>;
 
 #[cfg(test)]
 mod tests {
