@@ -1,8 +1,9 @@
 //! PNG figures: line charts, particle maps, velocity vectors and heat maps.
 //!
-//! Drawn with plotters' bitmap backend only. Text uses the public-domain 8 × 8 bitmap font of
-//! the `font8x8` crate, drawn pixel by pixel, so figures need no system font and no font
-//! feature of plotters (ASCII only; other characters are drawn as `?`).
+//! Drawn with plotters' bitmap backend only. Text is DejaVu Sans (the `dejavu` crate embeds
+//! the TrueType file), rasterised with anti-aliasing by `ab_glyph`, so figures need no system
+//! font and no font feature of plotters, and labels can use Greek letters and super- and
+//! subscripts (`σ`, `τ_xy`, `ρ0`, `m²`).
 
 use std::path::Path;
 
@@ -27,8 +28,45 @@ pub const PALETTE: [RGBColor; 8] = [
     RGBColor(23, 190, 207),
 ];
 
-/// Draws `text` with its top-left corner at `(x, y)`, each font pixel `scale` pixels wide;
-/// `vertical` draws it rotated by 90° (reading bottom to top, `(x, y)` its bottom-left).
+/// Height of a text line at `scale` 1, in pixels (the line's box; `scale` multiplies it).
+pub const LINE: i32 = 13;
+
+fn font() -> Result<&'static ab_glyph::FontRef<'static>> {
+    static FONT: std::sync::OnceLock<Option<ab_glyph::FontRef<'static>>> = std::sync::OnceLock::new();
+    FONT.get_or_init(|| ab_glyph::FontRef::try_from_slice(dejavu::sans::regular()).ok())
+        .as_ref()
+        .ok_or_else(|| anyhow!("drawing: the embedded DejaVu Sans font does not parse"))
+}
+
+/// Calls `put(dx, dy, coverage)` for every pixel of `s` laid out on one line at `scale`, with
+/// `(dx, dy)` relative to the top-left corner of the line's box (`LINE · scale` high);
+/// returns the advance width.
+fn layout(s: &str, scale: i32, mut put: impl FnMut(i32, i32, f32)) -> Result<i32> {
+    use ab_glyph::{Font, ScaleFont};
+    let f = font()?;
+    // the pixel size whose ascent + descent fill the line box
+    let unscaled = f.as_scaled(1.0);
+    let px = (LINE * scale) as f32 / (unscaled.ascent() - unscaled.descent());
+    let sf = f.as_scaled(px);
+    let (mut pen, mut prev) = (0.0f32, None);
+    for ch in s.chars() {
+        let id = sf.glyph_id(ch);
+        if let Some(p) = prev {
+            pen += sf.kern(p, id);
+        }
+        let g = id.with_scale_and_position(px, ab_glyph::point(pen, sf.ascent()));
+        if let Some(o) = f.outline_glyph(g) {
+            let bb = o.px_bounds();
+            o.draw(|gx, gy, c| put(bb.min.x as i32 + gx as i32, bb.min.y as i32 + gy as i32, c));
+        }
+        pen += sf.h_advance(id);
+        prev = Some(id);
+    }
+    Ok(pen.ceil() as i32)
+}
+
+/// Draws `text` with the top-left corner of its line box at `(x, y)`, `LINE · scale` pixels
+/// high; `vertical` draws it rotated by 90° (reading bottom to top, `(x, y)` its bottom-left).
 pub fn text(
     area: &Area,
     s: &str,
@@ -38,38 +76,23 @@ pub fn text(
     color: &RGBColor,
     vertical: bool,
 ) -> Result<()> {
-    for (k, ch) in s.chars().enumerate() {
-        let code = if ch.is_ascii() {
-            ch as usize
-        } else {
-            '?' as usize
-        };
-        let glyph = font8x8::legacy::BASIC_LEGACY[code];
-        for (row, bits) in glyph.iter().enumerate() {
-            for col in 0..8 {
-                if bits & (1 << col) == 0 {
-                    continue;
-                }
-                for a in 0..scale {
-                    for b in 0..scale {
-                        let (gx, gy) = (k as i32 * 8 + col, row as i32);
-                        let (px, py) = if vertical {
-                            (x + gy * scale + b, y - gx * scale - a)
-                        } else {
-                            (x + gx * scale + a, y + gy * scale + b)
-                        };
-                        area.draw_pixel((px, py), color).map_err(err)?;
-                    }
-                }
-            }
+    let mut failed = None;
+    layout(s, scale, |dx, dy, c| {
+        if c <= 0.0 || failed.is_some() {
+            return;
         }
-    }
-    Ok(())
+        let (px, py) = if vertical { (x + dy, y - dx) } else { (x + dx, y + dy) };
+        let paint = color.mix(f64::from(c.min(1.0)));
+        if let Err(e) = area.draw_pixel((px, py), &paint) {
+            failed = Some(err(e));
+        }
+    })?;
+    failed.map_or(Ok(()), Err)
 }
 
 /// Width in pixels of `s` at `scale`.
 pub fn text_width(s: &str, scale: i32) -> i32 {
-    s.chars().count() as i32 * 8 * scale
+    layout(s, scale, |_, _, _| {}).unwrap_or(0)
 }
 
 /// "Nice" tick positions covering `[lo, hi]`.
@@ -183,7 +206,7 @@ impl Frame {
             } else {
                 label(v)
             };
-            text(area, &s, l - 6 - text_width(&s, 1), y - 4, 1, &black, false)?;
+            text(area, &s, l - 6 - text_width(&s, 1), y - LINE / 2, 1, &black, false)?;
         }
         area.draw(&Rectangle::new([(l, t), (r, b)], black))
             .map_err(err)?;
@@ -690,7 +713,7 @@ pub fn heatmap_panels(
             text(&root, s, l + c as i32 * cw + cw / 2 - text_width(s, 1) / 2, b + 6, 1, &black, false)?;
         }
         for (r, s) in rows.iter().enumerate() {
-            text(&root, s, l - 6 - text_width(s, 1), b - r as i32 * ch - ch / 2 - 4, 1, &black, false)?;
+            text(&root, s, l - 6 - text_width(s, 1), b - r as i32 * ch - ch / 2 - LINE / 2, 1, &black, false)?;
         }
         text(&root, xlabel, l + pw / 2 - text_width(xlabel, 1) / 2, b + 20, 1, &black, false)?;
         text(&root, ylabel, l - 50, (top + b) / 2 + text_width(ylabel, 1) / 2, 1, &black, true)?;
@@ -704,31 +727,19 @@ pub fn heatmap_panels(
 // ---------------------------------------------------------------------------------------------
 // Speed maps
 
-fn draw_text(img: &mut [u8], w: usize, h: usize, s: &str, x: usize, y: usize, scale: usize) {
-    for (k, ch) in s.chars().enumerate() {
-        let code = if ch.is_ascii() {
-            ch as usize
-        } else {
-            '?' as usize
-        };
-        let glyph = font8x8::legacy::BASIC_LEGACY[code];
-        for (row, bits) in glyph.iter().enumerate() {
-            for col in 0..8 {
-                if bits & (1 << col) == 0 {
-                    continue;
-                }
-                for a in 0..scale {
-                    for b in 0..scale {
-                        let (px, py) = (x + (k * 8 + col) * scale + a, y + row * scale + b);
-                        if px < w && py < h {
-                            let o = 3 * (py * w + px);
-                            img[o..o + 3].copy_from_slice(&[0, 0, 0]);
-                        }
-                    }
-                }
-            }
+fn draw_text(img: &mut [u8], w: usize, h: usize, s: &str, x: usize, y: usize, scale: usize) -> Result<()> {
+    layout(s, scale as i32, |dx, dy, c| {
+        let (px, py) = (x as i64 + i64::from(dx), y as i64 + i64::from(dy));
+        if c <= 0.0 || px < 0 || py < 0 || px as usize >= w || py as usize >= h {
+            return;
         }
-    }
+        let o = 3 * (py as usize * w + px as usize);
+        let keep = 1.0 - c.min(1.0);
+        for v in &mut img[o..o + 3] {
+            *v = (f32::from(*v) * keep).round() as u8;
+        }
+    })?;
+    Ok(())
 }
 
 /// Writes a speed map `values` (`dims[0] × dims[1]` cells over `extent = [x0, x1, y0, y1]`,
@@ -800,9 +811,9 @@ pub fn write_speed_map(
             img[o..o + 3].copy_from_slice(&[c.0, c.1, c.2]);
         }
     }
-    draw_text(&mut img, w, h, &format!("{vmax:.2}"), bx + 17, top, 1);
-    draw_text(&mut img, w, h, "0", bx + 17, top + ph - 8, 1);
-    draw_text(&mut img, w, h, title, 4, 8, 1);
+    draw_text(&mut img, w, h, &format!("{vmax:.2}"), bx + 17, top, 1)?;
+    draw_text(&mut img, w, h, "0", bx + 17, top + ph - 8, 1)?;
+    draw_text(&mut img, w, h, title, 4, 8, 1)?;
     for k in 0..=4 {
         let xv = extent[0] + (extent[1] - extent[0]) * k as f64 / 4.0;
         let (x, _) = to_px(xv, extent[2]);
@@ -814,9 +825,9 @@ pub fn write_speed_map(
             (x as usize).saturating_sub(4),
             top + ph + 6,
             1,
-        );
+        )?;
     }
-    draw_text(&mut img, w, h, &format!("{:.0}", extent[3]), 4, top, 1);
+    draw_text(&mut img, w, h, &format!("{:.0}", extent[3]), 4, top, 1)?;
     draw_text(
         &mut img,
         w,
@@ -825,7 +836,7 @@ pub fn write_speed_map(
         4,
         top + ph - 8,
         1,
-    );
+    )?;
     let root = BitMapBackend::new(path, (w as u32, h as u32)).into_drawing_area();
     let de = |e: plotters::drawing::DrawingAreaErrorKind<_>| {
         anyhow::anyhow!("drawing {}: {e}", path.display())

@@ -829,7 +829,7 @@ fn perr<E: std::fmt::Display>(e: E) -> anyhow::Error {
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
 
-/// 8 × 8 bitmap text at scale 1 ([`crate::plot::text`]).
+/// Text at scale 1 ([`crate::plot::text`]).
 fn text(area: &Area, s: &str, x: i32, y: i32, color: &RGBColor) -> Result<()> {
     crate::plot::text(area, s, x, y, 1, color, false)
 }
@@ -875,19 +875,19 @@ impl Panel {
             area.draw(&PathElement::new(vec![(x, t), (x, b)], grey))
                 .map_err(perr)?;
             let s = format!("{v}");
-            text(area, &s, x - 4 * s.len() as i32, b + 6, &black)?;
+            text(area, &s, x - crate::plot::text_width(&s, 1) / 2, b + 6, &black)?;
         }
         for &v in yt {
             let (_, y) = self.at(self.x.0, v);
             area.draw(&PathElement::new(vec![(l, y), (r, y)], grey))
                 .map_err(perr)?;
             let s = format!("{v}");
-            text(area, &s, l - 8 - 8 * s.len() as i32, y - 4, &black)?;
+            text(area, &s, l - 8 - crate::plot::text_width(&s, 1), y - crate::plot::LINE / 2, &black)?;
         }
         area.draw(&Rectangle::new([(l, t), (r, b)], black))
             .map_err(perr)?;
         text(area, title, l, t - 16, &black)?;
-        text(area, xl, (l + r) / 2 - 4 * xl.len() as i32, b + 22, &black)?;
+        text(area, xl, (l + r) / 2 - crate::plot::text_width(xl, 1) / 2, b + 22, &black)?;
         text(area, yl, l - 40, t - 4, &black)?;
         Ok(())
     }

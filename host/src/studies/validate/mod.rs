@@ -646,7 +646,7 @@ fn channel_case(ctx: &Ctx, kind: Channel) -> Result<Vec<Row>> {
                 .map(|i| i as f64 / 100.0 * gen::morris::L)
                 .collect();
             series.push(Series {
-                label: format!("exact t={t}"),
+                label: format!("exact, t = {t:.4} s"),
                 points: ys
                     .iter()
                     .map(|&y| {
@@ -660,7 +660,7 @@ fn channel_case(ctx: &Ctx, kind: Channel) -> Result<Vec<Row>> {
                 color: c,
             });
             series.push(Series {
-                label: format!("SPH t={t}"),
+                label: format!("SPH, t = {t:.4} s"),
                 points: prof
                     .iter()
                     .map(|&(y, v)| (y / gen::morris::L, v / gen::morris::V0))
