@@ -189,7 +189,7 @@ use std::ops::Range;
 use std::path::Path;
 
 use serde::de::Error as _;
-use serde::{Deserialize, Deserializer};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use toml::de::{DeTable, DeValue};
 use wcsph_core::{
     Aabb, Barriers, CollisionForm, DensityMethod, DiffusionForm, Domain, Eos, KernelKind, ParamError,
@@ -533,6 +533,12 @@ impl<'de> Deserialize<'de> for V2 {
     }
 }
 
+impl Serialize for V2 {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(s)
+    }
+}
+
 /// `[bool, bool]`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct B2([bool; 2]);
@@ -549,11 +555,19 @@ impl<'de> Deserialize<'de> for B2 {
     }
 }
 
-#[derive(Deserialize)]
+impl Serialize for B2 {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(s)
+    }
+}
+
+/// The case file as written: every table and key of the schema (`Serialize` writes it back, so
+/// edits such as `--refine` change fields of this struct, not text).
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawCase {
-    #[allow(dead_code)]
     version: i64,
+    #[serde(skip_serializing_if = "Option::is_none")]
     name: Option<String>,
     domain: RawDomain,
     fluid: RawFluid,
@@ -561,6 +575,7 @@ struct RawCase {
     time: RawTime,
     #[serde(default)]
     wall: RawWall,
+    #[serde(skip_serializing_if = "Option::is_none")]
     container: Option<RawBox>,
     #[serde(default)]
     fluid_block: Vec<RawFluidBlock>,
@@ -572,19 +587,22 @@ struct RawCase {
     probe: Vec<RawProbe>,
     #[serde(default)]
     output: RawOutput,
+    #[serde(skip_serializing_if = "Option::is_none")]
     control: Option<RawControl>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     fringe: Option<RawFringe>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     initial: Option<RawInitial>,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawInitial {
     #[serde(default)]
     hydrostatic: bool,
 }
 
-#[derive(Deserialize, Default, Clone, Copy, PartialEq)]
+#[derive(Serialize, Deserialize, Default, Clone, Copy, PartialEq)]
 #[serde(rename_all = "kebab-case")]
 enum RawFringeProfile {
     #[default]
@@ -592,7 +610,7 @@ enum RawFringeProfile {
     Poiseuille,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawFringe {
     from: f64,
@@ -601,10 +619,11 @@ struct RawFringe {
     speed: f64,
     #[serde(default)]
     profile: RawFringeProfile,
+    #[serde(skip_serializing_if = "Option::is_none")]
     channel: Option<V2>,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawControl {
     mean_speed: f64,
@@ -613,7 +632,7 @@ struct RawControl {
     time_constant: f64,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawDomain {
     min: V2,
@@ -622,14 +641,14 @@ struct RawDomain {
     periodic: B2,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawBox {
     min: V2,
     max: V2,
 }
 
-#[derive(Deserialize, Clone, Copy)]
+#[derive(Serialize, Deserialize, Clone, Copy)]
 #[serde(rename_all = "kebab-case")]
 enum RawEos {
     Linear,
@@ -637,19 +656,24 @@ enum RawEos {
     Affine,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawFluid {
+    #[serde(skip_serializing_if = "Option::is_none")]
     rho0: Option<f64>,
     c: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
     nu: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     eos: Option<RawEos>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     gamma: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     p0: Option<f64>,
     dx: f64,
 }
 
-#[derive(Deserialize, Clone, Copy)]
+#[derive(Serialize, Deserialize, Clone, Copy)]
 enum RawKernel {
     #[serde(rename = "quintic")]
     Quintic,
@@ -659,7 +683,7 @@ enum RawKernel {
     WendlandC2,
 }
 
-#[derive(Deserialize, Clone, Copy)]
+#[derive(Serialize, Deserialize, Clone, Copy)]
 #[serde(rename_all = "kebab-case")]
 enum RawDensity {
     Continuity,
@@ -667,7 +691,7 @@ enum RawDensity {
     SummationNormalised,
 }
 
-#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[derive(Serialize, Deserialize, Clone, Copy, PartialEq)]
 #[serde(rename_all = "kebab-case")]
 enum RawViscosity {
     Stress,
@@ -676,14 +700,19 @@ enum RawViscosity {
     None,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawSph {
+    #[serde(skip_serializing_if = "Option::is_none")]
     kernel: Option<RawKernel>,
     h: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
     density: Option<RawDensity>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     viscosity: Option<RawViscosity>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     alpha: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     beta: Option<f64>,
     #[serde(default)]
     energy: bool,
@@ -693,6 +722,7 @@ struct RawSph {
     density_diffusion: f64,
     #[serde(default)]
     transport_pressure: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
     diffusion_form: Option<RawDiffusionForm>,
     #[serde(default)]
     shifting: f64,
@@ -700,21 +730,21 @@ struct RawSph {
     body_force: V2,
 }
 
-#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[derive(Serialize, Deserialize, Clone, Copy, PartialEq)]
 #[serde(rename_all = "kebab-case")]
 enum RawDiffusionForm {
     MolteniColagrossi,
     DeltaSph,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawTime {
     dt: f64,
     steps: u64,
 }
 
-#[derive(Deserialize, Clone, Copy, Default)]
+#[derive(Serialize, Deserialize, Clone, Copy, Default)]
 #[serde(rename_all = "kebab-case")]
 enum RawWallModel {
     #[default]
@@ -723,7 +753,7 @@ enum RawWallModel {
     Collision,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawWall {
     #[serde(default)]
@@ -732,12 +762,15 @@ struct RawWall {
     sources: bool,
     #[serde(default)]
     sums: RawWallSums,
+    #[serde(skip_serializing_if = "Option::is_none")]
     slip: Option<RawSlip>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     collision: Option<RawCollision>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     lennard_jones: Option<RawLj>,
 }
 
-#[derive(Deserialize, Clone, Copy, Default, PartialEq)]
+#[derive(Serialize, Deserialize, Clone, Copy, Default, PartialEq)]
 #[serde(rename_all = "kebab-case")]
 enum RawWallSums {
     #[default]
@@ -745,7 +778,7 @@ enum RawWallSums {
     Generalised,
 }
 
-#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[derive(Serialize, Deserialize, Clone, Copy, PartialEq)]
 #[serde(rename_all = "kebab-case")]
 enum RawSlip {
     NoSlip,
@@ -769,17 +802,20 @@ fn yes() -> bool {
     true
 }
 
-#[derive(Deserialize, Default)]
+#[derive(Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct RawCollision {
+    #[serde(skip_serializing_if = "Option::is_none")]
     r0: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     d_p: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     approach_only: Option<bool>,
     #[serde(default)]
     form: RawCollisionForm,
 }
 
-#[derive(Deserialize, Clone, Copy, Default)]
+#[derive(Serialize, Deserialize, Clone, Copy, Default)]
 #[serde(rename_all = "kebab-case")]
 enum RawCollisionForm {
     #[default]
@@ -789,28 +825,35 @@ enum RawCollisionForm {
     Literal,
 }
 
-#[derive(Deserialize, Default)]
+#[derive(Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct RawLj {
+    #[serde(skip_serializing_if = "Option::is_none")]
     d: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     r0: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     n1: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     n2: Option<u32>,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawFluidBlock {
     min: V2,
     max: V2,
     #[serde(default)]
     velocity: V2,
+    #[serde(skip_serializing_if = "Option::is_none")]
     dx: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     rho: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     mass: Option<f64>,
 }
 
-#[derive(Deserialize, Clone, Copy, Default)]
+#[derive(Serialize, Deserialize, Clone, Copy, Default)]
 #[serde(rename_all = "kebab-case")]
 enum RawEndpoints {
     #[default]
@@ -820,7 +863,7 @@ enum RawEndpoints {
     End,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawWallLine {
     from: V2,
@@ -830,10 +873,11 @@ struct RawWallLine {
     velocity: V2,
     #[serde(default)]
     endpoints: RawEndpoints,
+    #[serde(skip_serializing_if = "Option::is_none")]
     mass: Option<f64>,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawWallBox {
     min: V2,
@@ -841,6 +885,7 @@ struct RawWallBox {
     spacing: f64,
     #[serde(default)]
     velocity: V2,
+    #[serde(skip_serializing_if = "Option::is_none")]
     mass: Option<f64>,
     #[serde(default = "yes")]
     solid: bool,
@@ -849,18 +894,20 @@ struct RawWallBox {
     measure: bool,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawProbe {
     name: String,
     from: V2,
     to: V2,
     points: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
     average_from: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     sample_every: Option<u64>,
 }
 
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawOutput {
     #[serde(default)]
@@ -886,6 +933,61 @@ impl Default for RawOutput {
 
 fn one() -> f64 {
     1.0
+}
+
+impl RawCase {
+    /// Divides every spacing by `k` (`scenes::refine`): `fluid.dx`, `sph.h`, the wall models'
+    /// `r0` and `d_p`, the `dx` of fluid blocks and the `spacing` of wall lines and boxes by
+    /// `k`, explicit masses by `k²`; `time.dt` by `k`, or by `k²` where the viscous limit
+    /// `0.125 h²/ν` of the refined `h` needs it, with `time.steps` and `output.every` grown by
+    /// the same factor.
+    fn refine(&mut self, k: u32) {
+        let kf = f64::from(k);
+        let (l, m) = (1.0 / kf, 1.0 / (kf * kf));
+        let scale = |v: &mut Option<f64>, f: f64| {
+            if let Some(x) = v.as_mut() {
+                *x *= f;
+            }
+        };
+        self.fluid.dx *= l;
+        self.sph.h *= l;
+        if let Some(c) = self.wall.collision.as_mut() {
+            scale(&mut c.r0, l);
+            scale(&mut c.d_p, l);
+        }
+        if let Some(lj) = self.wall.lennard_jones.as_mut() {
+            scale(&mut lj.r0, l);
+        }
+        for b in &mut self.fluid_block {
+            scale(&mut b.dx, l);
+            scale(&mut b.mass, m);
+        }
+        for w in &mut self.wall_line {
+            w.spacing *= l;
+            scale(&mut w.mass, m);
+        }
+        for w in &mut self.wall_box {
+            w.spacing *= l;
+            scale(&mut w.mass, m);
+        }
+        let (h, nu) = (self.sph.h, self.fluid.nu.unwrap_or(0.0));
+        let mut factor = kf;
+        if nu > 0.0 && self.time.dt / kf > 0.125 * h * h / nu {
+            factor = kf * kf;
+        }
+        self.time.dt /= factor;
+        self.time.steps = (self.time.steps as f64 * factor).round() as u64;
+        self.output.every = (self.output.every as f64 * factor).round() as u64;
+    }
+}
+
+/// The case text with every spacing divided by `k` ([`crate::scenes::refine`]), written back
+/// from the schema. The text must parse as a case.
+pub fn refine_text(text: &str, k: u32) -> anyhow::Result<String> {
+    use anyhow::Context;
+    let mut raw: RawCase = toml::from_str(text).context("reading the case for refinement")?;
+    raw.refine(k);
+    toml::to_string(&raw).context("writing the refined case")
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1808,6 +1910,28 @@ mod tests {
 
     fn load_ok(path: &str) -> Scene {
         load(Path::new(path)).unwrap_or_else(|e| panic!("{e:#}"))
+    }
+
+    /// The schema writes back everything it reads: every case file, read into `RawCase` and
+    /// serialised again, builds the same scene (every parameter and particle bit), and a
+    /// refinement by 2 gives the spacing and time step it documents.
+    #[test]
+    fn the_schema_round_trips_every_case() {
+        let mut files = toml_files(CASES);
+        files.extend(toml_files(CORPUS));
+        assert!(files.len() > 20, "{files:?}");
+        for f in files {
+            let text = std::fs::read_to_string(&f).expect("case");
+            let origin = f.display().to_string();
+            let Ok(scene) = parse(&text, &origin) else { continue };
+            let raw: RawCase = toml::from_str(&text).unwrap_or_else(|e| panic!("{origin}: {e}"));
+            let back = toml::to_string(&raw).unwrap_or_else(|e| panic!("{origin}: {e}"));
+            let again = parse(&back, &origin).unwrap_or_else(|e| panic!("{origin}: {e}\n{back}"));
+            assert_eq!(again, scene, "{origin}");
+            let fine = parse(&refine_text(&text, 2).expect("refine"), &origin).expect("refined");
+            assert_eq!(fine.params.h, scene.params.h / 2.0, "{origin}");
+            assert_eq!(fine.steps as f64 * fine.params.dt, scene.steps as f64 * scene.params.dt, "{origin}");
+        }
     }
 
     #[test]
