@@ -5,6 +5,7 @@ use anyhow::{Context, Result};
 use rayon::prelude::*;
 use wcsph_core::CollisionForm;
 use crate::studies::envelope::*;
+use crate::studies::shard::{self, Part, Shard};
 
 /// Options of `wcsph envelope`.
 #[derive(clap::Args, Debug)]
@@ -28,6 +29,10 @@ pub struct Args {
     /// acceleration (every pair).
     #[arg(long, value_enum, default_value_t = EnvelopeForm::Impulse)]
     pub collision_form: EnvelopeForm,
+    /// Run only the K-th of N interleaved parts of the grid (e.g. `--shard 2/4`);
+    /// `wcsph merge DIR...` combines the parts' directories.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
 }
 
 /// The collision forms the envelope sweeps.
@@ -47,12 +52,19 @@ pub fn run(a: &Args) -> Result<()> {
     );
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("{}: cannot create the output directory", a.out.display()))?;
-    let mut g = if a.quick { Grid::quick() } else { Grid::full() };
-    g.col_form = match a.collision_form {
-        EnvelopeForm::Literal => CollisionForm::Literal,
-        EnvelopeForm::Impulse => CollisionForm::Impulse,
+    let meta = Meta {
+        quick: a.quick,
+        spacing: a.spacing,
+        f64: a.f64,
+        form: match a.collision_form {
+            EnvelopeForm::Literal => CollisionForm::Literal,
+            EnvelopeForm::Impulse => CollisionForm::Impulse,
+        },
     };
+    let g = meta.grid();
     let cases = g.cases();
+    let part = a.shard.unwrap_or(Shard::ALL);
+    let items: Vec<usize> = (0..cases.len()).filter(|&i| part.owns(i)).collect();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)
         .build()
@@ -60,21 +72,29 @@ pub fn run(a: &Args) -> Result<()> {
     let start = std::time::Instant::now();
     println!(
         "envelope: {} cases (bisection of u dt/h in {:?} to a ratio {BRACKET}), s = {} h, {}",
-        cases.len(),
+        items.len(),
         SPEED_RANGE,
         a.spacing,
         if a.f64 { "f64" } else { "f32" }
     );
     let rows: Vec<Row> = pool.install(|| {
-        cases
+        items
             .par_iter()
-            .map(|&(p, t, k)| run_case(p, t, k, a.spacing, a.f64))
+            .map(|&i| {
+                let (p, t, k) = cases[i];
+                run_case(p, t, k, a.spacing, a.f64)
+            })
             .collect()
     });
-    write_csv(&a.out.join("envelope.csv"), &rows)?;
-    print_tables(&rows, &g);
-    draw(&a.out.join("envelope_collision.png"), &rows, &g, false)?;
-    draw(&a.out.join("envelope_lj.png"), &rows, &g, true)?;
+    if a.shard.is_some() {
+        write_csv(&a.out.join("envelope.csv"), &rows)?;
+        let total = cases.len();
+        let rows = items.iter().copied().zip(rows).collect();
+        shard::write(&a.out, &Part { study: "envelope".into(), shard: part, total, items, meta, rows })?;
+        println!("shard {}/{}: envelope.csv of its cases and shard.json in {}", part.k, part.n, a.out.display());
+        return Ok(());
+    }
+    finish(&a.out, &rows, &g)?;
     println!(
         "\n{:.1} s; envelope.csv, envelope_collision.png, envelope_lj.png in {}",
         start.elapsed().as_secs_f64(),

@@ -7,6 +7,7 @@ pub mod cylinder;
 pub mod dambreak;
 pub mod envelope;
 pub mod info;
+pub mod merge;
 pub mod paper;
 pub mod reference;
 pub mod run;
@@ -59,6 +60,9 @@ enum Command {
     /// Where each wall model lets a lone particle through: critical approach speed over the
     /// model's parameters, angle, corner and time step (envelope.csv, PNG maps).
     Envelope(envelope::Args),
+    /// Combine the output directories of a sharded sweep, envelope or validation
+    /// (`--shard K/N`) into the tables and figures of one run.
+    Merge(merge::Args),
 }
 
 /// Parses the command line and runs it.
@@ -78,5 +82,6 @@ pub fn main_with(cli: Cli) -> Result<()> {
         Command::Dambreak(a) => dambreak::run(&a),
         Command::Stability(a) => stability::run(&a),
         Command::Envelope(a) => envelope::run(&a),
+        Command::Merge(a) => merge::run(&a),
     }
 }

@@ -3,6 +3,7 @@
 use std::fs;
 use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
+use crate::studies::shard::{self, Part, Shard};
 use crate::studies::validate::*;
 
 /// Arguments of `wcsph validate`.
@@ -28,6 +29,10 @@ pub struct Args {
     /// `wcsph stability`, with `--quick` and `--out` passed on).
     #[arg(long, value_enum, default_value_t = Suite::Validation)]
     pub suite: Suite,
+    /// Run only the K-th of N interleaved parts of the chosen cases (e.g. `--shard 2/4`);
+    /// `wcsph merge DIR...` combines the parts' directories and gives the verdict.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
 }
 
 /// The suites of `wcsph validate`.
@@ -90,39 +95,48 @@ pub fn run(a: &Args) -> Result<()> {
         quick: a.quick,
         out: a.out.clone(),
     };
-    let mut rows = Vec::new();
-    for (name, f) in chosen {
+    let part = a.shard.unwrap_or(Shard::ALL);
+    let mut rows: Vec<(usize, Row)> = Vec::new();
+    for (i, &(name, f)) in chosen.iter().enumerate().filter(|(i, _)| part.owns(*i)) {
         eprintln!("validate: {name} ...");
         let t0 = std::time::Instant::now();
         match f(&ctx) {
-            Ok(r) => rows.extend(r),
-            Err(e) => rows.push(Row {
-                case: name.into(),
-                wall: "-".into(),
-                resolution: "-".into(),
-                metric: "case ran".into(),
-                value: f64::NAN,
-                reference: "-".into(),
-                target: Target::Equal(1.0),
-                note: format!("error: {e:#}"),
-            }),
+            Ok(r) => rows.extend(r.into_iter().map(|r| (i, r))),
+            Err(e) => rows.push((
+                i,
+                Row {
+                    case: name.into(),
+                    wall: "-".into(),
+                    resolution: "-".into(),
+                    metric: "case ran".into(),
+                    value: f64::NAN,
+                    reference: "-".into(),
+                    target: Target::Equal(1.0),
+                    note: format!("error: {e:#}"),
+                },
+            )),
         }
         eprintln!(
             "validate: {name} done in {:.1} s",
             t0.elapsed().as_secs_f64()
         );
-        write_csv(&a.out.join("validation.csv"), &rows)?;
+        let so_far: Vec<Row> = rows.iter().map(|(_, r)| r.clone()).collect();
+        write_csv(&a.out.join("validation.csv"), &so_far)?;
     }
-    print_table(&rows);
-    let missed = rows.iter().filter(|r| r.pass() == Some(false)).count();
-    let targets = rows.iter().filter(|r| r.pass().is_some()).count();
-    println!(
-        "\n{} of {targets} targets met; table in {}",
-        targets - missed,
-        a.out.join("validation.csv").display()
-    );
-    if missed > 0 {
-        bail!("{missed} of {targets} validation targets missed");
+    if let Some(part) = a.shard {
+        let items = (0..chosen.len()).filter(|&i| part.owns(i)).collect();
+        let meta = Meta { quick: a.quick, cases: chosen.iter().map(|(n, _)| n.to_string()).collect() };
+        let only: Vec<Row> = rows.iter().map(|(_, r)| r.clone()).collect();
+        let (met, targets) = score(&only);
+        shard::write(&a.out, &Part { study: "validate".into(), shard: part, total: chosen.len(), items, meta, rows })?;
+        println!(
+            "shard {}/{}: {met} of {targets} targets met; validation.csv, figures and shard.json in {} (`wcsph merge` gives the verdict)",
+            part.k,
+            part.n,
+            a.out.display()
+        );
+        return Ok(());
     }
-    Ok(())
+    let rows: Vec<Row> = rows.into_iter().map(|(_, r)| r).collect();
+    finish(&a.out, &rows)
 }

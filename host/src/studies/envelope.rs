@@ -29,6 +29,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
 use wcsph_core::{CollisionForm, Eos, KernelKind, Real, Viscosity};
 
 use crate::plot;
@@ -48,7 +49,7 @@ pub const BRACKET: f64 = 1.002;
 const GAP: f64 = 0.01;
 
 /// A wall model at one parameter point.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Point {
     /// Collision: `r0/h`, `d_p/h`, the form.
     Collision {
@@ -57,6 +58,7 @@ pub enum Point {
         /// `d_p/h`.
         dp: f64,
         /// Impulse (approaching pairs) or literal acceleration (every pair).
+        #[serde(with = "crate::studies::shard::form")]
         form: CollisionForm,
     },
     /// Lennard-Jones (12, 4): `r0/s` and `D dt²/h²` at the base step.
@@ -69,7 +71,7 @@ pub enum Point {
 }
 
 /// Where the particle is sent.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Target {
     /// The midpoint between two particles of a straight wall, at this angle (degrees) from the
     /// normal.
@@ -180,7 +182,7 @@ impl Grid {
 }
 
 /// How a bisection ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Status {
     /// The critical speed is inside the range, to [`BRACKET`].
     Bracketed,
@@ -202,32 +204,40 @@ impl Status {
 }
 
 /// One row of the result.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Row {
     /// Model and parameters.
     pub point: Point,
     /// Target.
     pub target: Target,
     /// Time-step factor.
+    #[serde(with = "crate::studies::shard::float")]
     pub dt_factor: f64,
     /// Wall spacing `s/h`.
+    #[serde(with = "crate::studies::shard::float")]
     pub s: f64,
     /// Range of the model `r0/h` (capped at the kernel support, as the scenes do).
+    #[serde(with = "crate::studies::shard::float")]
     pub r0_h: f64,
     /// `D dt²/h²` at this step (LJ).
+    #[serde(with = "crate::studies::shard::float")]
     pub d_here: f64,
     /// Critical speed `u dt/h` (0 when [`Status::Below`], the top of the range when
     /// [`Status::Above`]).
+    #[serde(with = "crate::studies::shard::float")]
     pub u_crit: f64,
     /// How the bisection ended.
     pub status: Status,
     /// No speed of the scan above `u_crit` was held (see [`critical`]).
     pub monotone: bool,
     /// The continuum prediction `u dt/h` (see the module doc).
+    #[serde(with = "crate::studies::shard::float")]
     pub theory: f64,
     /// Collision: the largest summed factor on the path (0 for LJ).
+    #[serde(with = "crate::studies::shard::float")]
     pub f_max: f64,
     /// LJ: the barrier `Φ_min dt²/h²` (0 for collision).
+    #[serde(with = "crate::studies::shard::float")]
     pub phi_min: f64,
 }
 
@@ -790,4 +800,38 @@ pub fn draw(path: &Path, rows: &[Row], g: &Grid, lj: bool) -> Result<()> {
 
 fn g_s(rows: &[Row]) -> f64 {
     rows.first().map_or(1.0, |r| r.s)
+}
+
+/// What an envelope run is: the grid, the spacing and the precision. What a shard records so
+/// that the merge can write the outputs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Meta {
+    /// [`Grid::quick`] instead of [`Grid::full`].
+    pub quick: bool,
+    /// Wall spacing `s/h`.
+    pub spacing: f64,
+    /// f64 instead of f32.
+    pub f64: bool,
+    /// The collision wall's form.
+    #[serde(with = "crate::studies::shard::form")]
+    pub form: CollisionForm,
+}
+
+impl Meta {
+    /// The sweep's grid.
+    pub fn grid(&self) -> Grid {
+        let mut g = if self.quick { Grid::quick() } else { Grid::full() };
+        g.col_form = self.form;
+        g
+    }
+}
+
+/// The outputs of the whole envelope (`rows` in the grid's case order): `envelope.csv`, the
+/// tables, `envelope_collision.png` and `envelope_lj.png`.
+pub fn finish(out: &Path, rows: &[Row], g: &Grid) -> Result<()> {
+    write_csv(&out.join("envelope.csv"), rows)?;
+    print_tables(rows, g);
+    draw(&out.join("envelope_collision.png"), rows, g, false)?;
+    draw(&out.join("envelope_lj.png"), rows, g, true)?;
+    Ok(())
 }

@@ -10,6 +10,7 @@ pub mod dambreak;
 pub mod envelope;
 pub mod paper;
 pub mod perf;
+pub mod shard;
 pub mod stability;
 pub mod sweep;
 pub mod validate;

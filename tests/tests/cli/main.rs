@@ -2,4 +2,5 @@
 
 mod cli;
 mod perf;
+mod shard;
 mod sweep;

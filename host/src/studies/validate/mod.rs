@@ -31,7 +31,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, ensure, Context, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use wcsph_core::{CollisionForm, WallModel};
 
 use crate::scenes::case;
@@ -85,14 +85,14 @@ pub fn generated_cases() -> Vec<(&'static str, String)> {
 }
 
 /// A target on a metric.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Target {
     /// Pass when `value <= bound`.
-    AtMost(f64),
+    AtMost(#[serde(with = "crate::studies::shard::float")] f64),
     /// Pass when `value < bound`.
-    Below(f64),
+    Below(#[serde(with = "crate::studies::shard::float")] f64),
     /// Pass when `value == v`.
-    Equal(f64),
+    Equal(#[serde(with = "crate::studies::shard::float")] f64),
     /// Information only.
     None,
 }
@@ -119,7 +119,7 @@ fn num(v: f64) -> String {
 }
 
 /// One row of the validation table.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Row {
     /// Case name.
     pub case: String,
@@ -130,6 +130,7 @@ pub struct Row {
     /// What is measured.
     pub metric: String,
     /// Measured value (NaN when the run failed).
+    #[serde(with = "crate::studies::shard::float")]
     pub value: f64,
     /// The reference value or source.
     pub reference: String,
@@ -1769,4 +1770,37 @@ pub fn probe_on(scene: &Scene, name: &str, snap: &Snapshot) -> Option<Vec<probe:
         .iter()
         .find(|p| p.name == name)
         .map(|p| probe::sample(p, snap, &scene.params))
+}
+
+/// What a validation run is: the CI subset or not, and the cases chosen, in order. What a
+/// shard records so that the merge can check the parts belong together.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Meta {
+    /// `--quick`.
+    pub quick: bool,
+    /// The cases, in the order they are run.
+    pub cases: Vec<String>,
+}
+
+/// `(met, targets)`: the rows with a target, and those of them that pass.
+pub fn score(rows: &[Row]) -> (usize, usize) {
+    let missed = rows.iter().filter(|r| r.pass() == Some(false)).count();
+    let targets = rows.iter().filter(|r| r.pass().is_some()).count();
+    (targets - missed, targets)
+}
+
+/// The outputs of the whole run: `validation.csv` and the table; an error when a target is
+/// missed.
+pub fn finish(out: &Path, rows: &[Row]) -> Result<()> {
+    write_csv(&out.join("validation.csv"), rows)?;
+    print_table(rows);
+    let (met, targets) = score(rows);
+    println!(
+        "\n{met} of {targets} targets met; table in {}",
+        out.join("validation.csv").display()
+    );
+    if met < targets {
+        bail!("{} of {targets} validation targets missed", targets - met);
+    }
+    Ok(())
 }
