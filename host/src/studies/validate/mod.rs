@@ -187,7 +187,7 @@ pub const CASES: [(&str, bool, CaseFn); 11] = [
 ];
 
 /// Also run by the full `validate` (not `--quick`): tens of minutes each.
-pub const SLOW_CASES: [(&str, CaseFn); 8] = [
+pub const SLOW_CASES: [(&str, CaseFn); 9] = [
     ("cavity-re100-100", cavity_re100_100),
     ("cavity-re100-accurate-100", cavity_re100_accurate_100),
     ("cavity-re400", cavity_re400),
@@ -196,6 +196,7 @@ pub const SLOW_CASES: [(&str, CaseFn); 8] = [
     ("cylinder", cylinder),
     ("cylinder-16", cylinder_16),
     ("cylinder-fringe", cylinder_fringe),
+    ("cylinder-fringe-16", cylinder_fringe_16),
 ];
 
 // ---------------------------------------------------------------- dam break, cylinder
@@ -351,6 +352,16 @@ fn cylinder_fringe(ctx: &Ctx) -> Result<Vec<Row>> {
         ctx,
         "square_cylinder_fringe_8",
         include_str!("../../../../cases/square_cylinder_fringe_8.toml"),
+    )
+}
+
+/// The finest member of the fringe-channel series run so far, dx = L/16
+/// (`cases/square_cylinder_fringe_16.toml`; about two hours per wall model on two threads).
+fn cylinder_fringe_16(ctx: &Ctx) -> Result<Vec<Row>> {
+    cylinder_series(
+        ctx,
+        "square_cylinder_fringe_16",
+        include_str!("../../../../cases/square_cylinder_fringe_16.toml"),
     )
 }
 
