@@ -86,10 +86,14 @@ impl std::fmt::Display for Stop {
                  (use a smaller dt, or --allow-unstable to run anyway)",
                 dt / limit
             ),
-            Stop::NonFinite { step, count, first } => write!(
+            Stop::NonFinite { step, count, first: Some(i) } => write!(
                 f,
-                "the run blew up: stopped at step {step} with {count} non-finite values (first at particle {})",
-                first.map_or("none".into(), |i| i.to_string())
+                "the run blew up: stopped at step {step} with {count} non-finite values (first at particle {i})"
+            ),
+            Stop::NonFinite { step, .. } => write!(
+                f,
+                "the run blew up: stopped at step {step}: the speeds are finite but their squares overflow \
+                 (the kinetic energy is infinite)"
             ),
             Stop::NonPositiveDensity { step, count } => write!(
                 f,

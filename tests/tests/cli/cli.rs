@@ -211,6 +211,9 @@ fn summary_stop_round_trips() {
         assert_eq!(stop.completed(), stop == Stop::Completed);
     }
     assert_eq!(Stop::from_summary(&serde_json::json!({ "status": "completed" })), Some(Stop::Completed));
+    // no particle holds a non-finite value: the speeds' squares overflowed
+    let overflow = Stop::NonFinite { step: 7, count: 1, first: None }.to_string();
+    assert!(overflow.contains("step 7") && overflow.contains("squares overflow"), "{overflow}");
     let old = serde_json::json!({ "status": "the run blew up: stopped at step 3 with 1 non-finite values" });
     assert_eq!(Stop::from_summary(&old), None);
     assert_eq!(Stop::from_summary(&serde_json::json!({ "stop": { "stop": "no_such_stop" } })), None);
