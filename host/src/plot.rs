@@ -38,10 +38,10 @@ fn font() -> Result<&'static ab_glyph::FontRef<'static>> {
         .ok_or_else(|| anyhow!("drawing: the embedded DejaVu Sans font does not parse"))
 }
 
-/// Calls `put(dx, dy, coverage)` for every pixel of `s` laid out on one line at `scale`, with
-/// `(dx, dy)` relative to the top-left corner of the line's box (`LINE · scale` high);
-/// returns the advance width.
-fn layout(s: &str, scale: i32, mut put: impl FnMut(i32, i32, f32)) -> Result<i32> {
+/// Lays `s` out on one line at `scale` and returns its advance width; with `put`, calls
+/// `put(dx, dy, coverage)` for every pixel of the glyphs, `(dx, dy)` relative to the top-left
+/// corner of the line's box (`LINE · scale` high). Without it no glyph is rasterised.
+fn layout(s: &str, scale: i32, mut put: Option<&mut dyn FnMut(i32, i32, f32)>) -> Result<i32> {
     use ab_glyph::{Font, ScaleFont};
     let f = font()?;
     // the pixel size whose ascent + descent fill the line box
@@ -54,10 +54,12 @@ fn layout(s: &str, scale: i32, mut put: impl FnMut(i32, i32, f32)) -> Result<i32
         if let Some(p) = prev {
             pen += sf.kern(p, id);
         }
-        let g = id.with_scale_and_position(px, ab_glyph::point(pen, sf.ascent()));
-        if let Some(o) = f.outline_glyph(g) {
-            let bb = o.px_bounds();
-            o.draw(|gx, gy, c| put(bb.min.x as i32 + gx as i32, bb.min.y as i32 + gy as i32, c));
+        if let Some(put) = put.as_mut() {
+            let g = id.with_scale_and_position(px, ab_glyph::point(pen, sf.ascent()));
+            if let Some(o) = f.outline_glyph(g) {
+                let bb = o.px_bounds();
+                o.draw(|gx, gy, c| put(bb.min.x as i32 + gx as i32, bb.min.y as i32 + gy as i32, c));
+            }
         }
         pen += sf.h_advance(id);
         prev = Some(id);
@@ -77,7 +79,7 @@ pub fn text(
     vertical: bool,
 ) -> Result<()> {
     let mut failed = None;
-    layout(s, scale, |dx, dy, c| {
+    layout(s, scale, Some(&mut |dx, dy, c| {
         if c <= 0.0 || failed.is_some() {
             return;
         }
@@ -86,13 +88,13 @@ pub fn text(
         if let Err(e) = area.draw_pixel((px, py), &paint) {
             failed = Some(err(e));
         }
-    })?;
+    }))?;
     failed.map_or(Ok(()), Err)
 }
 
 /// Width in pixels of `s` at `scale`.
 pub fn text_width(s: &str, scale: i32) -> i32 {
-    layout(s, scale, |_, _, _| {}).unwrap_or(0)
+    layout(s, scale, None).unwrap_or(0)
 }
 
 /// "Nice" tick positions covering `[lo, hi]`.
@@ -728,7 +730,7 @@ pub fn heatmap_panels(
 // Speed maps
 
 fn draw_text(img: &mut [u8], w: usize, h: usize, s: &str, x: usize, y: usize, scale: usize) -> Result<()> {
-    layout(s, scale as i32, |dx, dy, c| {
+    layout(s, scale as i32, Some(&mut |dx, dy, c| {
         let (px, py) = (x as i64 + i64::from(dx), y as i64 + i64::from(dy));
         if c <= 0.0 || px < 0 || py < 0 || px as usize >= w || py as usize >= h {
             return;
@@ -738,7 +740,7 @@ fn draw_text(img: &mut [u8], w: usize, h: usize, s: &str, x: usize, y: usize, sc
         for v in &mut img[o..o + 3] {
             *v = (f32::from(*v) * keep).round() as u8;
         }
-    })?;
+    }))?;
     Ok(())
 }
 

@@ -126,8 +126,7 @@ pub fn run(a: &Args) -> Result<()> {
     if let Some(part) = a.shard {
         let items = (0..chosen.len()).filter(|&i| part.owns(i)).collect();
         let meta = Meta { quick: a.quick, cases: chosen.iter().map(|(n, _)| n.to_string()).collect() };
-        let only: Vec<Row> = rows.iter().map(|(_, r)| r.clone()).collect();
-        let (met, targets) = score(&only);
+        let (met, targets) = score(rows.iter().map(|(_, r)| r));
         shard::write(&a.out, &Part { study: "validate".into(), shard: part, total: chosen.len(), items, meta, rows })?;
         println!(
             "shard {}/{}: {met} of {targets} targets met; validation.csv, figures and shard.json in {} (`wcsph merge` gives the verdict)",

@@ -77,6 +77,11 @@ pub fn write<M: Serialize, R: Serialize>(dir: &Path, part: &Part<M, R>) -> Resul
 
 /// The study a shard directory holds.
 pub fn study_of(dir: &Path) -> Result<String> {
+    Ok(read(dir)?.1)
+}
+
+/// `dir/shard.json`: its text and the study it belongs to.
+fn read(dir: &Path) -> Result<(String, String)> {
     #[derive(Deserialize)]
     struct Head {
         study: String,
@@ -84,7 +89,7 @@ pub fn study_of(dir: &Path) -> Result<String> {
     let path = dir.join(FILE);
     let text = std::fs::read_to_string(&path).with_context(|| format!("{}: not a shard's output (run the study with --shard K/N)", path.display()))?;
     let h: Head = serde_json::from_str(&text).with_context(|| format!("{}: not a shard file", path.display()))?;
-    Ok(h.study)
+    Ok((text, h.study))
 }
 
 /// Reads the parts in `dirs`, checks that they are the whole of one `study`, and returns
@@ -99,10 +104,8 @@ where
     let mut parts: Vec<Part<M, R>> = Vec::new();
     for d in dirs {
         let path = d.join(FILE);
-        let of = study_of(d)?;
+        let (text, of) = read(d)?;
         ensure!(of == study, "{}: a {of} shard, not {study}", path.display());
-        let text = std::fs::read_to_string(&path)
-            .with_context(|| format!("{}: not a shard's output (run the study with --shard K/N)", path.display()))?;
         let p: Part<M, R> = serde_json::from_str(&text).with_context(|| format!("{}: not a {study} shard", path.display()))?;
         parts.push(p);
     }

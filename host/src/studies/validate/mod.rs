@@ -1794,10 +1794,11 @@ pub struct Meta {
 }
 
 /// `(met, targets)`: the rows with a target, and those of them that pass.
-pub fn score(rows: &[Row]) -> (usize, usize) {
-    let missed = rows.iter().filter(|r| r.pass() == Some(false)).count();
-    let targets = rows.iter().filter(|r| r.pass().is_some()).count();
-    (targets - missed, targets)
+pub fn score<'a>(rows: impl IntoIterator<Item = &'a Row>) -> (usize, usize) {
+    rows.into_iter().fold((0, 0), |(met, targets), r| match r.pass() {
+        Some(pass) => (met + usize::from(pass), targets + 1),
+        None => (met, targets),
+    })
 }
 
 /// The outputs of the whole run: `validation.csv` and the table; an error when a target is
