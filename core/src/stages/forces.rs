@@ -119,7 +119,9 @@ impl<R: Real> Ctx<'_, R> {
         let sources = c.sources;
         let (mlo, mhi) = c.measured;
         let measuring = mhi > mlo;
-        let (gvx, gvy) = (&f.gvx[..len], &f.gvy[..len]);
+        // the viscous velocity differs from the velocity only on a generalised wall
+        let generalised = c.generalised;
+        let (gvx, gvy) = if generalised { (&f.gvx[..len], &f.gvy[..len]) } else { (&[][..], &[][..]) };
         let transport = c.transport_on;
         let (tvx, tvy) = if transport { (&f.tvx[..len], &f.tvy[..len]) } else { (&[][..], &[][..]) };
         let delta = c.delta_sph && with_continuity;
@@ -145,8 +147,10 @@ impl<R: Real> Ctx<'_, R> {
             g.m[k] = m[j];
             g.rho[k] = rho[j];
             g.p[k] = p[j];
-            g.gvx[k] = gvx[j];
-            g.gvy[k] = gvy[j];
+            if generalised {
+                g.gvx[k] = gvx[j];
+                g.gvy[k] = gvy[j];
+            }
             if transport {
                 g.tvx[k] = tvx[j];
                 g.tvy[k] = tvy[j];
@@ -179,11 +183,18 @@ impl<R: Real> Ctx<'_, R> {
             }
         }
         let diffusion = with_continuity && c.diffusion_on;
-        match (c.energy || c.xsph_on, diffusion) {
-            (true, true) => self.force_visc::<K, true, true>(b, g, t, fi),
-            (true, false) => self.force_visc::<K, true, false>(b, g, t, fi),
-            (false, true) => self.force_visc::<K, false, true>(b, g, t, fi),
-            (false, false) => self.force_visc::<K, false, false>(b, g, t, fi),
+        // the accuracy ingredients' terms are compiled out of the lanes of a scene without them
+        // (a run-time test in the lane loop keeps it from being vectorised)
+        let ext = c.generalised || c.transport_on || (diffusion && c.delta_sph);
+        match (c.energy || c.xsph_on, diffusion, ext) {
+            (true, true, true) => self.force_visc::<K, true, true, true>(b, g, t, fi),
+            (true, false, true) => self.force_visc::<K, true, false, true>(b, g, t, fi),
+            (false, true, true) => self.force_visc::<K, false, true, true>(b, g, t, fi),
+            (false, false, true) => self.force_visc::<K, false, false, true>(b, g, t, fi),
+            (true, true, false) => self.force_visc::<K, true, true, false>(b, g, t, fi),
+            (true, false, false) => self.force_visc::<K, true, false, false>(b, g, t, fi),
+            (false, true, false) => self.force_visc::<K, false, true, false>(b, g, t, fi),
+            (false, false, false) => self.force_visc::<K, false, false, false>(b, g, t, fi),
         }
         let (energy, xsph) = (c.energy, c.xsph_on);
         for k in 0..n {
@@ -219,9 +230,11 @@ impl<R: Real> Ctx<'_, R> {
     }
 
     /// The pair terms of a force batch, for the scene's viscosity; `AUX`: with the energy and
-    /// XSPH terms; `DIFF`: with the density diffusion term.
+    /// XSPH terms; `DIFF`: with the density diffusion term; `EXT`: with the accuracy
+    /// ingredients' terms (the generalised wall's viscous velocity, the transport velocity's
+    /// extra stress, δ-SPH's density gradients), each still tested at run time.
     #[inline(always)]
-    fn force_visc<K: Kernel, const AUX: bool, const DIFF: bool>(
+    fn force_visc<K: Kernel, const AUX: bool, const DIFF: bool, const EXT: bool>(
         &self,
         b: &Pairs<R>,
         g: &Gathered<R>,
@@ -231,21 +244,19 @@ impl<R: Real> Ctx<'_, R> {
         let c = self.c;
         let half = R::from_f64(0.5);
         match c.visc {
-            Visc::None => self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |_, _, fx, fy| (fx, fy)),
-            Visc::Stress { mu } => self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |k, p, fx, fy| {
+            Visc::None => self.force_lanes::<K, AUX, DIFF, EXT, _>(b, g, t, fi, |_, _, fx, fy| (fx, fy)),
+            Visc::Stress { mu } => self.force_lanes::<K, AUX, DIFF, EXT, _>(b, g, t, fi, |k, p, fx, fy| {
                 let s = mu / (p.rhoj * p.rhoj);
                 let (txx, txy, tyy) = (fi.txx + s * g.exx[k], fi.txy + s * g.exy[k], fi.tyy + s * g.eyy[k]);
                 (fx + (txx * p.gx + txy * p.gy), fy + (txy * p.gx + tyy * p.gy))
             }),
-            Visc::Morris { two_mu } => self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |k, p, fx, fy| {
+            Visc::Morris { two_mu } => self.force_lanes::<K, AUX, DIFF, EXT, _>(b, g, t, fi, |_, p, fx, fy| {
                 let s = two_mu * (p.xij * p.gx + p.yij * p.gy) / (fi.rho * p.rhoj * (p.r2 + c.eta2));
-                let (gvxij, gvyij) = (fi.vx - g.gvx[k], fi.vy - g.gvy[k]);
-                (fx + s * gvxij, fy + s * gvyij)
+                (fx + s * p.gvxij, fy + s * p.gvyij)
             }),
             Visc::Artificial { alpha_c, beta, h } => {
-                self.force_lanes::<K, AUX, DIFF, _>(b, g, t, fi, |k, p, fx, fy| {
-                    let (gvxij, gvyij) = (fi.vx - g.gvx[k], fi.vy - g.gvy[k]);
-                    let vr = gvxij * p.xij + gvyij * p.yij;
+                self.force_lanes::<K, AUX, DIFF, EXT, _>(b, g, t, fi, |_, p, fx, fy| {
+                    let vr = p.gvxij * p.xij + p.gvyij * p.yij;
                     let mu_ij = h * vr / (p.r2 + c.eta2);
                     let pi = (-alpha_c * mu_ij + beta * mu_ij * mu_ij) / (half * (fi.rho + p.rhoj));
                     // only approaching pairs, as a select of `pi` (computed either way): a
@@ -261,7 +272,13 @@ impl<R: Real> Ctx<'_, R> {
     /// The pair terms of a force batch over its lanes; `visc` adds the viscous force of lane k
     /// to the pressure force.
     #[inline(always)]
-    fn force_lanes<K: Kernel, const AUX: bool, const DIFF: bool, V: Fn(usize, &PairIn<R>, R, R) -> (R, R)>(
+    fn force_lanes<
+        K: Kernel,
+        const AUX: bool,
+        const DIFF: bool,
+        const EXT: bool,
+        V: Fn(usize, &PairIn<R>, R, R) -> (R, R),
+    >(
         &self,
         b: &Pairs<R>,
         g: &Gathered<R>,
@@ -281,9 +298,12 @@ impl<R: Real> Ctx<'_, R> {
             let prj = g.p[k] / (rhoj * rhoj);
             let pp = fi.pr + prj;
             let (vxij, vyij) = (fi.vx - g.vx[k], fi.vy - g.vy[k]);
-            let p = PairIn { xij, yij, r2, gx, gy, rhoj };
+            // the relative velocity the viscous term sees (a generalised wall's extrapolated one)
+            let (gvxij, gvyij) =
+                if EXT && c.generalised { (fi.vx - g.gvx[k], fi.vy - g.gvy[k]) } else { (vxij, vyij) };
+            let p = PairIn { xij, yij, r2, gx, gy, gvxij, gvyij, rhoj };
             let (mut fx, mut fy) = visc(k, &p, -pp * gx, -pp * gy);
-            if c.transport_on {
+            if EXT && c.transport_on {
                 // the extra stress A = ρ v (ṽ - v): Σ m_j (A_i/ρ_i² + A_j/ρ_j²)·∇W
                 let tj = R::ONE / rhoj;
                 let (txj, tyj) = (g.tvx[k] * tj, g.tvy[k] * tj);
@@ -299,7 +319,7 @@ impl<R: Real> Ctx<'_, R> {
             if DIFF {
                 // i itself and coincident pairs (r = 0) have no direction: +0, as in the gradient
                 let d = (rhoj - fi.rho) + (c.hydro[0] * xij + c.hydro[1] * yij);
-                let term = if c.delta_sph {
+                let term = if EXT && c.delta_sph {
                     let (grx, gry) = (fi.grx + g.grx[k], fi.gry + g.gry[k]);
                     (d * (dw / r) + half * (grx * gx + gry * gy)) * (mj / rhoj)
                 } else {
@@ -324,5 +344,8 @@ struct PairIn<R> {
     r2: R,
     gx: R,
     gy: R,
+    /// The relative velocity the viscous term sees.
+    gvxij: R,
+    gvyij: R,
     rhoj: R,
 }
