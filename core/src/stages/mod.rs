@@ -16,9 +16,11 @@ mod density;
 mod forces;
 #[cfg(test)]
 mod oracles;
+mod state;
 mod strain;
 
 pub(crate) use consts::{Consts, Visc};
+pub(crate) use state::StateScratch;
 
 /// Read-only particle fields at the evaluation time level.
 pub(crate) struct Fields<'a, R> {

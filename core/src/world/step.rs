@@ -11,7 +11,7 @@ use crate::real::Real;
 use crate::report::StepReport;
 use crate::wall::{Contacts, ImpulseConsts};
 use crate::batch::Near;
-use crate::stages::{Ctx, Fields, ForceScratch, PairStats, StrainScratch, WallState};
+use crate::stages::{Ctx, Fields, ForceScratch, PairStats, StateScratch, StrainScratch, WallState};
 
 impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> World<R, N, C, A, S> {
     /// One leapfrog step (SPEC §4). The stages, in order: predict → bin particles → density →
@@ -278,8 +278,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                 ((&mut self.wp[..n], &mut self.wrho[..n]), (&mut self.gvx[..n], &mut self.gvy[..n])),
                 ((&mut self.tvx[..n], &mut self.tvy[..n]), ((&mut self.grx[..n], &mut self.gry[..n]), &mut self.lam[..n])),
             );
-            exec::fill(exec, 0, out, n, &|i| {
-                let w: WallState<R> = ctx.wall_state::<K>(i);
+            exec::fill_with(exec, 0, out, n, &StateScratch::new, &|s, i| {
+                let w: WallState<R> = ctx.wall_state::<K>(s, i);
                 ((((w.p, w.rho), (w.gvx, w.gvy)), ((w.tvx, w.tvy), ((w.grx, w.gry), w.lam))), ())
             });
             if c.shift_on {
@@ -300,7 +300,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                     f: Fields { lam: &self.lam[..n], ..ctx.f },
                 };
                 let out = (&mut self.shx[..n], &mut self.shy[..n]);
-                exec::fill(exec, 0, out, n, &|i| (ctx.shift::<K>(i, shift), ()));
+                exec::fill_with(exec, 0, out, n, &StateScratch::new, &|s, i| (ctx.shift::<K>(s, i, shift), ()));
             }
             if c.generalised {
                 for i in 0..n {

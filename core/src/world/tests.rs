@@ -9,11 +9,13 @@ use crate::params::{DiffusionForm, Params, WallSums};
 use crate::particle::Kind;
 use crate::real::Real;
 use crate::batch::Near;
-use crate::stages::{Ctx, Fields, ForceScratch, StrainScratch};
+use crate::stages::{Ctx, Fields, ForceScratch, StateScratch, StrainScratch};
 use crate::params::{Eos, Viscosity};
 use crate::scenes::{paper_cavity, paper_cavity_particles};
 use crate::wall::WallModel;
 use crate::stages::ForceOut;
+use crate::stages::WallState;
+use core::sync::atomic::{AtomicUsize, Ordering};
 
 /// The continuity rate summed in the force loop has the bits of the separate continuity
 /// pass (`Ctx::continuity`), particle by particle, as the state evolves; walls as sources
@@ -118,7 +120,23 @@ fn batched_loops_match_the_scalar_ones<R: Real, K: Kernel, const S: usize>(
         let bits = |v: R| v.to_bits64();
         let mut sw = StrainScratch::new();
         let mut fw = ForceScratch::new();
+        let mut ws = StateScratch::new();
+        let shift = R::from_f64(-1e-9);
         for i in 0..n {
+            let (a, b) = (ctx.wall_state::<K>(&mut ws, i), ctx.wall_state_scalar::<K>(i));
+            let v = |w: &WallState<R>| [w.p, w.rho, w.gvx, w.gvy, w.tvx, w.tvy, w.grx, w.gry, w.lam].map(bits);
+            assert_eq!(v(&a), v(&b), "wall state, particle {i}, {p:?}");
+            // a state the pass set: a generalised wall's viscous velocity (the cavity's walls
+            // are at rest, the fluid is sheared), a fluid's transport shift, density gradient or λ
+            let wall = w.kind[i] == Kind::Wall;
+            let set = (wall && a.gvx != R::ZERO) || a.tvx != R::ZERO || a.grx != R::ZERO || a.lam != R::ZERO;
+            let mut moved = false;
+            if ctx.c.shift_on {
+                let (sa, sb) = (ctx.shift::<K>(&mut ws, i, shift), ctx.shift_scalar::<K>(i, shift));
+                assert_eq!([bits(sa.0), bits(sa.1)], [bits(sb.0), bits(sb.1)], "shift, particle {i}, {p:?}");
+                moved = sa.0 != R::ZERO;
+            }
+            STATES.fetch_add(usize::from(set) + usize::from(moved), Ordering::Relaxed);
             for cont in [false, true] {
                 let (a, da) = ctx.strain_rate::<K>(&mut sw, i, cont);
                 let (b, db) = ctx.strain_rate_scalar::<K>(i, cont);
@@ -223,7 +241,13 @@ fn batched_pair_loops_have_the_bits_of_the_scalar_loops() {
         };
     }
     assert!(compared > 20_000, "only {compared} non-zero forces compared");
+    let states = STATES.load(Ordering::Relaxed);
+    assert!(states > 10_000, "only {states} wall states and shifts set");
 }
+
+/// Wall states and shifts the batched-loop comparison met that their passes set (not the
+/// defaults), counted across its scenes.
+static STATES: AtomicUsize = AtomicUsize::new(0);
 
 /// `Params::grid_cells` is the `C` a world needs: the lean paper cavity configures with exactly
 /// that many cell slots and is refused with one fewer, naming the same count.
