@@ -54,12 +54,18 @@ impl<R: Real> Ctx<'_, R> {
             grx: if c.delta_sph { f.grx[i] } else { R::ZERO },
             gry: if c.delta_sph { f.gry[i] } else { R::ZERO },
         };
-        let mut sums = ForceSums::default();
-        let ForceScratch { b, g, t } = w;
-        b.n = 0;
-        scan(self.grid, &self.bins, self.near, f.x[i], f.y[i], c.kernel.support2, b, |b| {
-            self.force_batch::<K>(b, g, t, &fi, with_continuity, &mut sums);
-        });
+        let diffusion = with_continuity && c.diffusion_on;
+        // each term is a const of the lane loop, so a scene pays only for the terms it asks for
+        // (a run-time test in the lane loop keeps it from being vectorised); the pick is made
+        // once per particle, not per batch
+        let sel = Terms {
+            aux: c.energy || c.xsph_on,
+            diffusion,
+            delta: diffusion && c.delta_sph,
+            generalised: c.generalised,
+            transport: c.transport_on,
+        };
+        let sums = self.force_aux::<K>(sel, w, &fi, with_continuity);
         let mut du = sums.du;
         if c.energy {
             if let Visc::Stress { mu } = c.visc {
@@ -86,9 +92,17 @@ impl<R: Real> Ctx<'_, R> {
         (out, stats)
     }
 
-    /// Evaluates and sums one force batch, then empties it.
+    /// Evaluates and sums one force batch, then empties it; the const flags pick the terms, as
+    /// in [`Ctx::force_visc`].
     #[inline(always)]
-    fn force_batch<K: Kernel>(
+    fn force_batch<
+        K: Kernel,
+        const AUX: bool,
+        const DIFF: bool,
+        const DELTA: bool,
+        const GEN: bool,
+        const TV: bool,
+    >(
         &self,
         b: &mut Pairs<R>,
         g: &mut Gathered<R>,
@@ -120,12 +134,9 @@ impl<R: Real> Ctx<'_, R> {
         let (mlo, mhi) = c.measured;
         let measuring = mhi > mlo;
         // the viscous velocity differs from the velocity only on a generalised wall
-        let generalised = c.generalised;
-        let (gvx, gvy) = if generalised { (&f.gvx[..len], &f.gvy[..len]) } else { (&[][..], &[][..]) };
-        let transport = c.transport_on;
-        let (tvx, tvy) = if transport { (&f.tvx[..len], &f.tvy[..len]) } else { (&[][..], &[][..]) };
-        let delta = c.delta_sph && with_continuity;
-        let (grx, gry) = if delta { (&f.grx[..len], &f.gry[..len]) } else { (&[][..], &[][..]) };
+        let (gvx, gvy) = if GEN { (&f.gvx[..len], &f.gvy[..len]) } else { (&[][..], &[][..]) };
+        let (tvx, tvy) = if TV { (&f.tvx[..len], &f.tvy[..len]) } else { (&[][..], &[][..]) };
+        let (grx, gry) = if DELTA { (&f.grx[..len], &f.gry[..len]) } else { (&[][..], &[][..]) };
         for k in 0..n {
             let j = sorted.get(b.k[k] as usize).map_or(len, |&j| j as usize);
             g.src[k] = false;
@@ -147,15 +158,15 @@ impl<R: Real> Ctx<'_, R> {
             g.m[k] = m[j];
             g.rho[k] = rho[j];
             g.p[k] = p[j];
-            if generalised {
+            if GEN {
                 g.gvx[k] = gvx[j];
                 g.gvy[k] = gvy[j];
             }
-            if transport {
+            if TV {
                 g.tvx[k] = tvx[j];
                 g.tvy[k] = tvy[j];
             }
-            if delta {
+            if DELTA {
                 g.grx[k] = grx[j];
                 g.gry[k] = gry[j];
             }
@@ -182,20 +193,7 @@ impl<R: Real> Ctx<'_, R> {
                 t.measured[k] = measured && src;
             }
         }
-        let diffusion = with_continuity && c.diffusion_on;
-        // the accuracy ingredients' terms are compiled out of the lanes of a scene without them
-        // (a run-time test in the lane loop keeps it from being vectorised)
-        let ext = c.generalised || c.transport_on || (diffusion && c.delta_sph);
-        match (c.energy || c.xsph_on, diffusion, ext) {
-            (true, true, true) => self.force_visc::<K, true, true, true>(b, g, t, fi),
-            (true, false, true) => self.force_visc::<K, true, false, true>(b, g, t, fi),
-            (false, true, true) => self.force_visc::<K, false, true, true>(b, g, t, fi),
-            (false, false, true) => self.force_visc::<K, false, false, true>(b, g, t, fi),
-            (true, true, false) => self.force_visc::<K, true, true, false>(b, g, t, fi),
-            (true, false, false) => self.force_visc::<K, true, false, false>(b, g, t, fi),
-            (false, true, false) => self.force_visc::<K, false, true, false>(b, g, t, fi),
-            (false, false, false) => self.force_visc::<K, false, false, false>(b, g, t, fi),
-        }
+        self.force_visc::<K, AUX, DIFF, DELTA, GEN, TV>(b, g, t, fi);
         let (energy, xsph) = (c.energy, c.xsph_on);
         for k in 0..n {
             if measuring {
@@ -211,7 +209,7 @@ impl<R: Real> Ctx<'_, R> {
             if with_continuity {
                 sums.drho += t.cont[k];
             }
-            if diffusion && g.fluid[k] {
+            if DIFF && g.fluid[k] {
                 sums.diff += t.diff[k];
             }
             if measuring && t.measured[k] {
@@ -229,12 +227,91 @@ impl<R: Real> Ctx<'_, R> {
         b.n = 0;
     }
 
-    /// The pair terms of a force batch, for the scene's viscosity; `AUX`: with the energy and
-    /// XSPH terms; `DIFF`: with the density diffusion term; `EXT`: with the accuracy
-    /// ingredients' terms (the generalised wall's viscous velocity, the transport velocity's
-    /// extra stress, δ-SPH's density gradients), each still tested at run time.
+    /// Scans particle i's pairs with the force batch of `sel`'s terms, one const flag at a time.
     #[inline(always)]
-    fn force_visc<K: Kernel, const AUX: bool, const DIFF: bool, const EXT: bool>(
+    fn force_aux<K: Kernel>(
+        &self,
+        sel: Terms,
+        w: &mut ForceScratch<R>,
+        fi: &ForceI<R>,
+        with_continuity: bool,
+    ) -> ForceSums<R> {
+        if sel.aux {
+            self.force_diff::<K, true>(sel, w, fi, with_continuity)
+        } else {
+            self.force_diff::<K, false>(sel, w, fi, with_continuity)
+        }
+    }
+
+    #[inline(always)]
+    fn force_diff<K: Kernel, const AUX: bool>(
+        &self,
+        sel: Terms,
+        w: &mut ForceScratch<R>,
+        fi: &ForceI<R>,
+        with_continuity: bool,
+    ) -> ForceSums<R> {
+        match (sel.diffusion, sel.delta) {
+            (false, _) => self.force_gen::<K, AUX, false, false>(sel, w, fi, with_continuity),
+            (true, false) => self.force_gen::<K, AUX, true, false>(sel, w, fi, with_continuity),
+            (true, true) => self.force_gen::<K, AUX, true, true>(sel, w, fi, with_continuity),
+        }
+    }
+
+    #[inline(always)]
+    fn force_gen<K: Kernel, const AUX: bool, const DIFF: bool, const DELTA: bool>(
+        &self,
+        sel: Terms,
+        w: &mut ForceScratch<R>,
+        fi: &ForceI<R>,
+        with_continuity: bool,
+    ) -> ForceSums<R> {
+        match (sel.generalised, sel.transport) {
+            (false, false) => self.force_scan::<K, AUX, DIFF, DELTA, false, false>(w, fi, with_continuity),
+            (true, false) => self.force_scan::<K, AUX, DIFF, DELTA, true, false>(w, fi, with_continuity),
+            (false, true) => self.force_scan::<K, AUX, DIFF, DELTA, false, true>(w, fi, with_continuity),
+            (true, true) => self.force_scan::<K, AUX, DIFF, DELTA, true, true>(w, fi, with_continuity),
+        }
+    }
+
+    /// Sums particle i's force batches with the lanes of the given terms.
+    #[inline(always)]
+    fn force_scan<
+        K: Kernel,
+        const AUX: bool,
+        const DIFF: bool,
+        const DELTA: bool,
+        const GEN: bool,
+        const TV: bool,
+    >(
+        &self,
+        w: &mut ForceScratch<R>,
+        fi: &ForceI<R>,
+        with_continuity: bool,
+    ) -> ForceSums<R> {
+        let f = &self.f;
+        let mut sums = ForceSums::default();
+        let ForceScratch { b, g, t } = w;
+        b.n = 0;
+        scan(self.grid, &self.bins, self.near, f.x[fi.i], f.y[fi.i], self.c.kernel.support2, b, |b| {
+            self.force_batch::<K, AUX, DIFF, DELTA, GEN, TV>(b, g, t, fi, with_continuity, &mut sums);
+        });
+        sums
+    }
+
+    /// The pair terms of a force batch, for the scene's viscosity; `AUX`: with the energy and
+    /// XSPH terms; `DIFF`: with the density diffusion term, `DELTA`: in δ-SPH's form (with the
+    /// density gradients); `GEN`: the viscous term sees the generalised wall's velocity;
+    /// `TV`: with the transport velocity's extra stress.
+    #[inline(always)]
+    fn force_visc<
+        K: Kernel,
+        const AUX: bool,
+        const DIFF: bool,
+        const DELTA: bool,
+        const GEN: bool,
+        const TV: bool,
+    >(
         &self,
         b: &Pairs<R>,
         g: &Gathered<R>,
@@ -244,18 +321,18 @@ impl<R: Real> Ctx<'_, R> {
         let c = self.c;
         let half = R::from_f64(0.5);
         match c.visc {
-            Visc::None => self.force_lanes::<K, AUX, DIFF, EXT, _>(b, g, t, fi, |_, _, fx, fy| (fx, fy)),
-            Visc::Stress { mu } => self.force_lanes::<K, AUX, DIFF, EXT, _>(b, g, t, fi, |k, p, fx, fy| {
+            Visc::None => self.force_lanes::<K, AUX, DIFF, DELTA, GEN, TV, _>(b, g, t, fi, |_, _, fx, fy| (fx, fy)),
+            Visc::Stress { mu } => self.force_lanes::<K, AUX, DIFF, DELTA, GEN, TV, _>(b, g, t, fi, |k, p, fx, fy| {
                 let s = mu / (p.rhoj * p.rhoj);
                 let (txx, txy, tyy) = (fi.txx + s * g.exx[k], fi.txy + s * g.exy[k], fi.tyy + s * g.eyy[k]);
                 (fx + (txx * p.gx + txy * p.gy), fy + (txy * p.gx + tyy * p.gy))
             }),
-            Visc::Morris { two_mu } => self.force_lanes::<K, AUX, DIFF, EXT, _>(b, g, t, fi, |_, p, fx, fy| {
+            Visc::Morris { two_mu } => self.force_lanes::<K, AUX, DIFF, DELTA, GEN, TV, _>(b, g, t, fi, |_, p, fx, fy| {
                 let s = two_mu * (p.xij * p.gx + p.yij * p.gy) / (fi.rho * p.rhoj * (p.r2 + c.eta2));
                 (fx + s * p.gvxij, fy + s * p.gvyij)
             }),
             Visc::Artificial { alpha_c, beta, h } => {
-                self.force_lanes::<K, AUX, DIFF, EXT, _>(b, g, t, fi, |_, p, fx, fy| {
+                self.force_lanes::<K, AUX, DIFF, DELTA, GEN, TV, _>(b, g, t, fi, |_, p, fx, fy| {
                     let vr = p.gvxij * p.xij + p.gvyij * p.yij;
                     let mu_ij = h * vr / (p.r2 + c.eta2);
                     let pi = (-alpha_c * mu_ij + beta * mu_ij * mu_ij) / (half * (fi.rho + p.rhoj));
@@ -276,7 +353,9 @@ impl<R: Real> Ctx<'_, R> {
         K: Kernel,
         const AUX: bool,
         const DIFF: bool,
-        const EXT: bool,
+        const DELTA: bool,
+        const GEN: bool,
+        const TV: bool,
         V: Fn(usize, &PairIn<R>, R, R) -> (R, R),
     >(
         &self,
@@ -300,10 +379,10 @@ impl<R: Real> Ctx<'_, R> {
             let (vxij, vyij) = (fi.vx - g.vx[k], fi.vy - g.vy[k]);
             // the relative velocity the viscous term sees (a generalised wall's extrapolated one)
             let (gvxij, gvyij) =
-                if EXT && c.generalised { (fi.vx - g.gvx[k], fi.vy - g.gvy[k]) } else { (vxij, vyij) };
+                if GEN { (fi.vx - g.gvx[k], fi.vy - g.gvy[k]) } else { (vxij, vyij) };
             let p = PairIn { xij, yij, r2, gx, gy, gvxij, gvyij, rhoj };
             let (mut fx, mut fy) = visc(k, &p, -pp * gx, -pp * gy);
-            if EXT && c.transport_on {
+            if TV {
                 // the extra stress A = ρ v (ṽ - v): Σ m_j (A_i/ρ_i² + A_j/ρ_j²)·∇W
                 let tj = R::ONE / rhoj;
                 let (txj, tyj) = (g.tvx[k] * tj, g.tvy[k] * tj);
@@ -319,7 +398,7 @@ impl<R: Real> Ctx<'_, R> {
             if DIFF {
                 // i itself and coincident pairs (r = 0) have no direction: +0, as in the gradient
                 let d = (rhoj - fi.rho) + (c.hydro[0] * xij + c.hydro[1] * yij);
-                let term = if EXT && c.delta_sph {
+                let term = if DELTA {
                     let (grx, gry) = (fi.grx + g.grx[k], fi.gry + g.gry[k]);
                     (d * (dw / r) + half * (grx * gx + gry * gy)) * (mj / rhoj)
                 } else {
@@ -335,6 +414,21 @@ impl<R: Real> Ctx<'_, R> {
             }
         }
     }
+}
+
+/// Which terms a force batch's lanes compute.
+#[derive(Clone, Copy)]
+struct Terms {
+    /// The energy and XSPH terms.
+    aux: bool,
+    /// The density diffusion term ...
+    diffusion: bool,
+    /// ... in δ-SPH's form.
+    delta: bool,
+    /// The generalised wall's viscous velocity.
+    generalised: bool,
+    /// The transport velocity's extra stress.
+    transport: bool,
 }
 
 /// What a force lane's viscous term reads.
