@@ -115,6 +115,17 @@ pub struct ResumeArgs {
     /// Print the summary as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+    /// End at this step instead of the run's own end (e.g. to stop short of a blow-up, or to
+    /// run on past the planned end).
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Write particles and a log row every N steps from here on (0: final state only); the
+    /// numerics, and so the digest, do not depend on it.
+    #[arg(long)]
+    pub output_every: Option<u64>,
+    /// Write a checkpoint every N steps from here on (0: none).
+    #[arg(long)]
+    pub checkpoint_every: Option<u64>,
 }
 
 /// `wcsph run`.
@@ -141,9 +152,24 @@ pub fn run(a: RunArgs) -> Result<()> {
 
 /// `wcsph resume`.
 pub fn resume(a: ResumeArgs) -> Result<()> {
-    let ResumeArgs { dir, threads, json } = a;
+    let ResumeArgs { dir, threads, json, steps, output_every, checkpoint_every } = a;
     let ck = crate::engine::checkpoint::read(&dir)?;
-    let origin = ck.origin.clone();
+    let mut origin = ck.origin.clone();
+    if let Some(n) = steps {
+        anyhow::ensure!(
+            n > ck.step,
+            "--steps {n}: the checkpoint in {} is at step {}; the run must end after it",
+            dir.display(),
+            ck.step
+        );
+        origin.steps = Some(n);
+    }
+    if output_every.is_some() {
+        origin.output_every = output_every;
+    }
+    if let Some(n) = checkpoint_every {
+        origin.checkpoint_every = n;
+    }
     let scene = crate::engine::scene_of(&origin)?;
     execute(&scene, &origin, dir, threads, json, Some(ck))
 }
