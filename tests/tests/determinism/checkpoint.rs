@@ -127,3 +127,49 @@ fn corrupt_and_truncated_checkpoints_are_refused() {
         .code(1)
         .stderr(predicate::str::contains("bad magic number"));
 }
+
+#[test]
+fn resume_can_end_elsewhere_and_dump_more_often_without_changing_the_bits() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let run = |steps: &str, dir: &Path| {
+        let out = wcsph_tests::wcsph()
+            .args(["run", "cases/cavity_paper.toml", "--steps", steps, "--checkpoint-every", "10", "--json", "--out"])
+            .arg(dir)
+            .current_dir(repo(""))
+            .output()
+            .expect("run");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        digest_of(&out.stdout)
+    };
+    let want25 = run("25", &tmp.path().join("r25"));
+    let dir = tmp.path().join("run");
+    let want30 = run("30", &dir);
+    // the last checkpoint is at step 20: stop at 25 with a dump every step, then go on to 30
+    let out = wcsph_tests::wcsph()
+        .arg("resume")
+        .arg(&dir)
+        .args(["--steps", "25", "--output-every", "1", "--json"])
+        .output()
+        .expect("resume");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(digest_of(&out.stdout), want25, "resumed to step 25");
+    let rows = log_rows(&dir);
+    assert!(rows.iter().any(|r| r.starts_with("21,")) && rows.iter().any(|r| r.starts_with("25,")), "{rows:?}");
+    assert!(dir.join("particles_000025.csv").exists() || dir.join("particles_final.csv").exists());
+    let out = wcsph_tests::wcsph()
+        .arg("resume")
+        .arg(&dir)
+        .args(["--steps", "30", "--json"])
+        .output()
+        .expect("resume");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(digest_of(&out.stdout), want30, "resumed on to step 30");
+    // an end at or before the checkpoint is refused, naming the checkpoint's step
+    wcsph_tests::wcsph()
+        .arg("resume")
+        .arg(&dir)
+        .args(["--steps", "20"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("at step 20"));
+}
