@@ -143,6 +143,8 @@ mod stats_json {
             max_neighbours: u("max_neighbours") as u32,
             max_coincident_pairs: u("max_coincident_pairs") as u32,
             unstable_steps: u("unstable_steps"),
+            pairs: u("pairs"),
+            first_penetration: v.get("first_penetration").and_then(Value::as_u64),
             ..RunStats::default()
         };
         if let Some(l) = arr("min_limits", 3).map_err(e)? {

@@ -131,6 +131,10 @@ pub struct RunStats {
     /// Neighbour pairs summed over all steps.
     #[serde(default)]
     pub pairs: u64,
+    /// The first step that ended with a fluid particle through a wall (outside the container
+    /// or inside a solid wall box).
+    #[serde(default)]
+    pub first_penetration: Option<u64>,
 }
 
 fn empty_range() -> [f64; 2] {
@@ -150,6 +154,7 @@ impl Default for RunStats {
             rho_range: empty_range(),
             max_speed: 0.0,
             pairs: 0,
+            first_penetration: None,
         }
     }
 }
@@ -158,6 +163,17 @@ impl RunStats {
     /// Statistics before the first step, with the initial limits.
     pub fn start(initial: &DtLimits) -> Self {
         RunStats { min_limits: [initial.cfl, initial.viscous, initial.force], ..Default::default() }
+    }
+    /// What a stopped run adds to its reason: since when fluid had been through a wall (often
+    /// the start of a blow-up), or nothing.
+    pub fn penetration_note(&self) -> String {
+        match self.first_penetration {
+            Some(step) => format!(
+                "; fluid had been through a wall since step {step} (at most {} particles at one step)",
+                self.max_penetrations
+            ),
+            None => String::new(),
+        }
     }
     /// The smallest limits as [`DtLimits`].
     pub fn limits(&self) -> DtLimits {
@@ -172,6 +188,9 @@ impl RunStats {
             self.unstable_steps += 1;
         }
         self.max_penetrations = self.max_penetrations.max(r.penetrations);
+        if r.penetrations > 0 && self.first_penetration.is_none() {
+            self.first_penetration = Some(r.step);
+        }
         self.max_out_of_domain = self.max_out_of_domain.max(r.out_of_domain);
         self.max_neighbours = self.max_neighbours.max(r.max_neighbours);
         self.max_coincident_pairs = self.max_coincident_pairs.max(r.coincident_pairs);

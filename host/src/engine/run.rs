@@ -80,6 +80,10 @@ pub struct Summary {
     pub penetrations: u32,
     /// Most penetrated particles at any step.
     pub max_penetrations: u32,
+    /// The first step that ended with a fluid particle through a wall (none: never).
+    pub first_penetration_step: Option<u64>,
+    /// Advisories about the set-up ([`Scene::notes`]), e.g. a wall with force-free gaps.
+    pub notes: Vec<String>,
     /// Particles out of the domain at the end.
     pub out_of_domain: u32,
     /// Most out-of-domain particles at any step.
@@ -185,6 +189,12 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
     // the output directory is touched only once the time step is accepted: observers that
     // write files are made after the check, so build them lazily
     let mut outputs = out.map(|d| observers::Outputs::new(scene, d, opts.resume.as_ref().map(|c| c.step)));
+    let notes = scene.notes();
+    if opts.progress {
+        for n in &notes {
+            eprintln!("note: {n}");
+        }
+    }
     let mut progress = observers::Progress::new(scene.steps, opts.progress);
     let mut control = scene.control.map(|c| observers::Controller::new(&c, dt, scene.params.body_force, out));
     let mut forces = match out {
@@ -234,6 +244,8 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         final_digest: format!("{:016x}", e.digest()),
         penetrations: last.penetrations,
         max_penetrations: outcome.stats.max_penetrations,
+        first_penetration_step: outcome.stats.first_penetration,
+        notes,
         out_of_domain: last.out_of_domain,
         max_out_of_domain: outcome.stats.max_out_of_domain,
         non_finite: last.non_finite,
@@ -248,7 +260,11 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         rho_range_over_run: outcome.stats.rho_range,
         max_speed_over_run: outcome.stats.max_speed,
         threads: threads.count(),
-        status: outcome.stop.to_string(),
+        status: if outcome.stop.completed() {
+            outcome.stop.to_string()
+        } else {
+            format!("{}{}", outcome.stop, outcome.stats.penetration_note())
+        },
         stop: outcome.stop.clone(),
     };
     if let Some(dir) = out {
@@ -259,7 +275,7 @@ fn drive(scene: &Scene, opts: &RunOptions, e: &mut dyn Engine) -> Result<Summary
         })?;
     }
     if !outcome.stop.completed() {
-        bail!("{}; outputs up to that step were written", outcome.stop);
+        bail!("{}; outputs up to that step were written", summary.status);
     }
     Ok(summary)
 }

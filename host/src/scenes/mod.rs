@@ -154,6 +154,33 @@ impl Scene {
         })?;
         Ok(())
     }
+
+    /// Advisories about the scene's set-up that are not errors: what a user comparing wall
+    /// models should know before trusting the run. Printed by `wcsph run` and written to
+    /// `summary.json` (`notes`).
+    pub fn notes(&self) -> Vec<String> {
+        let mut notes = Vec::new();
+        if let WallModel::LennardJones { r0, .. } = self.params.wall {
+            // the spacing of the wall lattice, from the first wall particle's volume (2-D)
+            let spacing = self
+                .particles
+                .iter()
+                .find(|p| p.kind == Kind::Wall && p.rho > 0.0 && p.mass > 0.0)
+                .map(|p| (p.mass / p.rho).sqrt());
+            if let Some(s) = spacing {
+                if r0 <= 0.5 * s * (1.0 + 1e-9) {
+                    notes.push(format!(
+                        "the Lennard-Jones cut-off r0 = {r0} is at most half the wall-particle spacing \
+                         {s}: on the midline between two neighbouring wall particles the wall force is zero, \
+                         so there only the wall particles' pressure keeps fluid out (any r0 > {} closes \
+                         these gaps; docs/cylinder_dam_break.md)",
+                        0.5 * s
+                    ));
+                }
+            }
+        }
+        notes
+    }
 }
 
 /// Units a scene can be rewritten in (the core's; [`Scene::scaled`]).

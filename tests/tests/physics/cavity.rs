@@ -27,6 +27,17 @@ fn without_wall_model_particles_leave_and_are_reported() {
     assert!(r.max_penetrations > 0, "expected escapes, got {r:?}");
     assert_eq!(r.status, "completed");
     assert_eq!(r.fluid_particles, 1600);
+    // the first step with a particle through: none before it, some at it
+    let first = r.first_penetration_step.expect("the first escape's step");
+    assert!(first >= 1 && first <= 1000, "{first}");
+    s.steps = first - 1;
+    if s.steps > 0 {
+        let before = go(&s).expect("runs");
+        assert_eq!((before.max_penetrations, before.first_penetration_step), (0, None), "{before:?}");
+    }
+    s.steps = first;
+    let at = go(&s).expect("runs");
+    assert!(at.penetrations > 0 && at.first_penetration_step == Some(first), "{at:?}");
 }
 
 /// Paper Fig. 4 literally: no dummy particles in the sums and no wall model.
@@ -62,6 +73,7 @@ fn collision_wall_keeps_every_particle_inside() {
     let r = go(&s).expect("runs");
     assert_eq!(r.status, "completed", "{r:?}");
     assert_eq!(r.max_penetrations, 0, "{r:?}");
+    assert_eq!(r.first_penetration_step, None, "{r:?}");
     assert_eq!(r.max_out_of_domain, 0, "{r:?}");
 }
 

@@ -103,3 +103,25 @@ fn small_paper_cavities_run() {
         );
     }
 }
+
+/// A Lennard-Jones wall whose cut-off is at most half the wall particles' spacing is force-free
+/// on the midlines between neighbouring wall particles (the L/12 cylinder let fluid into its
+/// body through them): the scene says so, and says nothing once r0 closes the gaps or with the
+/// collision wall.
+#[test]
+fn lennard_jones_gaps_between_wall_particles_are_noted() {
+    let mut s = case::load(&repo("cases/square_cylinder_fringe_8.toml")).expect("loads");
+    s.set_wall("lennard-jones").expect("lj");
+    let dx = 0.125;
+    let wcsph_core::WallModel::LennardJones { r0, .. } = s.params.wall else { panic!("{:?}", s.params.wall) };
+    assert!((r0 - 0.5 * dx).abs() < 1e-12, "{r0}");
+    let notes = s.notes();
+    assert_eq!(notes.len(), 1, "{notes:?}");
+    assert!(notes[0].contains("Lennard-Jones cut-off r0 = 0.0625") && notes[0].contains("spacing 0.125"), "{notes:?}");
+    if let wcsph_core::WallModel::LennardJones { r0, .. } = &mut s.params.wall {
+        *r0 = 0.75 * dx;
+    }
+    assert!(s.notes().is_empty(), "{:?}", s.notes());
+    s.set_wall("collision").expect("collision");
+    assert!(s.notes().is_empty(), "{:?}", s.notes());
+}
