@@ -254,23 +254,7 @@ impl<R: Real> Ctx<'_, R> {
                 svx += f.vx[j] * w;
                 svy += f.vy[j] * w;
             });
-            if sw > R::ZERO {
-                let p = (sp + (c.body[0] * srx + c.body[1] * sry)) / sw;
-                let (ux, uy) = (svx / sw, svy / sw);
-                out.p = p;
-                out.rho = c.density(p);
-                if c.no_slip {
-                    let two = R::from_f64(2.0);
-                    out.gvx = two * f.vx[i] - ux;
-                    out.gvy = two * f.vy[i] - uy;
-                } else {
-                    out.gvx = ux;
-                    out.gvy = uy;
-                }
-            } else {
-                out.rho = c.rho0;
-                out.p = c.pressure(c.rho0);
-            }
+            self.finish_wall(i, [sw, sp, srx, sry, svx, svy], &mut out);
         } else if f.kind[i] == Kind::Fluid && (c.transport_on || c.delta_sph || c.shift_on) {
             let (transport, delta, shifting) = (c.transport_on, c.delta_sph, c.shift_on);
             let rhoi = f.rho[i];
@@ -313,22 +297,8 @@ impl<R: Real> Ctx<'_, R> {
                     }
                 }
             });
-            if transport {
-                out.tvx = c.transport * sx;
-                out.tvy = c.transport * sy;
-            }
-            if delta {
-                // the gradient where the matrix is well conditioned (det > 1e-3 (tr/2)²), else 0
-                let det = fxx * fyy - fxy * fxy;
-                let tr = fxx + fyy;
-                if tr > z && det > R::from_f64(0.25e-3) * (tr * tr) {
-                    out.grx = (fyy * bx - fxy * by) / det;
-                    out.gry = (fxx * by - fxy * bx) / det;
-                }
-            }
-            if shifting {
-                out.lam = min_eigenvalue(mxx, mxy, myy);
-            }
+            let sums = state::FluidSums { sx, sy, fxx, fxy, fyy, bx, by, mxx, mxy, myy };
+            self.finish_fluid(&sums, &mut out);
         }
         out
     }

@@ -62,20 +62,20 @@ enum Gather {
 
 /// The running sums of a fluid particle's wall-state pass.
 #[derive(Default)]
-struct FluidSums<R> {
+pub(super) struct FluidSums<R> {
     /// Transport: `Σ m_j (1/ρ_i² + 1/ρ_j²) ∇W`.
-    sx: R,
-    sy: R,
+    pub(super) sx: R,
+    pub(super) sy: R,
     /// δ-SPH: `Σ x_ji ⊗ ∇W V_j` (xx, xy, yy) and `Σ (ρ_j - ρ_i) ∇W V_j` over fluid j.
-    fxx: R,
-    fxy: R,
-    fyy: R,
-    bx: R,
-    by: R,
+    pub(super) fxx: R,
+    pub(super) fxy: R,
+    pub(super) fyy: R,
+    pub(super) bx: R,
+    pub(super) by: R,
     /// Shifting: the same matrix over every source.
-    mxx: R,
-    mxy: R,
-    myy: R,
+    pub(super) mxx: R,
+    pub(super) mxy: R,
+    pub(super) myy: R,
 }
 
 impl<R: Real> Ctx<'_, R> {
@@ -154,24 +154,7 @@ impl<R: Real> Ctx<'_, R> {
             scan(self.grid, &self.bins, self.near, f.x[i], f.y[i], c.kernel.support2, b, |b| {
                 self.wall_batch::<K>(b, g, t, &mut s);
             });
-            let [sw, sp, srx, sry, svx, svy] = s;
-            if sw > R::ZERO {
-                let p = (sp + (c.body[0] * srx + c.body[1] * sry)) / sw;
-                let (ux, uy) = (svx / sw, svy / sw);
-                out.p = p;
-                out.rho = c.density(p);
-                if c.no_slip {
-                    let two = R::from_f64(2.0);
-                    out.gvx = two * f.vx[i] - ux;
-                    out.gvy = two * f.vy[i] - uy;
-                } else {
-                    out.gvx = ux;
-                    out.gvy = uy;
-                }
-            } else {
-                out.rho = c.rho0;
-                out.p = c.pressure(c.rho0);
-            }
+            self.finish_wall(i, s, &mut out);
         } else if f.kind[i] == Kind::Fluid && (c.transport_on || c.delta_sph || c.shift_on) {
             let (transport, delta, shifting) = (c.transport_on, c.delta_sph, c.shift_on);
             let rhoi = f.rho[i];
@@ -184,26 +167,58 @@ impl<R: Real> Ctx<'_, R> {
                     _ => self.fluid_batch::<K, false, true>(b, g, t, rhoi, inv_i, &mut s),
                 }
             });
-            let z = R::ZERO;
-            if transport {
-                out.tvx = c.transport * s.sx;
-                out.tvy = c.transport * s.sy;
-            }
-            if delta {
-                // the gradient where the matrix is well conditioned (det > 1e-3 (tr/2)²), else 0
-                let (fxx, fxy, fyy) = (s.fxx, s.fxy, s.fyy);
-                let det = fxx * fyy - fxy * fxy;
-                let tr = fxx + fyy;
-                if tr > z && det > R::from_f64(0.25e-3) * (tr * tr) {
-                    out.grx = (fyy * s.bx - fxy * s.by) / det;
-                    out.gry = (fxx * s.by - fxy * s.bx) / det;
-                }
-            }
-            if shifting {
-                out.lam = min_eigenvalue(s.mxx, s.mxy, s.myy);
-            }
+            self.finish_fluid(&s, &mut out);
         }
         out
+    }
+
+    /// A generalised wall particle's state from its sums `[Σ W, Σ p W, Σ ρ x W, Σ v W]` over
+    /// its fluid neighbours ([`Self::wall_state`]).
+    #[inline(always)]
+    pub(super) fn finish_wall(&self, i: usize, s: [R; 6], out: &mut WallState<R>) {
+        let (f, c) = (&self.f, self.c);
+        let [sw, sp, srx, sry, svx, svy] = s;
+        if sw > R::ZERO {
+            let p = (sp + (c.body[0] * srx + c.body[1] * sry)) / sw;
+            let (ux, uy) = (svx / sw, svy / sw);
+            out.p = p;
+            out.rho = c.density(p);
+            if c.no_slip {
+                let two = R::from_f64(2.0);
+                out.gvx = two * f.vx[i] - ux;
+                out.gvy = two * f.vy[i] - uy;
+            } else {
+                out.gvx = ux;
+                out.gvy = uy;
+            }
+        } else {
+            out.rho = c.rho0;
+            out.p = c.pressure(c.rho0);
+        }
+    }
+
+    /// A fluid particle's transport velocity, δ-SPH density gradient and shifting eigenvalue
+    /// from its sums ([`Self::wall_state`]); only the terms the scene has.
+    #[inline(always)]
+    pub(super) fn finish_fluid(&self, s: &FluidSums<R>, out: &mut WallState<R>) {
+        let c = self.c;
+        if c.transport_on {
+            out.tvx = c.transport * s.sx;
+            out.tvy = c.transport * s.sy;
+        }
+        if c.delta_sph {
+            // the gradient where the matrix is well conditioned (det > 1e-3 (tr/2)²), else 0
+            let (fxx, fxy, fyy) = (s.fxx, s.fxy, s.fyy);
+            let det = fxx * fyy - fxy * fxy;
+            let tr = fxx + fyy;
+            if tr > R::ZERO && det > R::from_f64(0.25e-3) * (tr * tr) {
+                out.grx = (fyy * s.bx - fxy * s.by) / det;
+                out.gry = (fxx * s.by - fxy * s.bx) / det;
+            }
+        }
+        if c.shift_on {
+            out.lam = min_eigenvalue(s.mxx, s.mxy, s.myy);
+        }
     }
 
     /// One batch of a generalised wall particle's sums, then empties it.
