@@ -347,25 +347,6 @@ impl<R: Real> Ctx<'_, R> {
             hx += fac * gx;
             hy += fac * gy;
         });
-        let (mut dx, mut dy) = (shift * hx, shift * hy);
-        if near {
-            // the outward normal ∝ -L Σ ∇W V, L = M^-1 (M is positive definite here: λ >= 0.4
-            // bounds its smaller eigenvalue; its determinant's sign is taken out)
-            let (nx, ny) = (mxy * ky - myy * kx, mxy * kx - mxx * ky);
-            // scaled to a largest component of 1 before squaring (|Σ ∇W V| is of order 1/h,
-            // whose square can overflow a fixed-point scalar)
-            let big = nx.abs().max(ny.abs());
-            if big > z {
-                let (nx, ny) = (nx / big, ny / big);
-                let nn = (nx * nx + ny * ny).sqrt();
-                let (nx, ny) = (nx / nn, ny / nn);
-                let dn = dx * nx + dy * ny;
-                dx -= dn * nx;
-                dy -= dn * ny;
-            } else {
-                (dx, dy) = (z, z);
-            }
-        }
-        (dx, dy)
+        state::finish_shift(shift, near, [mxx, mxy, myy, kx, ky, hx, hy])
     }
 }

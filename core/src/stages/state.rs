@@ -78,6 +78,34 @@ pub(super) struct FluidSums<R> {
     pub(super) myy: R,
 }
 
+/// The shift from its sums `[M (xx, xy, yy), Σ ∇W V, Σ [1 + R (W/W(Δx))^4] ∇W V]`
+/// ([`Ctx::shift`]): `shift` times the last, only its tangential part `near` the surface.
+#[inline(always)]
+pub(super) fn finish_shift<R: Real>(shift: R, near: bool, s: [R; 7]) -> (R, R) {
+    let z = R::ZERO;
+    let [mxx, mxy, myy, kx, ky, hx, hy] = s;
+    let (mut dx, mut dy) = (shift * hx, shift * hy);
+    if near {
+        // the outward normal ∝ -L Σ ∇W V, L = M^-1 (M is positive definite here: λ >= 0.4
+        // bounds its smaller eigenvalue; its determinant's sign is taken out)
+        let (nx, ny) = (mxy * ky - myy * kx, mxy * kx - mxx * ky);
+        // scaled to a largest component of 1 before squaring (|Σ ∇W V| is of order 1/h,
+        // whose square can overflow a fixed-point scalar)
+        let big = nx.abs().max(ny.abs());
+        if big > z {
+            let (nx, ny) = (nx / big, ny / big);
+            let nn = (nx * nx + ny * ny).sqrt();
+            let (nx, ny) = (nx / nn, ny / nn);
+            let dn = dx * nx + dy * ny;
+            dx -= dn * nx;
+            dy -= dn * ny;
+        } else {
+            (dx, dy) = (z, z);
+        }
+    }
+    (dx, dy)
+}
+
 impl<R: Real> Ctx<'_, R> {
     /// The neighbours' fields of a batch, and which pairs are summed.
     #[inline(always)]
@@ -360,26 +388,7 @@ impl<R: Real> Ctx<'_, R> {
             self.shift_batch::<K>(b, g, t, interior, &mut near, &mut s);
         });
         let [mxx, mxy, myy, kx, ky, hx, hy] = s;
-        let (mut dx, mut dy) = (shift * hx, shift * hy);
-        if near {
-            // the outward normal ∝ -L Σ ∇W V, L = M^-1 (M is positive definite here: λ >= 0.4
-            // bounds its smaller eigenvalue; its determinant's sign is taken out)
-            let (nx, ny) = (mxy * ky - myy * kx, mxy * kx - mxx * ky);
-            // scaled to a largest component of 1 before squaring (|Σ ∇W V| is of order 1/h,
-            // whose square can overflow a fixed-point scalar)
-            let big = nx.abs().max(ny.abs());
-            if big > z {
-                let (nx, ny) = (nx / big, ny / big);
-                let nn = (nx * nx + ny * ny).sqrt();
-                let (nx, ny) = (nx / nn, ny / nn);
-                let dn = dx * nx + dy * ny;
-                dx -= dn * nx;
-                dy -= dn * ny;
-            } else {
-                (dx, dy) = (z, z);
-            }
-        }
-        (dx, dy)
+        finish_shift(shift, near, [mxx, mxy, myy, kx, ky, hx, hy])
     }
 
     /// One batch of the shift's sums, then empties it.
