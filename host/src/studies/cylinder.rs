@@ -185,6 +185,10 @@ pub struct Summary {
     /// Largest summed collision factor `Σ 1/(1 + 5 r²/d_p²)` over walls within r0, at the
     /// start and at the end (0 unless the collision model is on).
     pub collision_factor: [f64; 2],
+    /// The fraction of the fluid region (the channel less the cylinder) covered by 2 dx × 2 dx
+    /// cells that hold no fluid particle at the end: 0 in a flow that fills its channel, a
+    /// cavity in the wake otherwise ([`void_fraction`]).
+    pub void_fraction: f64,
     /// Penetrations: most at any step, at the end.
     pub penetrations: [u32; 2],
     /// Particles out of the domain: most at any step, at the end.
@@ -254,6 +258,51 @@ fn collision_factor(snap: &Snapshot, wall: WallModel, g: &Geometry) -> f64 {
         best = best.max(s);
     }
     best
+}
+
+/// The fraction of the fluid region covered by empty cells: the channel `x_range × channel` in
+/// cells of about 2 dx (a whole number per period and per channel height), those whose centre
+/// is inside the cylinder or within dx of its faces left out, and of the rest the share that
+/// holds no fluid particle. A filled channel has about four particles per cell and none
+/// empty; continuity density lets a cavity open behind the body and the fluid crowd elsewhere
+/// while its densities stay near ρ0, which only the particles' positions show.
+pub fn void_fraction(snap: &Snapshot, g: &Geometry) -> f64 {
+    let period = g.x_range[1] - g.x_range[0];
+    let height = g.channel[1] - g.channel[0];
+    let nx = ((period / (2.0 * g.dx)).round() as usize).max(1);
+    let ny = ((height / (2.0 * g.dx)).round() as usize).max(1);
+    let (w, h) = (period / nx as f64, height / ny as f64);
+    let mut count = vec![0u32; nx * ny];
+    for i in (0..snap.len()).filter(|&i| snap.kind[i] == Kind::Fluid) {
+        let (x, y) = (snap.x[i], snap.y[i]);
+        if !(x.is_finite() && y.is_finite()) {
+            continue;
+        }
+        let a = ((x - g.x_range[0]).rem_euclid(period) / w).floor() as usize;
+        let b = ((y - g.channel[0]) / h).floor();
+        if b >= 0.0 && (b as usize) < ny {
+            count[b as usize * nx + a.min(nx - 1)] += 1;
+        }
+    }
+    let c = g.cylinder;
+    let (mut cells, mut empty) = (0usize, 0usize);
+    for b in 0..ny {
+        for a in 0..nx {
+            let (x, y) = (g.x_range[0] + (a as f64 + 0.5) * w, g.channel[0] + (b as f64 + 0.5) * h);
+            if x > c[0] - g.dx && x < c[1] + g.dx && y > c[2] - g.dx && y < c[3] + g.dx {
+                continue;
+            }
+            cells += 1;
+            if count[b * nx + a] == 0 {
+                empty += 1;
+            }
+        }
+    }
+    if cells == 0 {
+        0.0
+    } else {
+        empty as f64 / cells as f64
+    }
 }
 
 /// `|v|/U` on a `dims` grid over the channel (2 cells per dx).
@@ -467,6 +516,7 @@ pub fn analyse(scene: &Scene, dir: &Path, reference: Option<&Path>, t_avg: Optio
         ..Default::default()
     };
     let cf = [collision_factor(&start, p.wall, &g), collision_factor(&snap, p.wall, &g)];
+    let voids = void_fraction(&snap, &g);
     let rr = run.get("rho_range_over_run").and_then(|v| v.as_array()).cloned().unwrap_or_default();
     let rho_range = [
         rr.first().and_then(serde_json::Value::as_f64).unwrap_or(f64::NAN) / rho0,
@@ -497,6 +547,7 @@ pub fn analyse(scene: &Scene, dir: &Path, reference: Option<&Path>, t_avg: Optio
         st_windows: windowed_strouhal(&forces, t_avg, ST_WINDOW),
         reference_st_windows: ref_windows,
         collision_factor: cf,
+        void_fraction: voids,
         penetrations: [int("max_penetrations") as u32, int("penetrations") as u32],
         out_of_domain: [int("max_out_of_domain") as u32, int("out_of_domain") as u32],
         rho_range,
@@ -592,6 +643,11 @@ pub fn print_summary(s: &Summary, out: &Path) {
         "  penetrations max {} (end {}), out of domain max {} (end {}), ρ/ρ0 in [{:.4}, {:.4}], max speed {:.3} U, collision factor {:.3} -> {:.3}, unstable steps {}",
         s.penetrations[0], s.penetrations[1], s.out_of_domain[0], s.out_of_domain[1], s.rho_range[0], s.rho_range[1], s.max_speed,
         s.collision_factor[0], s.collision_factor[1], s.unstable_steps
+    );
+    println!(
+        "  fluid region empty at the end (2 dx cells without a fluid particle): {:.2} %{}",
+        100.0 * s.void_fraction,
+        if s.void_fraction > 0.01 { " — a cavity: the fluid no longer fills the channel" } else { "" }
     );
     println!("  status: {}; output in {}", s.status, out.display());
 }

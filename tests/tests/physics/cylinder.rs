@@ -297,3 +297,34 @@ fn a_resumed_cylinder_run_has_the_uninterrupted_bits() {
         assert!(x == y, "{f} differs after the resume");
     }
 }
+
+/// The void fraction: none in the starting lattice of the channel; a cavity carved out of it
+/// behind the cylinder is measured as its share of the fluid region.
+#[test]
+fn void_fraction_measures_a_cavity_behind_the_cylinder() {
+    use wcsph::engine::sim::Snapshot;
+    let scene = short_case(10);
+    let g = cylinder::geometry(&scene).expect("geometry");
+    let snap = |keep: &dyn Fn(f64, f64) -> bool| {
+        let parts: Vec<_> = scene.particles.iter().filter(|q| keep(q.x[0], q.x[1])).collect();
+        Snapshot {
+            kind: parts.iter().map(|q| q.kind).collect(),
+            x: parts.iter().map(|q| q.x[0]).collect(),
+            y: parts.iter().map(|q| q.x[1]).collect(),
+            ..Default::default()
+        }
+    };
+    assert_eq!(cylinder::void_fraction(&snap(&|_, _| true), &g), 0.0);
+    // no fluid in x in [10, 14], y in [2, 3]: 4 L² of the 99 L² fluid region
+    let hole = |x: f64, y: f64| (10.0..14.0).contains(&x) && (2.0..3.0).contains(&y);
+    let f = cylinder::void_fraction(&snap(&|x, y| !hole(x, y)), &g);
+    let area = (g.x_range[1] - g.x_range[0]) * (g.channel[1] - g.channel[0]) - g.side * g.side;
+    assert!((f - 4.0 / area).abs() < 0.01, "{f} against {}", 4.0 / area);
+    // and the wall particles do not count as fluid
+    let walls_only = snap(&|_, _| true);
+    let walls_only = Snapshot {
+        kind: walls_only.kind.iter().map(|_| wcsph_core::Kind::Wall).collect(),
+        ..walls_only
+    };
+    assert_eq!(cylinder::void_fraction(&walls_only, &g), 1.0);
+}
