@@ -6,6 +6,24 @@ use crate::particle::Kind;
 use crate::real::Real;
 use super::*;
 
+
+/// A term's flag inside the lane loop: the const of its monomorphised copy or, with the
+/// `compact` feature (one copy of the loop for every scene: a fraction of the code, for small
+/// flash), the scene's flag read at run time. The same operations run either way, so the bits
+/// are the same.
+#[cfg(not(feature = "compact"))]
+macro_rules! on {
+    ($c:ident, $fi:expr, $f:ident) => {
+        $c
+    };
+}
+#[cfg(feature = "compact")]
+macro_rules! on {
+    ($c:ident, $fi:expr, $f:ident) => {
+        $fi.sel.$f
+    };
+}
+
 impl<R: Real> Ctx<'_, R> {
     /// Momentum (Eq. 13 with the viscous term, body force and wall model), the optional energy
     /// equation (Eq. 14) and the XSPH correction, for fluid particles; walls get zeros.
@@ -40,7 +58,20 @@ impl<R: Real> Ctx<'_, R> {
             }
             _ => (R::ZERO, R::ZERO, R::ZERO),
         };
+        let diffusion = with_continuity && c.diffusion_on;
+        // each term is a const of the lane loop, so a scene pays only for the terms it asks for
+        // (a run-time test in the lane loop keeps it from being vectorised); the pick is made
+        // once per particle, not per batch
+        let sel = Terms {
+            aux: c.energy || c.xsph_on,
+            diffusion,
+            delta: diffusion && c.delta_sph,
+            generalised: c.generalised,
+            transport: c.transport_on,
+        };
         let fi = ForceI {
+            #[cfg(feature = "compact")]
+            sel,
             i,
             vx: f.vx[i],
             vy: f.vy[i],
@@ -53,17 +84,6 @@ impl<R: Real> Ctx<'_, R> {
             ty: if c.transport_on { f.tvy[i] * (R::ONE / rhoi) } else { R::ZERO },
             grx: if c.delta_sph { f.grx[i] } else { R::ZERO },
             gry: if c.delta_sph { f.gry[i] } else { R::ZERO },
-        };
-        let diffusion = with_continuity && c.diffusion_on;
-        // each term is a const of the lane loop, so a scene pays only for the terms it asks for
-        // (a run-time test in the lane loop keeps it from being vectorised); the pick is made
-        // once per particle, not per batch
-        let sel = Terms {
-            aux: c.energy || c.xsph_on,
-            diffusion,
-            delta: diffusion && c.delta_sph,
-            generalised: c.generalised,
-            transport: c.transport_on,
         };
         let sums = self.force_aux::<K>(sel, w, &fi, with_continuity);
         let mut du = sums.du;
@@ -134,9 +154,9 @@ impl<R: Real> Ctx<'_, R> {
         let (mlo, mhi) = c.measured;
         let measuring = mhi > mlo;
         // the viscous velocity differs from the velocity only on a generalised wall
-        let (gvx, gvy) = if GEN { (&f.gvx[..len], &f.gvy[..len]) } else { (&[][..], &[][..]) };
-        let (tvx, tvy) = if TV { (&f.tvx[..len], &f.tvy[..len]) } else { (&[][..], &[][..]) };
-        let (grx, gry) = if DELTA { (&f.grx[..len], &f.gry[..len]) } else { (&[][..], &[][..]) };
+        let (gvx, gvy) = if on!(GEN, fi, generalised) { (&f.gvx[..len], &f.gvy[..len]) } else { (&[][..], &[][..]) };
+        let (tvx, tvy) = if on!(TV, fi, transport) { (&f.tvx[..len], &f.tvy[..len]) } else { (&[][..], &[][..]) };
+        let (grx, gry) = if on!(DELTA, fi, delta) { (&f.grx[..len], &f.gry[..len]) } else { (&[][..], &[][..]) };
         for k in 0..n {
             let j = sorted.get(b.k[k] as usize).map_or(len, |&j| j as usize);
             g.src[k] = false;
@@ -158,15 +178,15 @@ impl<R: Real> Ctx<'_, R> {
             g.m[k] = m[j];
             g.rho[k] = rho[j];
             g.p[k] = p[j];
-            if GEN {
+            if on!(GEN, fi, generalised) {
                 g.gvx[k] = gvx[j];
                 g.gvy[k] = gvy[j];
             }
-            if TV {
+            if on!(TV, fi, transport) {
                 g.tvx[k] = tvx[j];
                 g.tvy[k] = tvy[j];
             }
-            if DELTA {
+            if on!(DELTA, fi, delta) {
                 g.grx[k] = grx[j];
                 g.gry[k] = gry[j];
             }
@@ -209,7 +229,7 @@ impl<R: Real> Ctx<'_, R> {
             if with_continuity {
                 sums.drho += t.cont[k];
             }
-            if DIFF && g.fluid[k] {
+            if on!(DIFF, fi, diffusion) && g.fluid[k] {
                 sums.diff += t.diff[k];
             }
             if measuring && t.measured[k] {
@@ -236,6 +256,12 @@ impl<R: Real> Ctx<'_, R> {
         fi: &ForceI<R>,
         with_continuity: bool,
     ) -> ForceSums<R> {
+        #[cfg(feature = "compact")]
+        {
+            let _ = sel;
+            self.force_scan::<K, true, true, true, true, true>(w, fi, with_continuity)
+        }
+        #[cfg(not(feature = "compact"))]
         if sel.aux {
             self.force_diff::<K, true>(sel, w, fi, with_continuity)
         } else {
@@ -243,6 +269,7 @@ impl<R: Real> Ctx<'_, R> {
         }
     }
 
+    #[cfg(not(feature = "compact"))]
     #[inline(always)]
     fn force_diff<K: Kernel, const AUX: bool>(
         &self,
@@ -258,6 +285,7 @@ impl<R: Real> Ctx<'_, R> {
         }
     }
 
+    #[cfg(not(feature = "compact"))]
     #[inline(always)]
     fn force_gen<K: Kernel, const AUX: bool, const DIFF: bool, const DELTA: bool>(
         &self,
@@ -379,10 +407,10 @@ impl<R: Real> Ctx<'_, R> {
             let (vxij, vyij) = (fi.vx - g.vx[k], fi.vy - g.vy[k]);
             // the relative velocity the viscous term sees (a generalised wall's extrapolated one)
             let (gvxij, gvyij) =
-                if GEN { (fi.vx - g.gvx[k], fi.vy - g.gvy[k]) } else { (vxij, vyij) };
+                if on!(GEN, fi, generalised) { (fi.vx - g.gvx[k], fi.vy - g.gvy[k]) } else { (vxij, vyij) };
             let p = PairIn { xij, yij, r2, gx, gy, gvxij, gvyij, rhoj };
             let (mut fx, mut fy) = visc(k, &p, -pp * gx, -pp * gy);
-            if TV {
+            if on!(TV, fi, transport) {
                 // the extra stress A = ρ v (ṽ - v): Σ m_j (A_i/ρ_i² + A_j/ρ_j²)·∇W
                 let tj = R::ONE / rhoj;
                 let (txj, tyj) = (g.tvx[k] * tj, g.tvy[k] * tj);
@@ -395,10 +423,10 @@ impl<R: Real> Ctx<'_, R> {
             t.ay[k] = mj * fy;
             let dot = vxij * gx + vyij * gy;
             t.cont[k] = mj * dot;
-            if DIFF {
+            if on!(DIFF, fi, diffusion) {
                 // i itself and coincident pairs (r = 0) have no direction: +0, as in the gradient
                 let d = (rhoj - fi.rho) + (c.hydro[0] * xij + c.hydro[1] * yij);
-                let term = if DELTA {
+                let term = if on!(DELTA, fi, delta) {
                     let (grx, gry) = (fi.grx + g.grx[k], fi.gry + g.gry[k]);
                     (d * (dw / r) + half * (grx * gx + gry * gy)) * (mj / rhoj)
                 } else {
@@ -406,7 +434,7 @@ impl<R: Real> Ctx<'_, R> {
                 };
                 t.diff[k] = keep(r > R::ZERO, term);
             }
-            if AUX {
+            if on!(AUX, fi, aux) {
                 t.du[k] = half * mj * pp * dot;
                 let s = mj * w / (half * (fi.rho + rhoj));
                 t.xs[k] = s * vxij;
@@ -418,17 +446,17 @@ impl<R: Real> Ctx<'_, R> {
 
 /// Which terms a force batch's lanes compute.
 #[derive(Clone, Copy)]
-struct Terms {
+pub(super) struct Terms {
     /// The energy and XSPH terms.
-    aux: bool,
+    pub(super) aux: bool,
     /// The density diffusion term ...
-    diffusion: bool,
+    pub(super) diffusion: bool,
     /// ... in δ-SPH's form.
-    delta: bool,
+    pub(super) delta: bool,
     /// The generalised wall's viscous velocity.
-    generalised: bool,
+    pub(super) generalised: bool,
     /// The transport velocity's extra stress.
-    transport: bool,
+    pub(super) transport: bool,
 }
 
 /// What a force lane's viscous term reads.

@@ -261,6 +261,9 @@ impl<R: Real> ForceScratch<R> {
 /// The `i` side of a force pair.
 #[derive(Clone, Copy)]
 struct ForceI<R> {
+    /// The scene's terms, which the `compact` build's one lane loop reads at run time.
+    #[cfg(feature = "compact")]
+    sel: forces::Terms,
     i: usize,
     vx: R,
     vy: R,
