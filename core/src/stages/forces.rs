@@ -6,7 +6,6 @@ use crate::particle::Kind;
 use crate::real::Real;
 use super::*;
 
-
 /// A term's flag inside the lane loop: the const of its monomorphised copy or, with the
 /// `compact` feature (one copy of the loop for every scene: a fraction of the code, for small
 /// flash), the scene's flag read at run time. The same operations run either way, so the bits
