@@ -8,6 +8,8 @@ nu = 1/150 (Re = 150), c = 10 U, quintic kernel h = dx, three wall rows top and 
 `standard`: the paper's formulation (p = c^2 rho, continuity density, stress viscosity).
 `delta-plus`: delta-SPH diffusion (0.1) with shifting, p = c^2 (rho - rho0), Morris viscosity,
 generalised walls (Adami et al. 2012) under the wall model.
+`open_case`: the open channel of Sohankar et al. (1998) at Re = 100, emulated without open
+boundaries (see its docstring).
 """
 import os
 
@@ -187,3 +189,153 @@ for n in (8, 12, 16):
          "developed channel flow re-enters, so the shedding is not driven by its own re-entering "
          "wake. Grid: wcsph reference channel --n 40 --t 60 --t-avg 30 --fringe 3 --fringe-rate 10",
          fringe=3.0)
+
+
+def open_case(n, x_u=10.0, x_d=10.0, height=20.0, fringe=5.0, t_end=100.0, t_avg=50.0, c=10.0, p0=3.0):
+    """Sohankar, Norberg & Davidson (1998) at Re = 100: a uniform stream U past the cylinder,
+    blockage L/height, the front face x_u behind the inlet and the rear face x_d ahead of the
+    outlet. The SPH kernel has no inflow or outflow boundary, so the layout is emulated as the
+    grid reference makes it (`wcsph reference channel --sohankar`): periodic in x with a fringe
+    of `fringe` L after the outlet relaxing the flow to (U, 0), and with periodic sides (no
+    lateral walls; the grid's `--periodic-sides`) in place of Sohankar's free-slip ones."""
+    dx = 1.0 / n
+    dt = 0.2 / (n * (c + 2.5))
+    steps = round(t_end / dt)
+    every = max(1, round(0.1 / dt))
+    length = x_u + 1.0 + x_d + fringe
+    yc = height / 2.0
+    x0, x1, y0, y1 = x_u, x_u + 1.0, yc - 0.5, yc + 0.5
+    area = length * height
+    mean = area / (area - 1.0)
+    rec_from = x1 + dx / 2
+    rec_to = x1 + x_d
+    rec_points = round((rec_to - rec_from) / (dx / 2)) + 1
+    name = f"square_cylinder_open_{n}"
+    text = f"""# Flow past a square cylinder in an open channel, Re = U L / nu = 100, dx = L/{n}: the layout of
+# Sohankar, Norberg & Davidson (1998) (St 0.146, Cd 1.478, Cl_rms 0.153 at 5 % blockage;
+# ../shared/reference/square_cylinder_sohankar1998_re100.csv), emulated without open boundaries.
+# Domain {g(length)} L x {g(height)} L, periodic in x and y: the cylinder [{g(x0)}, {g(x1)}] x [{g(y0)}, {g(y1)}] L lies
+# {g(x_u)} L behind the inlet (x = 0) and {g(x_d)} L ahead of the outlet (x = {g(x1 + x_d)} L); a fringe over
+# x = {g(x1 + x_d)}-{g(length)} L relaxes the flow to the uniform stream (U, 0), so a uniform stream enters at
+# x = 0, as in the grid's open layout (wcsph reference channel --sohankar, which makes its inflow
+# the same way). No lateral walls: the sides are periodic (period {g(height)} L) where Sohankar's are
+# free-slip; the grid gives both (--periodic-sides), so the difference is measured.
+# Units: L = 1, U = 1 (output.u_ref), rho0 = 1. The fluid starts as the uniform stream U.
+# c = {c:g} U, delta+-SPH: p = p0 + c^2 (rho - rho0) with p0 = {g(p0)} rho U^2 (a background
+# pressure: the wake's suction must not pull the continuity-density fluid into tension, where it
+# cavitates), continuity density with delta-SPH diffusion (0.1) and shifting, Morris viscosity,
+# generalised wall sums on the cylinder (a filled box of wall particles).
+# dt = 0.8 x the CFL limit 0.25 h/(c + 2.5 U).
+# [control] holds the mean fluid speed at U A/(A - L^2) = {mean:.7f} (the mean of a flux U H through
+# every section; no ramp, no feed-forward): the fringe holds the inflow, the controller only
+# the total momentum. The probes `recovery` (y = {g(yc)} L, behind the cylinder to the outlet) and
+# `tau` (x = {g(x_u + 4.5)} L) are time-averaged from t = {t_avg:g} L/U. Written by scripts/cylinder_cases.py.
+# Run: wcsph cylinder cases/{name}.toml --wall collision (or lennard-jones) --reference DIR, with
+# DIR from wcsph reference channel --sohankar --periodic-sides --re 100 --n 20 --x-d {g(x_d)} --t {g(t_end)} --t-avg {g(t_avg)} --out DIR
+version = 1
+name = "{name}"
+
+[domain]
+min = [0.0, 0.0]
+max = [{g(length)}, {g(height)}]
+periodic = [true, true]
+
+[fluid]
+rho0 = 1.0
+c = {g(c)}
+nu = 0.01
+eos = "affine"
+p0 = {g(p0)}
+dx = {g(dx)}
+
+[sph]
+kernel = "quintic"
+h = {g(dx)}
+density = "continuity"
+viscosity = "morris"
+density_diffusion = 0.1
+diffusion_form = "delta-sph"
+shifting = 1.0
+body_force = [0.0, 0.0]
+
+[time]
+dt = {g(dt)}
+steps = {steps}
+
+[wall]
+model = "collision"
+sources = true
+sums = "generalised"
+[wall.collision]
+r0 = {g(dx)}
+d_p = {g(dx)}
+[wall.lennard_jones]
+d = 10.0
+r0 = {g(dx / 2)}
+n1 = 12
+n2 = 4
+
+[[fluid_block]]         # upstream of the cylinder
+min = [0.0, 0.0]
+max = [{g(x0)}, {g(height)}]
+velocity = [1.0, 0.0]
+
+[[fluid_block]]         # below the cylinder
+min = [{g(x0)}, 0.0]
+max = [{g(x1)}, {g(y0)}]
+velocity = [1.0, 0.0]
+
+[[fluid_block]]         # above the cylinder
+min = [{g(x0)}, {g(y1)}]
+max = [{g(x1)}, {g(height)}]
+velocity = [1.0, 0.0]
+
+[[fluid_block]]         # downstream, fringe included
+min = [{g(x1)}, 0.0]
+max = [{g(length)}, {g(height)}]
+velocity = [1.0, 0.0]
+
+[[wall_box]]            # the cylinder: force measured
+min = [{g(x0 + dx / 2)}, {g(y0 + dx / 2)}]
+max = [{g(x1 - dx / 2)}, {g(y1 - dx / 2)}]
+spacing = {g(dx)}
+solid = true
+measure = true
+
+[control]
+mean_speed = {mean!r}
+time_constant = 1.0
+
+[fringe]                # the outlet's fringe: relax to the uniform stream before the flow re-enters
+from = {g(x1 + x_d)}
+to = {g(length)}
+rate = 10.0
+speed = 1.0
+profile = "uniform"
+
+[[probe]]               # wake recovery along the centre line, rear face to outlet
+name = "recovery"
+from = [{g(rec_from)}, {g(yc)}]
+to = [{g(rec_to)}, {g(yc)}]
+points = {rec_points}
+average_from = {g(t_avg)}
+sample_every = {every}
+
+[[probe]]               # shear stress across the channel
+name = "tau"
+from = [{g(x_u + 4.5)}, 0.0]
+to = [{g(x_u + 4.5)}, {g(height)}]
+points = {round(height * n) + 1}
+average_from = {g(t_avg)}
+sample_every = {every}
+
+[output]
+every = 0
+u_ref = 1.0
+forces = true
+"""
+    with open(os.path.join(CASES, name + ".toml"), "w") as f:
+        f.write(text)
+
+
+open_case(8)

@@ -45,6 +45,10 @@ pub struct ChannelArgs {
     /// Inlet to front face (L), Sohankar layout.
     #[arg(long, default_value_t = 10.0)]
     pub x_u: f64,
+    /// Sohankar layout with periodic lateral boundaries (period --height) instead of free slip:
+    /// the layout of the SPH emulation, cases/square_cylinder_open_8.toml.
+    #[arg(long, requires = "sohankar")]
+    pub periodic_sides: bool,
     /// Rear face to outlet (L), Sohankar layout.
     #[arg(long, default_value_t = 20.0)]
     pub x_d: f64,
@@ -120,6 +124,7 @@ pub fn run(c: ReferenceCommand) -> Result<()> {
             if let Some(u) = a.u_lat {
                 cfg.u_lat = u;
             }
+            cfg.periodic_sides = a.periodic_sides;
             if let Some(fr) = a.fringe {
                 anyhow::ensure!(!a.sohankar, "--fringe is for the periodic layout (the Sohankar layout has its own)");
                 anyhow::ensure!(

@@ -154,6 +154,10 @@ pub struct ChannelConfig {
     pub line_x: f64,
     /// Map cells per L (maps are `length × height` at this resolution).
     pub map_per_l: usize,
+    /// Open layout: periodic lateral boundaries (period `height`) instead of free slip, the
+    /// layout of the SPH emulation `cases/square_cylinder_open_*.toml`, which has no lateral
+    /// walls; the periodic layout ignores it.
+    pub periodic_sides: bool,
 }
 
 impl ChannelConfig {
@@ -177,6 +181,7 @@ impl ChannelConfig {
             line_y: 2.5,
             line_x: 12.0,
             map_per_l: 8,
+            periodic_sides: false,
         }
     }
 
@@ -201,8 +206,8 @@ impl ChannelConfig {
             sample: 0.05,
             line_y: yc,
             line_x: x_u + 4.5,
-
             map_per_l: 4,
+            periodic_sides: false,
         }
     }
 }
@@ -292,7 +297,8 @@ fn build(cfg: &ChannelConfig) -> Result<Lattice> {
     }
     let fluid_nodes = solid.iter().filter(|s| !**s).count();
     ensure!(fluid_nodes > 0, "no fluid nodes");
-    let free_slip = cfg.layout == Layout::Open;
+    let free_slip = cfg.layout == Layout::Open && !cfg.periodic_sides;
+    let periodic_sides = cfg.layout == Layout::Open && cfg.periodic_sides;
     let mut src = vec![0u32; nx * ny * 9];
     let mut obstacle_links = vec![0u16; nx * ny];
     for j in 0..ny as i64 {
@@ -303,7 +309,9 @@ fn build(cfg: &ChannelConfig) -> Result<Lattice> {
                 let (mut sx, mut sy, mut sq) = (i - cx, j - cy, q);
                 let mut code = None;
                 if sy < 0 || sy >= ny as i64 {
-                    if free_slip {
+                    if periodic_sides {
+                        sy = sy.rem_euclid(ny as i64);
+                    } else if free_slip {
                         sy = j;
                         sq = MIRROR_Y[q];
                     } else {

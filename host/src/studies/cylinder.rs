@@ -11,7 +11,10 @@
 //!   `dx × dx` cells that tile `[7.5, 8.5] × [2, 3]`, as the fluid particles tile the fluid, so
 //!   that the solid faces lie half-way between the last fluid and the first wall particle,
 //!   where a dummy-particle wall acts. Its height is `L`;
-//! * the channel height `H`: the container's y extent; the period: the domain's x extent;
+//! * the channel height `H`: the container's y extent, or with no container and a domain
+//!   periodic in y (the open channel emulated with periodic sides and a uniform fringe,
+//!   `cases/square_cylinder_open_8.toml`) the domain's y period; the period: the domain's x
+//!   extent;
 //! * `U`: `[output] u_ref` (or `--u`); `ν`, `ρ0`, `dt` from the scene.
 //!
 //! # Flow-rate control
@@ -117,15 +120,17 @@ pub fn geometry(scene: &Scene) -> Result<Geometry> {
         b[2] - dx / 2.0,
         b[3] + dx / 2.0,
     ];
-    let c = p
-        .barriers
-        .container
-        .ok_or_else(|| anyhow::anyhow!("the case has no container (the channel walls)"))?;
     ensure!(p.domain.periodic[0], "the channel must be periodic in x");
+    // the channel's walls, or with periodic sides (the open-channel emulation) one period
+    let channel = match (p.barriers.container, p.domain.periodic[1]) {
+        (Some(c), _) => [c.min[1], c.max[1]],
+        (None, true) => [p.domain.bounds.min[1], p.domain.bounds.max[1]],
+        (None, false) => anyhow::bail!("the case has no container (the channel walls) and is not periodic in y"),
+    };
     Ok(Geometry {
         cylinder: cyl,
         side: cyl[3] - cyl[2],
-        channel: [c.min[1], c.max[1]],
+        channel,
         x_range: [p.domain.bounds.min[0], p.domain.bounds.max[0]],
         dx,
     })
@@ -325,7 +330,9 @@ fn speed_map(snap: &Snapshot, scene: &Scene, g: &Geometry, u: f64) -> ([usize; 2
 
 /// What a cylinder case must hold for the analysis: the measured box, `[control]`,
 /// `output.forces`, and the averaged probes `recovery` (along the channel's mid-line behind the
-/// cylinder) and `tau` (across the channel). Returns the geometry and the target speed.
+/// cylinder) and `tau` (across the channel). Returns the geometry and the speed `U`: the
+/// controller's target, or with a fringe relaxing to a uniform stream (the open channel) the
+/// stream's speed.
 pub fn check_case(scene: &Scene) -> Result<(Geometry, f64)> {
     let g = geometry(scene)?;
     let c = scene
@@ -338,7 +345,11 @@ pub fn check_case(scene: &Scene) -> Result<(Geometry, f64)> {
         })?;
         ensure!(p.average.is_some(), "the cylinder case's probe {name:?} needs average_from (a time average)");
     }
-    Ok((g, c.mean_speed))
+    // the open-channel emulation (a fringe relaxing to a uniform stream): U is the stream's
+    // speed, not the controller's domain mean (which the cylinder's area raises by L²/A)
+    let f = &scene.params.fringe;
+    let u = if f.on() && f.profile == wcsph_core::FringeProfile::Uniform { f.speed } else { c.mean_speed };
+    Ok((g, u))
 }
 
 /// The scene a run directory was made from (its `case.json`).

@@ -328,3 +328,63 @@ fn void_fraction_measures_a_cavity_behind_the_cylinder() {
     };
     assert_eq!(cylinder::void_fraction(&walls_only, &g), 1.0);
 }
+
+/// The open-channel emulation (`cases/square_cylinder_open_8.toml`: periodic in x and y, no
+/// container, a fringe relaxing to the uniform stream): the analysis reads the cylinder, the
+/// channel as one y period and U as the stream's speed (not the controller's target, which is
+/// the domain mean U A/(A - L²)); the starting lattice has no empty cell; and a case with
+/// neither a container nor a periodic y axis is refused by name.
+#[test]
+fn the_open_channel_case_has_its_geometry_and_stream() {
+    let mut scene = case::load(&repo("cases/square_cylinder_open_8.toml")).expect("case");
+    let (g, u) = cylinder::check_case(&scene).expect("an analysable cylinder case");
+    assert_eq!(g.channel, [0.0, 20.0]);
+    assert_eq!(g.x_range, [0.0, 26.0]);
+    let want = [10.0, 11.0, 9.5, 10.5];
+    assert!(g.cylinder.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-12), "{:?}", g.cylinder);
+    assert_eq!(u, 1.0);
+    let target = scene.control.expect("control").mean_speed;
+    assert!((target - 520.0 / 519.0).abs() < 1e-12, "{target}");
+    let re = u * g.side / scene.params.nu;
+    assert!((re - 100.0).abs() < 1e-9, "Re {re}");
+    let start = wcsph::engine::sim::Snapshot {
+        kind: scene.particles.iter().map(|q| q.kind).collect(),
+        x: scene.particles.iter().map(|q| q.x[0]).collect(),
+        y: scene.particles.iter().map(|q| q.x[1]).collect(),
+        ..Default::default()
+    };
+    assert_eq!(cylinder::void_fraction(&start, &g), 0.0);
+    assert!(scene.particles.iter().filter(|q| q.kind == wcsph_core::Kind::Fluid).all(|q| q.v == [1.0, 0.0]));
+    scene.params.domain.periodic[1] = false;
+    let e = cylinder::geometry(&scene).expect_err("no channel");
+    assert!(format!("{e:#}").contains("no container"), "{e:#}");
+}
+
+/// The grid's periodic sides (`--periodic-sides`) are periodic: moving the obstacle across the
+/// channel by whole cells leaves the force history unchanged (to round-off: the rows' sums
+/// start elsewhere), while between the free-slip sides the same move changes it.
+#[test]
+fn lattice_periodic_sides_are_periodic() {
+    let run = |periodic_sides: bool, shift: f64| {
+        let mut cfg = ChannelConfig::sohankar(100.0, 4, 6.0, 3.0, 3.0);
+        cfg.periodic_sides = periodic_sides;
+        cfg.obstacle[2] += shift;
+        cfg.obstacle[3] += shift;
+        cfg.t_end = 6.0;
+        cfg.t_avg = 3.0;
+        cfg.map_per_l = 1;
+        channel::solve(&cfg).expect("solves")
+    };
+    let max_diff = |a: &channel::ChannelSolution, b: &channel::ChannelSolution| {
+        assert_eq!(a.forces.len(), b.forces.len());
+        a.forces.iter().zip(&b.forces).map(|(p, q)| (p[3] - q[3]).abs().max((p[4] - q[4]).abs())).fold(0.0, f64::max)
+    };
+    let (p0, p1) = (run(true, 0.0), run(true, 2.0));
+    let (f0, f1) = (run(false, 0.0), run(false, 2.0));
+    let (dp, df) = (max_diff(&p0, &p1), max_diff(&f0, &f1));
+    eprintln!("largest change of Cd or Cl by the move: periodic sides {dp:.2e}, free slip {df:.2e}");
+    assert!(p0.forces.iter().all(|r| r[3].is_finite()) && p0.cd_mean > 0.5, "Cd {}", p0.cd_mean);
+    assert!(dp < 1e-9, "periodic sides: {dp}");
+    assert!(df > 1e-3, "free slip: {df}");
+    assert!(max_diff(&p0, &f0) > 1e-3, "periodic and free-slip sides agree: {}", max_diff(&p0, &f0));
+}
