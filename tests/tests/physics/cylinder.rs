@@ -388,3 +388,14 @@ fn lattice_periodic_sides_are_periodic() {
     assert!(df > 1e-3, "free slip: {df}");
     assert!(max_diff(&p0, &f0) > 1e-3, "periodic and free-slip sides agree: {}", max_diff(&p0, &f0));
 }
+
+/// `wcsph validate --case cylinder-open` reads its targets from the reference file: Sohankar et
+/// al.'s finest grid (Table IV, grid 3), St 0.146 and mean Cd 1.478.
+#[test]
+fn the_open_channel_targets_are_sohankars_finest_grid() {
+    let dir = wcsph::studies::dambreak::reference_dir();
+    let [st, cd] = wcsph::studies::validate::sohankar_finest(&dir).expect("the reference file");
+    assert_eq!((st, cd), (0.146, 1.478));
+    let e = wcsph::studies::validate::sohankar_finest(std::path::Path::new("/nonexistent")).expect_err("no file");
+    assert!(format!("{e:#}").contains("square_cylinder_sohankar1998_re100.csv"), "{e:#}");
+}

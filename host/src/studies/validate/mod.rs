@@ -187,7 +187,7 @@ pub const CASES: [(&str, bool, CaseFn); 11] = [
 ];
 
 /// Also run by the full `validate` (not `--quick`): tens of minutes each.
-pub const SLOW_CASES: [(&str, CaseFn); 9] = [
+pub const SLOW_CASES: [(&str, CaseFn); 10] = [
     ("cavity-re100-100", cavity_re100_100),
     ("cavity-re100-accurate-100", cavity_re100_accurate_100),
     ("cavity-re400", cavity_re400),
@@ -197,6 +197,7 @@ pub const SLOW_CASES: [(&str, CaseFn); 9] = [
     ("cylinder-16", cylinder_16),
     ("cylinder-fringe", cylinder_fringe),
     ("cylinder-fringe-16", cylinder_fringe_16),
+    ("cylinder-open", cylinder_open),
 ];
 
 // ---------------------------------------------------------------- dam break, cylinder
@@ -363,6 +364,129 @@ fn cylinder_fringe_16(ctx: &Ctx) -> Result<Vec<Row>> {
         "square_cylinder_fringe_16",
         include_str!("../../../../cases/square_cylinder_fringe_16.toml"),
     )
+}
+
+/// Sohankar, Norberg & Davidson (1998)'s open channel at Re = 100
+/// (`cases/square_cylinder_open_8.toml`: periodic sides and a fringe relaxing to the uniform
+/// stream stand in for their inflow, outflow and free-slip sides), both wall models: St and
+/// mean Cd against their finest grid (`square_cylinder_sohankar1998_re100.csv`, target 5 %),
+/// and as information against the lattice Boltzmann grid at n = 20 in the same layout
+/// (`wcsph reference channel --sohankar --periodic-sides`); penetrations (0). About an hour per
+/// wall model on one thread.
+fn cylinder_open(ctx: &Ctx) -> Result<Vec<Row>> {
+    use crate::reference::channel;
+    let name = "square_cylinder_open_8";
+    let case = ctx.out.join(format!("{name}.toml"));
+    fs::write(&case, include_str!("../../../../cases/square_cylinder_open_8.toml"))
+        .with_context(|| format!("writing {}", case.display()))?;
+    let base = case::load(&case)?;
+    let [st_ref, cd_ref] = sohankar_finest(&crate::studies::dambreak::reference_dir())?;
+    let g = crate::studies::cylinder::geometry(&base)?;
+    let f = base.params.fringe;
+    ensure!(f.on(), "{name}: the open channel needs its fringe");
+    let t_end = base.steps as f64 * base.params.dt * base.u_ref;
+    let t_avg = base.probes.iter().find_map(|p| p.average).map_or(0.5 * t_end, |a| a.from * base.u_ref);
+    let (x_u, x_d) = (g.cylinder[0] - g.x_range[0], f.x[0] - g.cylinder[1]);
+    let mut cfg = channel::ChannelConfig::sohankar(1.0 / base.params.nu, 20, g.channel[1] - g.channel[0], x_u, x_d);
+    ensure!(
+        (cfg.length - (g.x_range[1] - g.x_range[0])).abs() < 1e-9,
+        "{name}: the grid's layout ({} L with its 5 L fringe) must match the case's period",
+        cfg.length
+    );
+    cfg.periodic_sides = true;
+    cfg.t_end = t_end;
+    cfg.t_avg = t_avg;
+    let ref_dir = ctx.out.join("cylinder_reference_open_n20");
+    if !ref_dir.join("summary.json").exists() {
+        let sol = channel::solve(&cfg)?;
+        channel::write(&sol, &ref_dir)?;
+    }
+    let resolution = format!("dx = L/{:.0}", 1.0 / base.params.h);
+    let mut rows = Vec::new();
+    for wall in ["collision", "lennard-jones"] {
+        let mut scene = base.clone();
+        scene.set_wall(wall).map_err(anyhow::Error::msg)?;
+        let opts = crate::engine::run::RunOptions {
+            out: Some(ctx.out.join(format!("{name}_{wall}"))),
+            ..Default::default()
+        };
+        let s = crate::studies::cylinder::simulate(&scene, &opts, Some(&ref_dir))?;
+        let note = if s.completed() {
+            format!("t = {:.0} L/U, {:.1} shedding periods in the window", s.t_end, s.forces.periods)
+        } else {
+            s.status.clone()
+        };
+        let rf = s.reference_forces.unwrap_or([f64::NAN; 3]);
+        let row = |metric: &str, value: f64, reference: String, target: Target| Row {
+            case: "cylinder, open channel".into(),
+            wall: wall.into(),
+            resolution: resolution.clone(),
+            metric: metric.into(),
+            value,
+            reference,
+            target,
+            note: note.clone(),
+        };
+        let rel = |v: f64, r: f64| (v / r - 1.0).abs();
+        let (st, cd) = (s.forces.strouhal, s.forces.cd_mean);
+        rows.push(row(
+            "Strouhal number, rel. error",
+            rel(st, st_ref),
+            format!("Sohankar et al.: {st_ref:.3} (SPH {st:.4})"),
+            Target::AtMost(0.05),
+        ));
+        rows.push(row(
+            "mean Cd, rel. error",
+            rel(cd, cd_ref),
+            format!("Sohankar et al.: {cd_ref:.3} (SPH {cd:.3})"),
+            Target::AtMost(0.05),
+        ));
+        rows.push(row(
+            "Strouhal number vs grid, rel. error",
+            rel(st, rf[0]),
+            format!("grid n = 20, periodic sides: {:.4}", rf[0]),
+            Target::None,
+        ));
+        rows.push(row(
+            "mean Cd vs grid, rel. error",
+            rel(cd, rf[1]),
+            format!("grid n = 20, periodic sides: {:.3}", rf[1]),
+            Target::None,
+        ));
+        rows.push(row(
+            "penetrations (most at any step)",
+            f64::from(s.penetrations[0]),
+            "cylinder".into(),
+            Target::Equal(0.0),
+        ));
+    }
+    Ok(rows)
+}
+
+/// St and mean Cd of Sohankar et al.'s finest grid (Table IV, grid 3) from the reference file.
+pub fn sohankar_finest(dir: &Path) -> Result<[f64; 2]> {
+    let path = dir.join("square_cylinder_sohankar1998_re100.csv");
+    let mut r = csv::Reader::from_path(&path)
+        .with_context(|| format!("reading {} (set WCSPH_REFERENCE_DIR to the reference folder)", path.display()))?;
+    let head = r.headers()?.clone();
+    let col = |name: &str| {
+        head.iter().position(|h| h == name).ok_or_else(|| anyhow::anyhow!("{}: no column {name:?}", path.display()))
+    };
+    let (case_col, st_col, cd_col) = (col("case")?, col("St")?, col("Cd_mean")?);
+    for rec in r.records() {
+        let rec = rec.with_context(|| format!("reading {}", path.display()))?;
+        if rec.get(case_col).is_some_and(|c| c.contains("finest")) {
+            let num = |k: usize| -> Result<f64> {
+                rec.get(k)
+                    .unwrap_or("")
+                    .trim()
+                    .parse::<f64>()
+                    .with_context(|| format!("{}: the finest grid's row", path.display()))
+            };
+            return Ok([num(st_col)?, num(cd_col)?]);
+        }
+    }
+    bail!("{}: no row for the finest grid", path.display())
 }
 
 fn cylinder_series(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
