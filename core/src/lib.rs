@@ -62,4 +62,4 @@ pub use wall::{CollisionForm, WallModel};
 pub use error::{CapacityError, Resource, WorldError};
 #[cfg(feature = "fixed")]
 pub use world::LeanFixedWorld;
-pub use world::{LeanWorld, ParticleInit, State, World};
+pub use world::{digest_state, LeanWorld, ParticleInit, State, World};

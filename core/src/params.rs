@@ -154,6 +154,22 @@ pub struct Barriers {
     pub solids: [Option<Aabb>; MAX_SOLIDS],
 }
 
+impl Barriers {
+    /// Is a fluid particle at `(x, y)` through a wall: outside the container (on an axis that
+    /// is not `periodic`) or inside a solid (SPEC §3)?
+    pub fn penetrated(&self, periodic: [bool; 2], x: f64, y: f64) -> bool {
+        let mut pen = false;
+        if let Some(cb) = self.container {
+            let outside = |v: f64, a: usize| !(periodic[a] || (v >= cb.min[a] && v <= cb.max[a]));
+            pen |= outside(x, 0) || outside(y, 1);
+        }
+        for s in self.solids.iter().flatten() {
+            pen |= x > s.min[0] && x < s.max[0] && y > s.min[1] && y < s.max[1];
+        }
+        pen
+    }
+}
+
 /// The velocity a [`Fringe`] relaxes to.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum FringeProfile {

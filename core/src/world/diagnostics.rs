@@ -96,17 +96,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             }
             r.rho_min = r.rho_min.min(rho);
             r.rho_max = r.rho_max.max(rho);
-            let (x, y) = (self.x[i].to_f64(), self.y[i].to_f64());
-            let mut pen = false;
-            if let Some(cb) = b.container {
-                let outside =
-                    |v: f64, a: usize| !(periodic[a] || (v >= cb.min[a] && v <= cb.max[a]));
-                pen |= outside(x, 0) || outside(y, 1);
-            }
-            for s in b.solids.iter().flatten() {
-                pen |= x > s.min[0] && x < s.max[0] && y > s.min[1] && y < s.max[1];
-            }
-            if pen {
+            if b.penetrated(periodic, self.x[i].to_f64(), self.y[i].to_f64()) {
                 r.penetrations += 1;
             }
         }

@@ -140,6 +140,9 @@ pub struct World<R: Real, const N: usize, const C: usize, const A: usize = 0, co
     /// Positions in cell order (`xs[k] = x[sorted[k]]`), for the pair scans, when `S >= n`.
     xs: [R; S],
     ys: [R; S],
+    /// A squared fluid speed reached outside this world (another part of a decomposed domain),
+    /// which the shift's scale includes ([`World::set_external_speed2`]).
+    external_speed2: Option<R>,
 }
 
 impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> World<R, N, C, A, S> {
@@ -191,6 +194,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             sorted: [0; N],
             xs: [R::ZERO; S],
             ys: [R::ZERO; S],
+            external_speed2: None,
         }
     }
 
@@ -358,6 +362,31 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         self.push(Kind::Wall, p)
     }
 
+    /// The largest squared fluid speed at which the next step will evaluate its rates (the
+    /// predicted velocity, computed as the step computes it): what δ⁺ shifting scales with.
+    pub fn predicted_speed2(&self) -> R {
+        let mut u2 = R::ZERO;
+        for i in 0..self.n {
+            if self.kind[i] == Kind::Fluid {
+                let (vx, vy) = if self.step > 0 {
+                    (self.vx[i] + self.consts.half_dt * self.ax[i], self.vy[i] + self.consts.half_dt * self.ay[i])
+                } else {
+                    (self.vx[i], self.vy[i])
+                };
+                u2 = u2.max(vx * vx + vy * vy);
+            }
+        }
+        u2
+    }
+
+    /// Includes a squared fluid speed reached outside this world in the shift's scale (the
+    /// largest fluid speed of the whole flow): a part of a decomposed domain sets the largest
+    /// [`World::predicted_speed2`] of all parts before each step, and so shifts as the whole
+    /// domain in one world would. `None` (the default) uses this world's own fluid only.
+    pub fn set_external_speed2(&mut self, u2: Option<R>) {
+        self.external_speed2 = u2;
+    }
+
     /// Changes the body force (m/s²) from the next step on, e.g. for a flow-rate controller.
     /// Non-finite values are refused.
     pub fn set_body_force(&mut self, f: [f64; 2]) -> Result<(), WorldError> {
@@ -502,6 +531,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
 mod diagnostics;
 mod reorder;
 mod state;
+pub use state::digest_state;
 mod step;
 #[cfg(test)]
 #[allow(clippy::expect_used)]

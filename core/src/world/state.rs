@@ -89,34 +89,27 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
     /// depends on: kind, position, half-step velocity, density, density rate, acceleration,
     /// energy and its rate, for every particle in index order. NaNs hash canonically.
     pub fn digest(&self) -> u64 {
-        let mut h = crate::digest::Fnv1a::new();
-        h.write_u64(self.step);
-        h.write_u64(self.n as u64);
-        let na = self.na();
-        for i in 0..self.n {
-            h.write_u64(self.kind[i] as u64);
-            // energy and its rate are hashed as 0 when the scene does not use them, so worlds
-            // with and without auxiliary storage hash alike
-            let (u, du) = if i < na {
-                (self.u[i], self.du[i])
-            } else {
-                (R::ZERO, R::ZERO)
-            };
-            for v in [
-                self.x[i],
-                self.y[i],
-                self.vx[i],
-                self.vy[i],
-                self.rho[i],
-                self.drho[i],
-                self.ax[i],
-                self.ay[i],
-                u,
-                du,
-            ] {
-                h.write_u64(v.digest_bits());
-            }
-        }
-        h.finish()
+        digest_state(&self.state())
     }
+}
+
+/// [`World::digest`] of a state (e.g. one gathered from the parts of a decomposed run): the
+/// same hash for the same values in the same order. `u` and `du` may be empty (hashed as 0).
+pub fn digest_state<R: Real>(s: &State<'_, R>) -> u64 {
+    let mut h = crate::digest::Fnv1a::new();
+    h.write_u64(s.step);
+    h.write_u64(s.kind.len() as u64);
+    for i in 0..s.kind.len() {
+        h.write_u64(s.kind[i] as u64);
+        // energy and its rate are hashed as 0 when the scene does not use them, so worlds
+        // with and without auxiliary storage hash alike
+        let (u, du) = match (s.u.get(i), s.du.get(i)) {
+            (Some(&u), Some(&du)) => (u, du),
+            _ => (R::ZERO, R::ZERO),
+        };
+        for v in [s.x[i], s.y[i], s.vx[i], s.vy[i], s.rho[i], s.drho[i], s.ax[i], s.ay[i], u, du] {
+            h.write_u64(v.digest_bits());
+        }
+    }
+    h.finish()
 }

@@ -291,6 +291,9 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
                         u2 = u2.max(self.vpx[i] * self.vpx[i] + self.vpy[i] * self.vpy[i]);
                     }
                 }
+                if let Some(e) = self.external_speed2 {
+                    u2 = u2.max(e);
+                }
                 let shift = c.shift * u2.sqrt();
                 let ctx = Ctx {
                     c,

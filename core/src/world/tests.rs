@@ -269,3 +269,46 @@ fn grid_cells_sizes_the_world() {
     wide.domain.bounds.max[0] = 1e9;
     assert_eq!(wide.grid_cells(), usize::MAX);
 }
+
+/// The shift's scale takes a squared speed from outside the world
+/// ([`World::set_external_speed2`]): the world's own largest predicted speed changes nothing,
+/// a larger one moves the particles differently, and `None` is the default again.
+#[test]
+fn an_external_speed_scales_the_shift() {
+    let mut p = paper_cavity(12, WallModel::None);
+    p.viscosity = Viscosity::Artificial { alpha: 0.1, beta: 0.0 };
+    p.eos = Eos::Tait { gamma: 7 };
+    p.density_diffusion = 0.1;
+    p.diffusion_form = DiffusionForm::DeltaSph;
+    p.shifting = crate::params::Shifting { factor: 1.0, dx: 2.5e-5 };
+    let build = || {
+        let mut w = World::<f32, 256, 1024, 256>::new();
+        w.configure(&p).expect("configure");
+        paper_cavity_particles(12, |k, init| {
+            let r = if k == Kind::Fluid { w.push_fluid(&init) } else { w.push_wall(&init) };
+            assert!(r.is_ok(), "{r:?}");
+        });
+        w
+    };
+    let (mut a, mut own, mut more) = (build(), build(), build());
+    for _ in 0..20 {
+        let u2 = own.predicted_speed2();
+        assert_eq!(u2.to_bits(), a.predicted_speed2().to_bits());
+        own.set_external_speed2(Some(u2));
+        more.set_external_speed2(Some(4.0 * more.predicted_speed2() + 1e-6));
+        a.step().expect("step");
+        own.step().expect("step");
+        more.step().expect("step");
+    }
+    assert!(a.predicted_speed2() > 0.0, "the lid moves the fluid");
+    assert_eq!(own.digest(), a.digest(), "the world's own speed is what it uses anyway");
+    assert_ne!(more.digest(), a.digest(), "a larger external speed shifts further");
+    more.set_external_speed2(None);
+    let before = more.digest();
+    let mut twin = World::<f32, 256, 1024, 256>::new();
+    twin.restore(&p, &more.state()).expect("restore");
+    more.step().expect("step");
+    twin.step().expect("step");
+    assert_eq!(more.digest(), twin.digest(), "None: the world's own speed again");
+    assert_ne!(before, more.digest());
+}

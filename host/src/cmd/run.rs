@@ -66,10 +66,32 @@ fn execute(
         origin.checkpoint_every == 0 || origin.refine >= 1,
         "--checkpoint-every needs a case file"
     );
+    // a decomposed run: every rank runs the same loop; rank 0 writes the outputs, the others
+    // write theirs into a scratch directory that is removed at the end
+    #[cfg(feature = "mpi")]
+    let _universe = crate::engine::distributed::init()?;
+    #[cfg(feature = "mpi")]
+    let (rank, ranks) = crate::engine::distributed::ranks().unwrap_or((0, 1));
+    #[cfg(not(feature = "mpi"))]
+    let (rank, ranks) = (0usize, 1usize);
+    let scratch = (rank > 0).then(|| std::env::temp_dir().join(format!("wcsph-rank{rank}-{}", std::process::id())));
+    if let Some(dir) = &scratch {
+        std::fs::create_dir_all(dir)?;
+        if resume.is_some() {
+            // the observers continue the run's files: give them copies (particle dumps excepted)
+            for entry in std::fs::read_dir(&out)? {
+                let p = entry?.path();
+                let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                if p.is_file() && !name.starts_with("particles_") {
+                    std::fs::copy(&p, dir.join(name))?;
+                }
+            }
+        }
+    }
     let opts = RunOptions {
-        out: Some(out.clone()),
+        out: Some(scratch.clone().unwrap_or_else(|| out.clone())),
         allow_unstable: origin.allow_unstable,
-        progress: true,
+        progress: rank == 0,
         precision: if origin.f64 { Precision::F64 } else { Precision::F32 },
         threads,
         sort_every: origin.sort_every,
@@ -77,7 +99,17 @@ fn execute(
         origin: Some(origin.clone()),
         resume,
     };
-    let s = run::run(scene, &opts)?;
+    let res = run::run(scene, &opts);
+    if let Some(dir) = &scratch {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+    let s = res?;
+    if rank > 0 {
+        return Ok(());
+    }
+    if ranks > 1 {
+        eprintln!("{ranks} MPI ranks");
+    }
     if json {
         println!("{}", serde_json::to_string_pretty(&s)?);
     } else {

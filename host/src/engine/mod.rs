@@ -9,6 +9,9 @@
 pub mod observers;
 pub mod outcome;
 pub mod checkpoint;
+pub mod decomposition;
+#[cfg(feature = "mpi")]
+pub mod distributed;
 pub mod memory;
 pub mod output;
 pub mod probe;

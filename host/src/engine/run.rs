@@ -151,6 +151,15 @@ pub fn check_dt(dt: f64, limits: &DtLimits) -> Result<()> {
 /// Runs a scene. Returns the summary; on a mid-run failure (non-finite values) the outputs so
 /// far, a final dump and the summary are written and an error is returned.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary> {
+    #[cfg(feature = "mpi")]
+    if crate::engine::distributed::ranks().is_some() {
+        use crate::engine::distributed::with_engine;
+        let s = opts.sort_every;
+        return match opts.precision {
+            Precision::F32 => with_engine::<f32, _, _>(scene, s, |e| drive(scene, opts, e)),
+            Precision::F64 => with_engine::<f64, _, _>(scene, s, |e| drive(scene, opts, e)),
+        };
+    }
     match opts.precision {
         Precision::F32 => sim::with_engine::<f32, _, _>(scene, |e| drive(scene, opts, e)),
         Precision::F64 => sim::with_engine::<f64, _, _>(scene, |e| drive(scene, opts, e)),

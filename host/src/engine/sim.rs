@@ -251,6 +251,13 @@ pub trait Engine: Send {
     fn particle_count(&self) -> usize;
     /// `(Σ m vx, Σ m)` over the fluid, in storage order, in f64.
     fn fluid_momentum_x(&self) -> (f64, f64);
+    /// The digest a world of this scalar type would have in the state written as `arrays`
+    /// ([`Engine::state_arrays`]) at `step`.
+    fn digest_of(&self, step: u64, arrays: &[Vec<u64>]) -> Result<u64>;
+    /// [`World::predicted_speed2`].
+    fn predicted_speed2(&self) -> f64;
+    /// [`World::set_external_speed2`].
+    fn set_external_speed2(&mut self, u2: Option<f64>);
 }
 
 impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R, N, C, A> {
@@ -326,6 +333,15 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R
     fn particle_count(&self) -> usize {
         self.len()
     }
+    fn digest_of(&self, step: u64, arrays: &[Vec<u64>]) -> Result<u64> {
+        crate::engine::state::digest_of::<R>(step, arrays)
+    }
+    fn predicted_speed2(&self) -> f64 {
+        World::predicted_speed2(self).to_f64()
+    }
+    fn set_external_speed2(&mut self, u2: Option<f64>) {
+        World::set_external_speed2(self, u2.map(R::from_f64));
+    }
     fn fluid_momentum_x(&self) -> (f64, f64) {
         let (mut m, mut mtot) = (0.0, 0.0);
         for ((k, ms), v) in self.kinds().iter().zip(self.mass()).zip(self.vx()) {
@@ -345,7 +361,11 @@ pub fn cells_needed(scene: &Scene) -> usize {
 
 /// The smallest preset that holds the scene.
 pub fn pick_preset(scene: &Scene) -> Result<(usize, usize)> {
-    let n = scene.particles.len();
+    pick_preset_for(scene, scene.particles.len())
+}
+
+/// The smallest preset that holds the scene's grid and `n` particles.
+pub fn pick_preset_for(scene: &Scene, n: usize) -> Result<(usize, usize)> {
     let cells = cells_needed(scene);
     PRESETS.iter().copied().find(|&(pn, pc)| n <= pn && cells <= pc).ok_or_else(|| {
         let (pn, pc) = PRESETS[PRESETS.len() - 1];
@@ -422,7 +442,18 @@ where
     T: Send,
     F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
 {
-    match pick_preset(scene)? {
+    with_engine_at::<R, T, F>(scene, scene.particles.len(), f)
+}
+
+/// [`with_engine`] in the smallest preset that holds at least `n` particles (room for a part
+/// of a decomposed run to grow).
+pub fn with_engine_at<R, T, F>(scene: &Scene, n: usize, f: F) -> Result<T>
+where
+    R: Real + Send,
+    T: Send,
+    F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
+{
+    match pick_preset_for(scene, n.max(scene.particles.len()))? {
         (2_048, _) => run_on::<R, 2_048, 4_096, T, F>(scene, f),
         (8_192, _) => run_on::<R, 8_192, 16_384, T, F>(scene, f),
         (32_768, _) => run_on::<R, 32_768, 65_536, T, F>(scene, f),

@@ -29,6 +29,17 @@ pub fn restore<R: Real, const N: usize, const C: usize, const A: usize>(
     step: u64,
     arrays: &[Vec<u64>],
 ) -> Result<()> {
+    with_state::<R, _>(step, arrays, |state| {
+        w.restore(params, state).map_err(|e| anyhow::anyhow!("restoring the checkpoint: {e}"))
+    })
+}
+
+/// The digest ([`World::digest`]) of the state in serialised arrays.
+pub fn digest_of<R: Real>(step: u64, arrays: &[Vec<u64>]) -> Result<u64> {
+    with_state::<R, _>(step, arrays, |state| Ok(wcsph_core::digest_state(state)))
+}
+
+fn with_state<R: Real, T>(step: u64, arrays: &[Vec<u64>], f: impl FnOnce(&State<'_, R>) -> Result<T>) -> Result<T> {
     ensure!(arrays.len() == 12, "checkpoint holds {} state arrays, expected 12", arrays.len());
     let kind: Vec<Kind> = arrays[0]
         .iter()
@@ -51,5 +62,5 @@ pub fn restore<R: Real, const N: usize, const C: usize, const A: usize>(
         du: &v[9],
         mass: &v[10],
     };
-    w.restore(params, &state).map_err(|e| anyhow::anyhow!("restoring the checkpoint: {e}"))
+    f(&state)
 }

@@ -1,0 +1,601 @@
+//! MPI domain decomposition (`--features mpi`; `mpirun -n R wcsph run CASE`).
+//!
+//! The domain is cut into `R` slabs across x, one per rank, with about as many particles in
+//! each. A rank's [`World`] holds the particles it owns (those in its slab) and a halo: every
+//! particle within [`HALO_SUPPORTS`](crate::engine::decomposition::HALO_SUPPORTS) kernel supports of the slab. Each rank steps its world
+//! with the unchanged core; afterwards the owned particles carry exactly the values of the
+//! single-process run, because every value of a particle depends only on particles within one
+//! support per neighbour pass, and the halo is wider than all the passes of a step together
+//! (the halo's own outer layers, which miss neighbours, are wrong and are thrown away). Then
+//! the owned particles that some other rank needs are exchanged (one all-gather per step),
+//! which also migrates the particles that crossed a cut, and each world is rebuilt from its
+//! new owned and halo particles.
+//!
+//! Particles keep their global index: a rank stores its particles in global order, so each
+//! cell lists its particles in the order of the single-process run, every sum meets its
+//! terms in the same order, and the state is bit-identical to that run whatever `R` (the
+//! digest of `summary.json` is the same). Reductions the run loop needs over all particles
+//! (the controller's momentum, the digest, outputs and checkpoints) gather the owned
+//! particles in global order and compute them as the single-process run does. The step
+//! report's counts and extrema are combined exactly; its kinetic energy is summed per rank and
+//! then over ranks (equal to rounding), and its pair counts include the halo.
+//!
+//! Not supported across ranks (refused with a message): the cell-order re-sort
+//! (`--sort-every`) and measured wall forces (`measure = true` with `output.forces`), whose
+//! per-particle shares the core does not expose.
+
+use std::sync::OnceLock;
+
+use anyhow::{anyhow, bail, ensure, Result};
+use mpi::collective::{CommunicatorCollectives, SystemOperation};
+use mpi::datatype::PartitionMut;
+use mpi::topology::{Communicator, SimpleCommunicator};
+use wcsph_core::{DtLimits, Kind, Params, Real, StepReport, WorldError};
+
+use crate::engine::decomposition::Slabs;
+use crate::engine::sim::{self, Engine, Snapshot, StageClock, Threads};
+use crate::scenes::Scene;
+
+
+/// Re-cut the slabs when the most particles a rank owns exceed the mean by this factor
+/// (checked every [`BALANCE_EVERY`] steps); the cuts never change the bits.
+pub const IMBALANCE: f64 = 1.1;
+
+/// Steps between load-balance checks.
+pub const BALANCE_EVERY: u64 = 100;
+
+static RANKS: OnceLock<(usize, usize)> = OnceLock::new();
+
+/// Starts MPI (once per process, before any run). Keep the returned universe alive until the
+/// last MPI call: dropping it finalises MPI.
+pub fn init() -> Result<mpi::environment::Universe> {
+    let (universe, _) = mpi::initialize_with_threading(mpi::Threading::Serialized)
+        .ok_or_else(|| anyhow!("MPI was already initialised"))?;
+    let w = universe.world();
+    let _ = RANKS.set((w.rank() as usize, w.size() as usize));
+    Ok(universe)
+}
+
+/// `(rank, ranks)` once [`init`] ran.
+pub fn ranks() -> Option<(usize, usize)> {
+    RANKS.get().copied()
+}
+
+fn comm() -> SimpleCommunicator {
+    SimpleCommunicator::world()
+}
+
+/// Every rank's `send`, concatenated in rank order (an `MPI_Allgatherv`).
+fn all_gather_v(send: &[u64]) -> Vec<u64> {
+    let w = comm();
+    let size = w.size() as usize;
+    let n = send.len() as i32;
+    let mut counts = vec![0i32; size];
+    w.all_gather_into(&n, &mut counts[..]);
+    let mut displs = Vec::with_capacity(size);
+    let mut total = 0i32;
+    for &c in &counts {
+        displs.push(total);
+        total += c;
+    }
+    let mut recv = vec![0u64; total as usize];
+    {
+        let mut part = PartitionMut::new(&mut recv[..], &counts[..], &displs[..]);
+        w.all_gather_varcount_into(send, &mut part);
+    }
+    recv
+}
+
+fn all_max_u64(v: u64) -> u64 {
+    let mut out = 0u64;
+    comm().all_reduce_into(&v, &mut out, SystemOperation::max());
+    out
+}
+
+fn all_sum_u64(v: u64) -> u64 {
+    let mut out = 0u64;
+    comm().all_reduce_into(&v, &mut out, SystemOperation::sum());
+    out
+}
+
+fn all_min_f64(v: f64) -> f64 {
+    let mut out = 0.0f64;
+    comm().all_reduce_into(&v, &mut out, SystemOperation::min());
+    out
+}
+
+fn all_max_f64(v: f64) -> f64 {
+    let mut out = 0.0f64;
+    comm().all_reduce_into(&v, &mut out, SystemOperation::max());
+    out
+}
+
+/// Values per particle in an exchange row: the global index, then the 12 state arrays.
+const ROW: usize = 13;
+
+/// A decomposed run's engine: this rank's world plus the bookkeeping of the decomposition.
+/// Every method that reads the whole state is collective (all ranks call it in the same
+/// order, as the run loop does on every rank).
+pub struct Distributed<'a, R: Real> {
+    local: &'a mut dyn Engine,
+    params: Params,
+    slabs: Slabs,
+    rank: usize,
+    /// Global index of each local particle (ascending).
+    ids: Vec<u32>,
+    /// Does this rank own local particle i?
+    owned: Vec<bool>,
+    n_global: usize,
+    /// The state carries energy arrays (`u`, `du` non-empty).
+    aux: bool,
+    step: u64,
+    /// The owned particles' rows of the last snapshot taken before an exchange (pressure and
+    /// shear stress are those of the step's evaluation, which a rebuilt world recomputes).
+    snap: Vec<u64>,
+    _r: std::marker::PhantomData<R>,
+}
+
+/// Values per particle in a snapshot row: the global index, the kind and 9 columns.
+const SROW: usize = 11;
+
+fn pos<R: Real>(bits: u64) -> f64 {
+    R::from_bits64(bits).to_f64()
+}
+
+impl<'a, R: Real> Distributed<'a, R> {
+    /// Rows `[id, kind, x, y, vx, vy, rho, drho, ax, ay, u, du, mass]` of the owned particles.
+    fn owned_rows(&self) -> Vec<u64> {
+        let a = self.local.state_arrays();
+        let mut rows = Vec::with_capacity(ROW * self.ids.len());
+        for (i, &id) in self.ids.iter().enumerate() {
+            if self.owned[i] {
+                rows.push(u64::from(id));
+                for (k, arr) in a.iter().enumerate() {
+                    rows.push(if (k == 9 || k == 10) && !self.aux { 0 } else { arr[i] });
+                }
+            }
+        }
+        rows
+    }
+
+    /// Every rank's owned rows, in global order: the whole state's arrays.
+    fn gather_arrays(&self) -> Vec<Vec<u64>> {
+        let mut rows = all_gather_v(&self.owned_rows());
+        sort_rows(&mut rows);
+        columns(&rows, self.aux)
+    }
+
+    /// Rebuilds this rank's world from candidate rows (global order not required): keeps what
+    /// this rank holds under the current cuts.
+    fn load(&mut self, rows: &[u64], step: u64) -> Result<()> {
+        let mut mine: Vec<u64> = Vec::with_capacity(rows.len());
+        for r in rows.chunks_exact(ROW) {
+            if self.slabs.holds(self.rank, pos::<R>(r[2])) {
+                mine.extend_from_slice(r);
+            }
+        }
+        sort_rows(&mut mine);
+        self.ids = mine.chunks_exact(ROW).map(|r| r[0] as u32).collect();
+        self.owned = mine.chunks_exact(ROW).map(|r| self.slabs.owner(pos::<R>(r[2])) == self.rank).collect();
+        let arrays = columns(&mine, self.aux);
+        let (cap, _) = self.local.capacity();
+        let res = if self.ids.len() > cap {
+            Err(anyhow!(
+                "rank {} needs {} particles (owned and halo) and its world holds {cap}: the \
+                 particles crowd into one slab faster than the load balance re-cuts",
+                self.rank,
+                self.ids.len()
+            ))
+        } else {
+            self.local.restore_arrays(&self.params, step, &arrays)
+        };
+        // every rank leaves together when one fails
+        if all_max_u64(u64::from(res.is_err())) > 0 {
+            res?;
+            bail!("another MPI rank failed to rebuild its part (its message says why)");
+        }
+        self.step = step;
+        Ok(())
+    }
+
+    /// After a step: send the owned particles some other rank holds, receive theirs, re-cut
+    /// when the counts drift, rebuild.
+    fn exchange(&mut self) -> Result<()> {
+        let rows = self.owned_rows();
+        let ranks = self.slabs.ranks();
+        let mut keep = Vec::with_capacity(rows.len());
+        let mut send = Vec::new();
+        for r in rows.chunks_exact(ROW) {
+            let x = pos::<R>(r[2]);
+            keep.extend_from_slice(r);
+            if (0..ranks).any(|q| q != self.rank && self.slabs.holds(q, x)) {
+                send.extend_from_slice(r);
+            }
+        }
+        let step = self.step + 1;
+        if step.is_multiple_of(BALANCE_EVERY) {
+            let owned = self.owned.iter().filter(|&&o| o).count() as u64;
+            let most = all_max_u64(owned);
+            let mean = self.n_global as f64 / ranks as f64;
+            if most as f64 > IMBALANCE * mean {
+                // re-cut at the quantiles of every owned position; all ranks get the same list
+                let xs: Vec<u64> = rows.chunks_exact(ROW).map(|r| pos::<R>(r[2]).to_bits()).collect();
+                let mut all: Vec<f64> = all_gather_v(&xs).into_iter().map(f64::from_bits).collect();
+                self.slabs = Slabs::balanced(&mut all, ranks, &self.params);
+                // everyone's owned particles may now belong elsewhere: send them all
+                send = keep.clone();
+            }
+        }
+        let mut got = all_gather_v(&send);
+        // own rows are in `keep`; what came back of them in `got` is dropped by id below
+        got.extend_from_slice(&keep);
+        sort_rows(&mut got);
+        dedup_rows(&mut got);
+        self.load(&got, step)
+    }
+
+    /// The local step, then the exchange and the report combined over ranks. A failure on any
+    /// rank fails the step on all (so that every rank leaves the loop together).
+    fn finish(&mut self, stepped: Result<StepReport, WorldError>) -> Result<StepReport, WorldError> {
+        let failed = all_max_u64(u64::from(stepped.is_err()));
+        let local = match (stepped, failed) {
+            (Ok(r), 0) => r,
+            (Err(e), _) => return Err(e),
+            (Ok(_), _) => return Err(WorldError::NotConfigured),
+        };
+        let report = self.combine(&local);
+        self.keep_snapshot();
+        if report.non_finite > 0 || report.nonpositive_density > 0 {
+            // the run stops here: keep the stepped world (its owned particles are the state)
+            self.step += 1;
+            return Ok(report);
+        }
+        match self.exchange() {
+            Ok(()) => {}
+            Err(e) => {
+                eprintln!("error: rank {}: {e:#}", self.rank);
+                return Err(WorldError::StateMismatch);
+            }
+        }
+        Ok(report)
+    }
+
+    /// Before a step: the one value of the step that every particle sees, the largest fluid
+    /// speed that scales the δ⁺ shift, from all ranks (each rank's world holds only a part).
+    fn prepare(&mut self) {
+        let u2 = all_max_f64(self.local.predicted_speed2());
+        self.local.set_external_speed2(Some(u2));
+    }
+
+    /// Keeps the owned particles' snapshot rows of the world as it is now.
+    fn keep_snapshot(&mut self) {
+        let s = self.local.snapshot();
+        let mut rows = Vec::with_capacity(SROW * self.ids.len());
+        for (i, &id) in self.ids.iter().enumerate() {
+            if self.owned[i] {
+                rows.push(u64::from(id));
+                rows.push(s.kind[i] as u64);
+                for col in [&s.x, &s.y, &s.vx, &s.vy, &s.rho, &s.p, &s.mass, &s.tau_xy] {
+                    rows.push(col[i].to_bits());
+                }
+                rows.push(0);
+            }
+        }
+        self.snap = rows;
+    }
+
+    /// The step report of the whole run from this rank's world and its owned particles.
+    fn combine(&self, local: &StepReport) -> StepReport {
+        let a = self.local.state_arrays();
+        let b = &self.params.barriers;
+        let periodic = self.params.domain.periodic;
+        let bounds = self.params.domain.bounds;
+        let (mut fluid, mut non_finite, mut out, mut pen, mut nonpos) = (0u64, 0u64, 0u64, 0u64, 0u64);
+        let mut first_bad = u64::MAX;
+        let (mut rho_min, mut rho_max, mut vmax2, mut amax2, mut ke) =
+            (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 0.0f64, 0.0f64);
+        for (i, &id) in self.ids.iter().enumerate() {
+            if !self.owned[i] {
+                continue;
+            }
+            let v = |k: usize| pos::<R>(a[k][i]);
+            let (x, y, vx, vy, rho) = (v(1), v(2), v(3), v(4), v(5));
+            let bad = [x, y, vx, vy, rho].iter().filter(|q| !q.is_finite()).count() as u64
+                + u64::from(self.params.energy && self.aux && !v(9).is_finite());
+            non_finite += bad;
+            if bad > 0 {
+                first_bad = first_bad.min(u64::from(id));
+            }
+            let inside = |q: f64, ax: usize| q >= bounds.min[ax] && q < bounds.max[ax];
+            if !(inside(x, 0) && inside(y, 1)) {
+                out += 1;
+            }
+            if a[0][i] != Kind::Fluid as u64 {
+                continue;
+            }
+            fluid += 1;
+            let v2 = vx * vx + vy * vy;
+            vmax2 = vmax2.max(v2);
+            let (ax, ay) = (v(7), v(8));
+            amax2 = amax2.max(ax * ax + ay * ay);
+            ke += 0.5 * v(11) * v2;
+            if rho.is_nan() || rho <= 0.0 {
+                nonpos += 1;
+            }
+            rho_min = rho_min.min(rho);
+            rho_max = rho_max.max(rho);
+            if b.penetrated(periodic, x, y) {
+                pen += 1;
+            }
+        }
+        let sum_f = |v: f64| {
+            let mut out = 0.0f64;
+            comm().all_reduce_into(&v, &mut out, SystemOperation::sum());
+            out
+        };
+        let fluid = all_sum_u64(fluid);
+        let amax = all_max_f64(amax2).sqrt();
+        let h = self.params.h;
+        let mut limits = DtLimits { cfl: all_min_f64(local.limits.cfl), ..local.limits };
+        limits.force = if amax > 0.0 { 0.25 * (h / amax).sqrt() } else { f64::INFINITY };
+        let first = {
+            let mut out = 0u64;
+            comm().all_reduce_into(&first_bad, &mut out, SystemOperation::min());
+            out
+        };
+        let mut ke = sum_f(ke);
+        let max_speed = all_max_f64(vmax2).sqrt();
+        if !ke.is_finite() || !max_speed.is_finite() {
+            ke = f64::INFINITY;
+        }
+        let fluid_any = fluid > 0;
+        StepReport {
+            step: local.step,
+            time: local.time,
+            fluid: fluid as u32,
+            max_neighbours: all_max_u64(u64::from(local.max_neighbours)) as u32,
+            pairs: all_sum_u64(local.pairs),
+            max_cell_occupancy: all_max_u64(u64::from(local.max_cell_occupancy)) as u32,
+            out_of_domain: all_sum_u64(out) as u32,
+            penetrations: all_sum_u64(pen) as u32,
+            non_finite: (all_sum_u64(non_finite) + u64::from(!ke.is_finite())) as u32,
+            nonpositive_density: all_sum_u64(nonpos) as u32,
+            first_non_finite: (first != u64::MAX).then_some(first as u32),
+            wall_force: [0.0, 0.0],
+            coincident_pairs: all_sum_u64(u64::from(local.coincident_pairs)) as u32,
+            max_speed,
+            rho_min: if fluid_any { all_min_f64(rho_min) } else { 0.0 },
+            rho_max: if fluid_any { all_max_f64(rho_max) } else { 0.0 },
+            kinetic_energy: ke,
+            limits,
+        }
+    }
+}
+
+fn sort_rows(rows: &mut Vec<u64>) {
+    let mut idx: Vec<usize> = (0..rows.len() / ROW).collect();
+    idx.sort_by_key(|&k| rows[k * ROW]);
+    let mut out = Vec::with_capacity(rows.len());
+    for k in idx {
+        out.extend_from_slice(&rows[k * ROW..(k + 1) * ROW]);
+    }
+    *rows = out;
+}
+
+/// Drops repeated ids from sorted rows (a particle received and also kept).
+fn dedup_rows(rows: &mut Vec<u64>) {
+    let mut out = Vec::with_capacity(rows.len());
+    let mut last = u64::MAX;
+    for r in rows.chunks_exact(ROW) {
+        if r[0] != last {
+            out.extend_from_slice(r);
+            last = r[0];
+        }
+    }
+    *rows = out;
+}
+
+/// The 12 state arrays of sorted rows (`u`, `du` empty without energy arrays).
+fn columns(rows: &[u64], aux: bool) -> Vec<Vec<u64>> {
+    (1..ROW)
+        .map(|k| {
+            if (k == 10 || k == 11) && !aux {
+                Vec::new()
+            } else {
+                rows.chunks_exact(ROW).map(|r| r[k]).collect()
+            }
+        })
+        .collect()
+}
+
+impl<R: Real> Engine for Distributed<'_, R> {
+    fn step(&mut self) -> Result<StepReport, WorldError> {
+        self.prepare();
+        let r = self.local.step();
+        self.finish(r)
+    }
+    fn step_on(&mut self, threads: &Threads) -> Result<StepReport, WorldError> {
+        self.prepare();
+        let r = self.local.step_on(threads);
+        self.finish(r)
+    }
+    fn step_timed(&mut self, threads: &Threads, clock: &StageClock) -> Result<StepReport, WorldError> {
+        self.prepare();
+        let r = self.local.step_timed(threads, clock);
+        self.finish(r)
+    }
+    fn predicted_speed2(&self) -> f64 {
+        all_max_f64(self.local.predicted_speed2())
+    }
+    fn set_external_speed2(&mut self, u2: Option<f64>) {
+        self.local.set_external_speed2(u2);
+    }
+    fn digest(&self) -> u64 {
+        let arrays = self.gather_arrays();
+        self.local.digest_of(self.step, &arrays).unwrap_or(0)
+    }
+    fn state_arrays(&self) -> Vec<Vec<u64>> {
+        self.gather_arrays()
+    }
+    fn restore_arrays(&mut self, params: &Params, step: u64, arrays: &[Vec<u64>]) -> Result<()> {
+        ensure!(arrays.len() == 12, "checkpoint holds {} state arrays, expected 12", arrays.len());
+        self.params = *params;
+        let n = arrays[0].len();
+        ensure!(n == self.n_global, "the checkpoint holds {n} particles, the scene {}", self.n_global);
+        self.aux = !arrays[9].is_empty();
+        let mut rows = Vec::with_capacity(ROW * n);
+        for i in 0..n {
+            rows.push(i as u64);
+            for (k, arr) in arrays.iter().enumerate() {
+                rows.push(if (k == 9 || k == 10) && !self.aux { 0 } else { arr[i] });
+            }
+        }
+        let mut xs: Vec<f64> = rows.chunks_exact(ROW).map(|r| pos::<R>(r[2])).collect();
+        self.slabs = Slabs::balanced(&mut xs, self.slabs.ranks(), params);
+        self.load(&rows, step)?;
+        self.keep_snapshot();
+        Ok(())
+    }
+    fn sort_by_cell(&mut self, _ids: &mut [u32]) -> Result<(), WorldError> {
+        Err(WorldError::StateMismatch)
+    }
+    fn set_body_force(&mut self, f: [f64; 2]) -> Result<(), WorldError> {
+        self.local.set_body_force(f)?;
+        self.params.body_force = f;
+        Ok(())
+    }
+    fn initial_limits(&mut self) -> Result<DtLimits, WorldError> {
+        let l = self.local.initial_limits()?;
+        // the force limit from the owned particles' rates (the halo's outer rows miss
+        // neighbours); the CFL limit's speeds are exact everywhere
+        let a = self.local.state_arrays();
+        let mut amax2 = 0.0f64;
+        for (i, o) in self.owned.iter().enumerate() {
+            if *o && a[0][i] == Kind::Fluid as u64 {
+                let (ax, ay) = (pos::<R>(a[7][i]), pos::<R>(a[8][i]));
+                amax2 = amax2.max(ax * ax + ay * ay);
+            }
+        }
+        let amax = all_max_f64(amax2).sqrt();
+        let h = self.params.h;
+        self.keep_snapshot();
+        Ok(DtLimits {
+            cfl: all_min_f64(l.cfl),
+            viscous: l.viscous,
+            force: if amax > 0.0 { 0.25 * (h / amax).sqrt() } else { f64::INFINITY },
+        })
+    }
+    fn snapshot(&self) -> Snapshot {
+        let s = self.local.snapshot();
+        let rows = &self.snap;
+        let all = all_gather_v(rows);
+        let mut idx: Vec<usize> = (0..all.len() / SROW).collect();
+        idx.sort_by_key(|&k| all[k * SROW]);
+        let col = |c: usize| idx.iter().map(|&k| f64::from_bits(all[k * SROW + c])).collect::<Vec<f64>>();
+        Snapshot {
+            step: s.step,
+            time: s.time,
+            kind: idx
+                .iter()
+                .map(|&k| if all[k * SROW + 1] == Kind::Wall as u64 { Kind::Wall } else { Kind::Fluid })
+                .collect(),
+            x: col(2),
+            y: col(3),
+            vx: col(4),
+            vy: col(5),
+            rho: col(6),
+            p: col(7),
+            mass: col(8),
+            tau_xy: col(9),
+        }
+    }
+    fn capacity(&self) -> (usize, usize) {
+        self.local.capacity()
+    }
+    fn static_bytes(&self) -> usize {
+        self.local.static_bytes()
+    }
+    fn scalar_bytes(&self) -> usize {
+        self.local.scalar_bytes()
+    }
+    fn step_count(&self) -> u64 {
+        self.step
+    }
+    fn particle_count(&self) -> usize {
+        self.n_global
+    }
+    fn fluid_momentum_x(&self) -> (f64, f64) {
+        // (id, m, vx) of the owned fluid, summed in global order as the single process does
+        let a = self.local.state_arrays();
+        let mut rows = Vec::new();
+        for (i, &id) in self.ids.iter().enumerate() {
+            if self.owned[i] && a[0][i] == Kind::Fluid as u64 {
+                rows.extend_from_slice(&[u64::from(id), pos::<R>(a[11][i]).to_bits(), pos::<R>(a[3][i]).to_bits()]);
+            }
+        }
+        let all = all_gather_v(&rows);
+        let mut idx: Vec<usize> = (0..all.len() / 3).collect();
+        idx.sort_by_key(|&k| all[3 * k]);
+        let (mut m, mut mtot) = (0.0, 0.0);
+        for k in idx {
+            let (ms, v) = (f64::from_bits(all[3 * k + 1]), f64::from_bits(all[3 * k + 2]));
+            m += ms * v;
+            mtot += ms;
+        }
+        (m, mtot)
+    }
+    fn digest_of(&self, step: u64, arrays: &[Vec<u64>]) -> Result<u64> {
+        self.local.digest_of(step, arrays)
+    }
+}
+
+/// Runs `f` on this rank's part of `scene`, as one engine of the whole scene.
+pub fn with_engine<R, T, F>(scene: &Scene, sort_every: u64, f: F) -> Result<T>
+where
+    R: Real + Send,
+    T: Send,
+    F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
+{
+    let (rank, ranks) = ranks().ok_or_else(|| anyhow!("MPI is not initialised"))?;
+    if ranks > 1 {
+        if sort_every > 0 {
+            bail!("--sort-every is not supported across MPI ranks (run it on one rank)");
+        }
+        if scene.params.measured_walls.is_some() {
+            bail!(
+                "measured wall forces (a wall with measure = true) are not supported across MPI \
+                 ranks: the core does not expose each fluid particle's share (run it on one rank)"
+            );
+        }
+    }
+    let mut xs: Vec<f64> = scene.particles.iter().map(|p| R::from_f64(p.x[0]).to_f64()).collect();
+    let slabs = Slabs::balanced(&mut xs, ranks, &scene.params);
+    let mut local = scene.clone();
+    let keep: Vec<bool> = scene.particles.iter().map(|p| slabs.holds(rank, R::from_f64(p.x[0]).to_f64())).collect();
+    local.particles = scene.particles.iter().zip(&keep).filter(|(_, k)| **k).map(|(p, _)| *p).collect();
+    let ids: Vec<u32> = keep.iter().enumerate().filter(|(_, k)| **k).map(|(i, _)| i as u32).collect();
+    let owned: Vec<bool> = ids.iter().map(|&i| slabs.owner(R::from_f64(scene.particles[i as usize].x[0]).to_f64()) == rank).collect();
+    // room for the particles to drift between slabs before a re-cut
+    let most = all_max_u64(ids.len() as u64) as usize;
+    let capacity = (most + most / 2 + 1024).min(scene.particles.len());
+    let n_global = scene.particles.len();
+    let params = scene.params;
+    sim::with_engine_at::<R, T, _>(&local, capacity, move |e| {
+        let aux = !e.state_arrays()[9].is_empty();
+        let mut d = Distributed::<R> {
+            local: e,
+            params,
+            slabs,
+            rank,
+            ids,
+            owned,
+            n_global,
+            aux,
+            step: 0,
+            snap: Vec::new(),
+            _r: std::marker::PhantomData,
+        };
+        d.keep_snapshot();
+        f(&mut d)
+    })
+}
