@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The rank-count digest check: each case below run by the single-process binary and by
-# `mpirun -n R` of the MPI build must end with the same summary.json digest, bit for bit; a
-# decomposed run stopped at a checkpoint and resumed on another rank count too.
+# `mpirun -n R` of the MPI build must end with the same summary.json digest, bit for bit, and
+# write the same wall_force.csv where it measures a force; a decomposed run stopped at a
+# checkpoint and resumed on another rank count too.
 #   scripts/mpi_digest.sh [RANKS...]        (default: 2 3)
 # SERIAL and MPI name the binaries (default target/debug/wcsph and target/mpi/wcsph, built
 # here when missing: cargo build -p wcsph --profile test / --features mpi --profile mpi).
@@ -29,7 +30,13 @@ check() { # name, then the run arguments
     for r in "${ranks[@]}"; do
         if "${MPIRUN[@]}" -n "$r" "$MPI" run "$@" --threads 1 --out "$tmp/$name.$r" > "$tmp/$name.$r.log" 2>&1; then
             local got; got=$(digest "$tmp/$name.$r")
-            if [ "$got" = "$want" ]; then echo "ok   $name  -n $r  $got"; else echo "FAIL $name  -n $r  $got (single process $want)"; fail=1; fi
+            if [ "$got" != "$want" ]; then
+                echo "FAIL $name  -n $r  $got (single process $want)"; fail=1
+            elif [ -f "$tmp/$name.serial/wall_force.csv" ] && ! cmp -s "$tmp/$name.serial/wall_force.csv" "$tmp/$name.$r/wall_force.csv"; then
+                echo "FAIL $name  -n $r: wall_force.csv differs from the single process's"; fail=1
+            else
+                echo "ok   $name  -n $r  $got$([ -f "$tmp/$name.$r/wall_force.csv" ] && echo ', wall_force.csv identical')"
+            fi
         else
             echo "FAIL $name -n $r: the run failed"; tail -5 "$tmp/$name.$r.log"; fail=1
         fi
@@ -41,7 +48,8 @@ check cavity cases/cavity_re100_accurate.toml --steps 200
 check cavity-lj cases/cavity_re100_accurate.toml --wall lennard-jones --steps 200
 check dam-f64 cases/dam_break.toml --wall collision --steps 100 --f64
 check taylor-green cases/taylor_green.toml --steps 200
-check channel cases/square_cylinder_fringe_8.toml --wall collision --steps 100 --set 'wall_box[2].measure=false' --set output.forces=false
+check channel-collision cases/square_cylinder_fringe_8.toml --wall collision --steps 100
+check channel-lj cases/square_cylinder_fringe_8.toml --wall lennard-jones --steps 100
 # stop a decomposed run at a checkpoint and finish it on another rank count
 "$SERIAL" run cases/dam_break.toml --wall collision --steps 300 --threads 1 --out "$tmp/res.serial" > /dev/null 2>&1
 want=$(digest "$tmp/res.serial")

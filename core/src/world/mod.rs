@@ -362,6 +362,45 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         self.push(Kind::Wall, p)
     }
 
+    /// The terms particle `i` added to the last step's measured wall force
+    /// ([`StepReport::wall_force`](crate::StepReport)): `[m aₓ, m a_y]` of its acceleration
+    /// by the measured walls in the force pass, then `[m Δvₓ, m Δv_y] / dt` of the collision
+    /// impulse's share (zero without the impulse). Zero for a wall particle and when no wall
+    /// is measured. [`World::sum_wall_force`] of every particle's terms in index order is the
+    /// report's force, bit for bit (a decomposed run sums them in the global order).
+    pub fn wall_force_terms(&self, i: usize) -> [R; 4] {
+        if self.params.measured_walls.is_none() || i >= self.na() || self.kind[i] != Kind::Fluid {
+            return [R::ZERO; 4];
+        }
+        let m = self.m[i];
+        let (jx, jy) = if self.consts.wall.impulse().is_some() {
+            let inv_dt = R::from_f64(1.0 / self.params.dt);
+            (m * self.wp[i] * inv_dt, m * self.wrho[i] * inv_dt)
+        } else {
+            (R::ZERO, R::ZERO)
+        };
+        [m * self.fbx[i], m * self.fby[i], jx, jy]
+    }
+
+    /// The measured wall force from terms of [`World::wall_force_terms`] (in index order for
+    /// the report's bits), summed as the step sums it: each part subtracted in `R`, then the
+    /// force pass's and the impulse's (when the wall model has one) converted and added.
+    pub fn sum_wall_force(&self, terms: impl Iterator<Item = [R; 4]>) -> [f64; 2] {
+        let (mut f, mut j) = ([R::ZERO; 2], [R::ZERO; 2]);
+        for t in terms {
+            f[0] -= t[0];
+            f[1] -= t[1];
+            j[0] -= t[2];
+            j[1] -= t[3];
+        }
+        let mut out = [f[0].to_f64(), f[1].to_f64()];
+        if self.consts.wall.impulse().is_some() {
+            out[0] += j[0].to_f64();
+            out[1] += j[1].to_f64();
+        }
+        out
+    }
+
     /// The largest squared fluid speed at which the next step will evaluate its rates (the
     /// predicted velocity, computed as the step computes it): what δ⁺ shifting scales with.
     pub fn predicted_speed2(&self) -> R {

@@ -168,7 +168,10 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         };
         let out = (
             (&mut self.vpx[..n], &mut self.vpy[..n]),
-            (Optional(&mut self.fbx[..na]), Optional(&mut self.fby[..na])),
+            // the impulse's measured shares go beside the force pass's (kept for
+            // `wall_force_terms`), in the wall-state pass's pressure and density slots, free
+            // once the walls' values are copied
+            (Optional(&mut self.wp[..na]), Optional(&mut self.wrho[..na])),
         );
         exec::fill(exec, 0, out, n, &|i| {
             let k = contacts.impulse(i);
@@ -180,8 +183,8 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             let inv_dt = R::from_f64(1.0 / self.params.dt);
             for i in 0..na {
                 if self.kind[i] == Kind::Fluid {
-                    body[0] -= self.m[i] * self.fbx[i] * inv_dt;
-                    body[1] -= self.m[i] * self.fby[i] * inv_dt;
+                    body[0] -= self.m[i] * self.wp[i] * inv_dt;
+                    body[1] -= self.m[i] * self.wrho[i] * inv_dt;
                 }
             }
         }

@@ -312,3 +312,41 @@ fn an_external_speed_scales_the_shift() {
     assert_eq!(more.digest(), twin.digest(), "None: the world's own speed again");
     assert_ne!(before, more.digest());
 }
+
+/// The measured wall force is the sum of the particles' terms ([`World::wall_force_terms`],
+/// [`World::sum_wall_force`]) in index order, bit for bit, with the collision wall's impulse
+/// and with Lennard-Jones, walls as sources and not; and it is not zero (Lennard-Jones alone,
+/// without the walls' pressure, touches the fluid only at a few steps).
+#[test]
+fn the_wall_force_is_the_sum_of_the_particles_terms() {
+    let mut total = 0;
+    let walls = [
+        WallModel::Collision { r0: 2.5e-5, d_p: 2.5e-5, approach_only: false, form: crate::CollisionForm::Literal },
+        WallModel::LennardJones { d: 1e-2, r0: 2.5e-5, n1: 12, n2: 4 },
+    ];
+    for wall in walls {
+        for sources in [true, false] {
+            let mut p = paper_cavity(12, wall);
+            p.walls_are_sources = sources;
+            p.body_force = [0.0, -1e-2];
+            // the lid's wall particles (stored after the fluid)
+            p.measured_walls = Some((144, 160));
+            let mut w = World::<f32, 256, 1024, 256>::new();
+            w.configure(&p).expect("configure");
+            paper_cavity_particles(12, |k, init| {
+                let r = if k == Kind::Fluid { w.push_fluid(&init) } else { w.push_wall(&init) };
+                assert!(r.is_ok(), "{r:?}");
+            });
+            let mut nonzero = 0;
+            for _ in 0..40 {
+                let r = w.step().expect("step");
+                let f = w.sum_wall_force((0..w.len()).map(|i| w.wall_force_terms(i)));
+                assert_eq!(f.map(f64::to_bits), r.wall_force.map(f64::to_bits), "{wall:?}, sources {sources}, step {}", r.step);
+                nonzero += usize::from(f != [0.0, 0.0]);
+            }
+            assert!(nonzero > 0, "{wall:?}, sources {sources}: no step with a force");
+            total += nonzero;
+        }
+    }
+    assert!(total > 100, "only {total} of 160 steps with a force");
+}

@@ -20,9 +20,9 @@
 //! report's counts and extrema are combined exactly; its kinetic energy is summed per rank and
 //! then over ranks (equal to rounding), and its pair counts include the halo.
 //!
-//! Not supported across ranks (refused with a message): the cell-order re-sort
-//! (`--sort-every`) and measured wall forces (`measure = true` with `output.forces`), whose
-//! per-particle shares the core does not expose.
+//! The measured wall force is exact too: each fluid particle's terms
+//! ([`wcsph_core::World::wall_force_terms`]) are gathered and summed in global order. Not
+//! supported across ranks (refused with a message): the cell-order re-sort (`--sort-every`).
 
 use std::sync::OnceLock;
 
@@ -187,7 +187,7 @@ impl<'a, R: Real> Distributed<'a, R> {
                 self.ids.len()
             ))
         } else {
-            self.local.restore_arrays(&self.params, step, &arrays)
+            self.local.restore_arrays(&local_params(&self.params, &self.ids), step, &arrays)
         };
         // every rank leaves together when one fails
         if all_max_u64(u64::from(res.is_err())) > 0 {
@@ -258,6 +258,29 @@ impl<'a, R: Real> Distributed<'a, R> {
             }
         }
         Ok(report)
+    }
+
+    /// The measured wall force of the last step: every rank's owned particles' terms, summed
+    /// in global order as the single process sums them.
+    fn wall_force(&self) -> [f64; 2] {
+        if self.params.measured_walls.is_none() {
+            return [0.0, 0.0];
+        }
+        let terms = self.local.wall_force_terms();
+        let mut rows = Vec::new();
+        for (i, t) in terms.iter().enumerate() {
+            // a zero term leaves a sum unchanged (it is never -0 - -0 here: the sums start at +0)
+            if self.owned[i] && t.iter().any(|&b| R::from_bits64(b) != R::ZERO) {
+                rows.push(u64::from(self.ids[i]));
+                rows.extend_from_slice(t);
+            }
+        }
+        let all = all_gather_v(&rows);
+        let mut idx: Vec<usize> = (0..all.len() / 5).collect();
+        idx.sort_by_key(|&k| all[5 * k]);
+        let sorted: Vec<[u64; 4]> =
+            idx.iter().map(|&k| [all[5 * k + 1], all[5 * k + 2], all[5 * k + 3], all[5 * k + 4]]).collect();
+        self.local.sum_wall_force(&sorted)
     }
 
     /// Before a step: the one value of the step that every particle sees, the largest fluid
@@ -361,7 +384,7 @@ impl<'a, R: Real> Distributed<'a, R> {
             non_finite: (all_sum_u64(non_finite) + u64::from(!ke.is_finite())) as u32,
             nonpositive_density: all_sum_u64(nonpos) as u32,
             first_non_finite: (first != u64::MAX).then_some(first as u32),
-            wall_force: [0.0, 0.0],
+            wall_force: self.wall_force(),
             coincident_pairs: all_sum_u64(u64::from(local.coincident_pairs)) as u32,
             max_speed,
             rho_min: if fluid_any { all_min_f64(rho_min) } else { 0.0 },
@@ -370,6 +393,16 @@ impl<'a, R: Real> Distributed<'a, R> {
             limits,
         }
     }
+}
+
+/// `params` for a part holding the particles `ids` (ascending global indices): the measured
+/// wall range in local indices (the measured walls a part holds are consecutive in it too).
+fn local_params(params: &Params, ids: &[u32]) -> Params {
+    let mut p = *params;
+    if let Some((a, b)) = p.measured_walls {
+        p.measured_walls = Some((ids.partition_point(|&g| g < a) as u32, ids.partition_point(|&g| g < b) as u32));
+    }
+    p
 }
 
 fn sort_rows(rows: &mut Vec<u64>) {
@@ -547,6 +580,26 @@ impl<R: Real> Engine for Distributed<'_, R> {
     fn digest_of(&self, step: u64, arrays: &[Vec<u64>]) -> Result<u64> {
         self.local.digest_of(step, arrays)
     }
+    fn wall_force_terms(&self) -> Vec<[u64; 4]> {
+        // in global order, gathered like the state
+        let terms = self.local.wall_force_terms();
+        let mut rows = Vec::new();
+        for (i, t) in terms.iter().enumerate() {
+            if self.owned[i] {
+                rows.push(u64::from(self.ids[i]));
+                rows.extend_from_slice(t);
+            }
+        }
+        let all = all_gather_v(&rows);
+        let mut out = vec![[0u64; 4]; self.n_global];
+        for r in all.chunks_exact(5) {
+            out[r[0] as usize] = [r[1], r[2], r[3], r[4]];
+        }
+        out
+    }
+    fn sum_wall_force(&self, terms: &[[u64; 4]]) -> [f64; 2] {
+        self.local.sum_wall_force(terms)
+    }
 }
 
 /// Runs `f` on this rank's part of `scene`, as one engine of the whole scene.
@@ -557,16 +610,8 @@ where
     F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
 {
     let (rank, ranks) = ranks().ok_or_else(|| anyhow!("MPI is not initialised"))?;
-    if ranks > 1 {
-        if sort_every > 0 {
-            bail!("--sort-every is not supported across MPI ranks (run it on one rank)");
-        }
-        if scene.params.measured_walls.is_some() {
-            bail!(
-                "measured wall forces (a wall with measure = true) are not supported across MPI \
-                 ranks: the core does not expose each fluid particle's share (run it on one rank)"
-            );
-        }
+    if ranks > 1 && sort_every > 0 {
+        bail!("--sort-every is not supported across MPI ranks (run it on one rank)");
     }
     let mut xs: Vec<f64> = scene.particles.iter().map(|p| R::from_f64(p.x[0]).to_f64()).collect();
     let slabs = Slabs::balanced(&mut xs, ranks, &scene.params);
@@ -574,6 +619,7 @@ where
     let keep: Vec<bool> = scene.particles.iter().map(|p| slabs.holds(rank, R::from_f64(p.x[0]).to_f64())).collect();
     local.particles = scene.particles.iter().zip(&keep).filter(|(_, k)| **k).map(|(p, _)| *p).collect();
     let ids: Vec<u32> = keep.iter().enumerate().filter(|(_, k)| **k).map(|(i, _)| i as u32).collect();
+    local.params = local_params(&scene.params, &ids);
     let owned: Vec<bool> = ids.iter().map(|&i| slabs.owner(R::from_f64(scene.particles[i as usize].x[0]).to_f64()) == rank).collect();
     // room for the particles to drift between slabs before a re-cut
     let most = all_max_u64(ids.len() as u64) as usize;

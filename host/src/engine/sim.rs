@@ -258,6 +258,10 @@ pub trait Engine: Send {
     fn predicted_speed2(&self) -> f64;
     /// [`World::set_external_speed2`].
     fn set_external_speed2(&mut self, u2: Option<f64>);
+    /// [`World::wall_force_terms`] of every particle, as bit patterns.
+    fn wall_force_terms(&self) -> Vec<[u64; 4]>;
+    /// [`World::sum_wall_force`] of terms given as bit patterns.
+    fn sum_wall_force(&self, terms: &[[u64; 4]]) -> [f64; 2];
 }
 
 impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R, N, C, A> {
@@ -341,6 +345,12 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R
     }
     fn set_external_speed2(&mut self, u2: Option<f64>) {
         World::set_external_speed2(self, u2.map(R::from_f64));
+    }
+    fn wall_force_terms(&self) -> Vec<[u64; 4]> {
+        (0..self.len()).map(|i| World::wall_force_terms(self, i).map(|v| v.to_bits64())).collect()
+    }
+    fn sum_wall_force(&self, terms: &[[u64; 4]]) -> [f64; 2] {
+        World::sum_wall_force(self, terms.iter().map(|t| t.map(R::from_bits64)))
     }
     fn fluid_momentum_x(&self) -> (f64, f64) {
         let (mut m, mut mtot) = (0.0, 0.0);
