@@ -46,6 +46,8 @@ check dam-collision cases/dam_break.toml --wall collision --steps 300
 check dam-lj cases/dam_break.toml --wall lennard-jones --steps 300
 check cavity cases/cavity_re100_accurate.toml --steps 200
 check cavity-lj cases/cavity_re100_accurate.toml --wall lennard-jones --steps 200
+# a surge across the slabs: the counts drift and the slabs are re-cut (4 times at -n 4)
+check dam-surge cases/dam_break.toml --wall collision --steps 4000
 check dam-f64 cases/dam_break.toml --wall collision --steps 100 --f64
 check taylor-green cases/taylor_green.toml --steps 200
 check channel-collision cases/square_cylinder_fringe_8.toml --wall collision --steps 100

@@ -86,15 +86,49 @@ fn all_gather_v(send: &[u64]) -> Vec<u64> {
     recv
 }
 
-fn all_max_u64(v: u64) -> u64 {
-    let mut out = 0u64;
-    comm().all_reduce_into(&v, &mut out, SystemOperation::max());
+/// `out[q]` sent to rank q; returns what every rank sent to this one, in rank order (an
+/// `MPI_Alltoallv`: each rank receives only what it holds).
+fn all_to_all_v(out: &[Vec<u64>]) -> Vec<u64> {
+    use mpi::datatype::Partition;
+    let w = comm();
+    let send_counts: Vec<i32> = out.iter().map(|v| v.len() as i32).collect();
+    let mut recv_counts = vec![0i32; out.len()];
+    w.all_to_all_into(&send_counts[..], &mut recv_counts[..]);
+    let displs = |c: &[i32]| {
+        c.iter()
+            .scan(0i32, |t, &n| {
+                let d = *t;
+                *t += n;
+                Some(d)
+            })
+            .collect::<Vec<i32>>()
+    };
+    let (sd, rd) = (displs(&send_counts), displs(&recv_counts));
+    let flat: Vec<u64> = out.concat();
+    let mut recv = vec![0u64; recv_counts.iter().map(|&c| c as usize).sum()];
+    {
+        let send = Partition::new(&flat[..], &send_counts[..], &sd[..]);
+        let mut part = PartitionMut::new(&mut recv[..], &recv_counts[..], &rd[..]);
+        w.all_to_all_varcount_into(&send, &mut part);
+    }
+    recv
+}
+
+fn all_sum_u64s(v: &[u64]) -> Vec<u64> {
+    let mut out = vec![0u64; v.len()];
+    comm().all_reduce_into(v, &mut out[..], SystemOperation::sum());
     out
 }
 
-fn all_sum_u64(v: u64) -> u64 {
+fn all_reduce_f64s(v: &[f64], op: SystemOperation) -> Vec<f64> {
+    let mut out = vec![0.0f64; v.len()];
+    comm().all_reduce_into(v, &mut out[..], op);
+    out
+}
+
+fn all_max_u64(v: u64) -> u64 {
     let mut out = 0u64;
-    comm().all_reduce_into(&v, &mut out, SystemOperation::sum());
+    comm().all_reduce_into(&v, &mut out, SystemOperation::max());
     out
 }
 
@@ -132,6 +166,10 @@ pub struct Distributed<'a, R: Real> {
     /// The owned particles' rows of the last snapshot taken before an exchange (pressure and
     /// shear stress are those of the step's evaluation, which a rebuilt world recomputes).
     snap: Vec<u64>,
+    /// Particle rows this rank sent to others so far, and the re-cuts (for the scaling notes).
+    sent_rows: u64,
+    exchanges: u64,
+    rebalances: u64,
     _r: std::marker::PhantomData<R>,
 }
 
@@ -203,16 +241,8 @@ impl<'a, R: Real> Distributed<'a, R> {
     fn exchange(&mut self) -> Result<()> {
         let rows = self.owned_rows();
         let ranks = self.slabs.ranks();
-        let mut keep = Vec::with_capacity(rows.len());
-        let mut send = Vec::new();
-        for r in rows.chunks_exact(ROW) {
-            let x = pos::<R>(r[2]);
-            keep.extend_from_slice(r);
-            if (0..ranks).any(|q| q != self.rank && self.slabs.holds(q, x)) {
-                send.extend_from_slice(r);
-            }
-        }
         let step = self.step + 1;
+        let mut rebalance = false;
         if step.is_multiple_of(BALANCE_EVERY) {
             let owned = self.owned.iter().filter(|&&o| o).count() as u64;
             let most = all_max_u64(owned);
@@ -222,15 +252,25 @@ impl<'a, R: Real> Distributed<'a, R> {
                 let xs: Vec<u64> = rows.chunks_exact(ROW).map(|r| pos::<R>(r[2]).to_bits()).collect();
                 let mut all: Vec<f64> = all_gather_v(&xs).into_iter().map(f64::from_bits).collect();
                 self.slabs = Slabs::balanced(&mut all, ranks, &self.params);
-                // everyone's owned particles may now belong elsewhere: send them all
-                send = keep.clone();
+                rebalance = true;
             }
         }
-        let mut got = all_gather_v(&send);
-        // own rows are in `keep`; what came back of them in `got` is dropped by id below
-        got.extend_from_slice(&keep);
+        // to each other rank the owned rows it holds under the (new) cuts
+        let mut out = vec![Vec::new(); ranks];
+        for r in rows.chunks_exact(ROW) {
+            let x = pos::<R>(r[2]);
+            for (q, o) in out.iter_mut().enumerate() {
+                if q != self.rank && self.slabs.holds(q, x) {
+                    o.extend_from_slice(r);
+                }
+            }
+        }
+        let mut got = all_to_all_v(&out);
+        self.sent_rows += out.iter().map(|o| (o.len() / ROW) as u64).sum::<u64>();
+        self.exchanges += 1;
+        self.rebalances += u64::from(rebalance);
+        got.extend_from_slice(&rows);
         sort_rows(&mut got);
-        dedup_rows(&mut got);
         self.load(&got, step)
     }
 
@@ -351,44 +391,51 @@ impl<'a, R: Real> Distributed<'a, R> {
                 pen += 1;
             }
         }
-        let sum_f = |v: f64| {
-            let mut out = 0.0f64;
-            comm().all_reduce_into(&v, &mut out, SystemOperation::sum());
-            out
-        };
-        let fluid = all_sum_u64(fluid);
-        let amax = all_max_f64(amax2).sqrt();
+        // three reductions: the sums of counts, the maxima, the minima (and the energy's sum)
+        let sums = all_sum_u64s(&[
+            fluid,
+            local.pairs,
+            out,
+            pen,
+            non_finite,
+            nonpos,
+            u64::from(local.coincident_pairs),
+        ]);
+        let maxs = all_reduce_f64s(
+            &[f64::from(local.max_neighbours), f64::from(local.max_cell_occupancy), amax2, vmax2, rho_max],
+            SystemOperation::max(),
+        );
+        let mins = all_reduce_f64s(&[local.limits.cfl, rho_min, first_bad as f64], SystemOperation::min());
+        let mut ke = all_reduce_f64s(&[ke], SystemOperation::sum())[0];
+        let amax = maxs[2].sqrt();
         let h = self.params.h;
-        let mut limits = DtLimits { cfl: all_min_f64(local.limits.cfl), ..local.limits };
-        limits.force = if amax > 0.0 { 0.25 * (h / amax).sqrt() } else { f64::INFINITY };
-        let first = {
-            let mut out = 0u64;
-            comm().all_reduce_into(&first_bad, &mut out, SystemOperation::min());
-            out
+        let limits = DtLimits {
+            cfl: mins[0],
+            viscous: local.limits.viscous,
+            force: if amax > 0.0 { 0.25 * (h / amax).sqrt() } else { f64::INFINITY },
         };
-        let mut ke = sum_f(ke);
-        let max_speed = all_max_f64(vmax2).sqrt();
+        let max_speed = maxs[3].sqrt();
         if !ke.is_finite() || !max_speed.is_finite() {
             ke = f64::INFINITY;
         }
-        let fluid_any = fluid > 0;
+        let fluid_any = sums[0] > 0;
         StepReport {
             step: local.step,
             time: local.time,
-            fluid: fluid as u32,
-            max_neighbours: all_max_u64(u64::from(local.max_neighbours)) as u32,
-            pairs: all_sum_u64(local.pairs),
-            max_cell_occupancy: all_max_u64(u64::from(local.max_cell_occupancy)) as u32,
-            out_of_domain: all_sum_u64(out) as u32,
-            penetrations: all_sum_u64(pen) as u32,
-            non_finite: (all_sum_u64(non_finite) + u64::from(!ke.is_finite())) as u32,
-            nonpositive_density: all_sum_u64(nonpos) as u32,
-            first_non_finite: (first != u64::MAX).then_some(first as u32),
+            fluid: sums[0] as u32,
+            max_neighbours: maxs[0] as u32,
+            pairs: sums[1],
+            max_cell_occupancy: maxs[1] as u32,
+            out_of_domain: sums[2] as u32,
+            penetrations: sums[3] as u32,
+            non_finite: (sums[4] + u64::from(!ke.is_finite())) as u32,
+            nonpositive_density: sums[5] as u32,
+            first_non_finite: (mins[2] < u64::MAX as f64).then_some(mins[2] as u32),
             wall_force: self.wall_force(),
-            coincident_pairs: all_sum_u64(u64::from(local.coincident_pairs)) as u32,
+            coincident_pairs: sums[6] as u32,
             max_speed,
-            rho_min: if fluid_any { all_min_f64(rho_min) } else { 0.0 },
-            rho_max: if fluid_any { all_max_f64(rho_max) } else { 0.0 },
+            rho_min: if fluid_any { mins[1] } else { 0.0 },
+            rho_max: if fluid_any { maxs[4] } else { 0.0 },
             kinetic_energy: ke,
             limits,
         }
@@ -411,19 +458,6 @@ fn sort_rows(rows: &mut Vec<u64>) {
     let mut out = Vec::with_capacity(rows.len());
     for k in idx {
         out.extend_from_slice(&rows[k * ROW..(k + 1) * ROW]);
-    }
-    *rows = out;
-}
-
-/// Drops repeated ids from sorted rows (a particle received and also kept).
-fn dedup_rows(rows: &mut Vec<u64>) {
-    let mut out = Vec::with_capacity(rows.len());
-    let mut last = u64::MAX;
-    for r in rows.chunks_exact(ROW) {
-        if r[0] != last {
-            out.extend_from_slice(r);
-            last = r[0];
-        }
     }
     *rows = out;
 }
@@ -639,9 +673,25 @@ where
             aux,
             step: 0,
             snap: Vec::new(),
+            sent_rows: 0,
+            exchanges: 0,
+            rebalances: 0,
             _r: std::marker::PhantomData,
         };
         d.keep_snapshot();
-        f(&mut d)
+        let res = f(&mut d);
+        // what the decomposition cost, for the scaling notes
+        let sent = all_sum_u64s(&[d.sent_rows])[0];
+        let steps = d.exchanges.max(1);
+        if rank == 0 && ranks > 1 {
+            eprintln!(
+                "MPI: {ranks} ranks, halo {:.4} (x-extent), {:.0} particle rows ({:.1} kB) exchanged per step over all ranks, {} re-cuts",
+                d.slabs.halo,
+                sent as f64 / steps as f64,
+                (sent * (ROW as u64) * 8) as f64 / steps as f64 / 1e3,
+                d.rebalances
+            );
+        }
+        res
     })
 }
