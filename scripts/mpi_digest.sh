@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The rank-count digest check: each case below run by the single-process binary and by
 # `mpirun -n R` of the MPI build must end with the same summary.json digest, bit for bit, and
-# write the same wall_force.csv where it measures a force; a decomposed run stopped at a
-# checkpoint and resumed on another rank count too.
+# write the same files (particles, probes, forces, controller, log.csv but for its kinetic
+# energy); a decomposed run stopped at a checkpoint and resumed on another rank count too.
 #   scripts/mpi_digest.sh [RANKS...]        (default: 2 3)
 # SERIAL and MPI name the binaries (default target/debug/wcsph and target/mpi/wcsph, built
 # here when missing: cargo build -p wcsph --profile test / --features mpi --profile mpi).
@@ -22,6 +22,20 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 digest() { python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["final_digest"])' "$1/summary.json"; }
 fail=0
+# the run directories hold the same files byte for byte: particle dumps, probes, forces,
+# controller; log.csv without its kinetic-energy column (summed per rank, then over ranks)
+same_files() {
+    local a=$1 b=$2 f ok=0
+    for f in "$a"/*.csv; do
+        f=$(basename "$f")
+        if [ "$f" = log.csv ]; then
+            cmp -s <(cut -d, -f1,2,4- "$a/$f") <(cut -d, -f1,2,4- "$b/$f") || { echo "FAIL $f differs"; ok=1; }
+        else
+            cmp -s "$a/$f" "$b/$f" || { echo "FAIL $f differs"; ok=1; }
+        fi
+    done
+    return $ok
+}
 check() { # name, then the run arguments
     local name=$1; shift
     "$SERIAL" run "$@" --threads 1 --out "$tmp/$name.serial" > "$tmp/$name.serial.log" 2>&1 \
@@ -32,10 +46,10 @@ check() { # name, then the run arguments
             local got; got=$(digest "$tmp/$name.$r")
             if [ "$got" != "$want" ]; then
                 echo "FAIL $name  -n $r  $got (single process $want)"; fail=1
-            elif [ -f "$tmp/$name.serial/wall_force.csv" ] && ! cmp -s "$tmp/$name.serial/wall_force.csv" "$tmp/$name.$r/wall_force.csv"; then
-                echo "FAIL $name  -n $r: wall_force.csv differs from the single process's"; fail=1
+            elif ! same_files "$tmp/$name.serial" "$tmp/$name.$r"; then
+                fail=1
             else
-                echo "ok   $name  -n $r  $got$([ -f "$tmp/$name.$r/wall_force.csv" ] && echo ', wall_force.csv identical')"
+                echo "ok   $name  -n $r  $got, outputs identical"
             fi
         else
             echo "FAIL $name -n $r: the run failed"; tail -5 "$tmp/$name.$r.log"; fail=1

@@ -6,10 +6,11 @@
 //! with the unchanged core; afterwards the owned particles carry exactly the values of the
 //! single-process run, because every value of a particle depends only on particles within one
 //! support per neighbour pass, and the halo is wider than all the passes of a step together
-//! (the halo's own outer layers, which miss neighbours, are wrong and are thrown away). Then
-//! the owned particles that some other rank needs are exchanged (one all-gather per step),
-//! which also migrates the particles that crossed a cut, and each world is rebuilt from its
-//! new owned and halo particles.
+//! (the halo's own outer layers, which miss neighbours, are wrong and are thrown away). Before
+//! the next step, each rank sends every other rank the owned particles it holds under the
+//! cuts (one `MPI_Alltoallv`), which also migrates the particles that crossed a cut, and each
+//! world is rebuilt from its new owned and halo particles. Between steps the world is the
+//! stepped one, so outputs read the step's own pressures and stresses.
 //!
 //! Particles keep their global index: a rank stores its particles in global order, so each
 //! cell lists its particles in the order of the single-process run, every sum meets its
@@ -163,9 +164,8 @@ pub struct Distributed<'a, R: Real> {
     /// The state carries energy arrays (`u`, `du` non-empty).
     aux: bool,
     step: u64,
-    /// The owned particles' rows of the last snapshot taken before an exchange (pressure and
-    /// shear stress are those of the step's evaluation, which a rebuilt world recomputes).
-    snap: Vec<u64>,
+    /// The last step's exchange is still to be made (at the start of the next step).
+    pending: bool,
     /// Particle rows this rank sent to others so far, and the re-cuts (for the scaling notes).
     sent_rows: u64,
     exchanges: u64,
@@ -173,11 +173,22 @@ pub struct Distributed<'a, R: Real> {
     _r: std::marker::PhantomData<R>,
 }
 
-/// Values per particle in a snapshot row: the global index, the kind and 9 columns.
+/// Values per particle in a snapshot row: the global index, the kind, 8 columns, a spare.
 const SROW: usize = 11;
 
 fn pos<R: Real>(bits: u64) -> f64 {
     R::from_bits64(bits).to_f64()
+}
+
+/// `a² + b²` computed in R (exact in f64).
+fn norm2<R: Real>(a: u64, b: u64) -> f64 {
+    let (a, b) = (R::from_bits64(a), R::from_bits64(b));
+    (a * a + b * b).to_f64()
+}
+
+/// `√v` in R, of a value that came from R.
+fn root<R: Real>(v: f64) -> f64 {
+    R::from_f64(v).sqrt().to_f64()
 }
 
 impl<'a, R: Real> Distributed<'a, R> {
@@ -241,7 +252,7 @@ impl<'a, R: Real> Distributed<'a, R> {
     fn exchange(&mut self) -> Result<()> {
         let rows = self.owned_rows();
         let ranks = self.slabs.ranks();
-        let step = self.step + 1;
+        let step = self.step;
         let mut rebalance = false;
         if step.is_multiple_of(BALANCE_EVERY) {
             let owned = self.owned.iter().filter(|&&o| o).count() as u64;
@@ -284,19 +295,11 @@ impl<'a, R: Real> Distributed<'a, R> {
             (Ok(_), _) => return Err(WorldError::NotConfigured),
         };
         let report = self.combine(&local);
-        self.keep_snapshot();
-        if report.non_finite > 0 || report.nonpositive_density > 0 {
-            // the run stops here: keep the stepped world (its owned particles are the state)
-            self.step += 1;
-            return Ok(report);
-        }
-        match self.exchange() {
-            Ok(()) => {}
-            Err(e) => {
-                eprintln!("error: rank {}: {e:#}", self.rank);
-                return Err(WorldError::StateMismatch);
-            }
-        }
+        // the exchange waits for the next step: until then the world is the stepped one, whose
+        // owned particles are the state and whose pressures and stresses are the step's own
+        // (what outputs read); a run that stops here never exchanges
+        self.step += 1;
+        self.pending = true;
         Ok(report)
     }
 
@@ -325,26 +328,17 @@ impl<'a, R: Real> Distributed<'a, R> {
 
     /// Before a step: the one value of the step that every particle sees, the largest fluid
     /// speed that scales the δ⁺ shift, from all ranks (each rank's world holds only a part).
-    fn prepare(&mut self) {
-        let u2 = all_max_f64(self.local.predicted_speed2());
-        self.local.set_external_speed2(Some(u2));
-    }
-
-    /// Keeps the owned particles' snapshot rows of the world as it is now.
-    fn keep_snapshot(&mut self) {
-        let s = self.local.snapshot();
-        let mut rows = Vec::with_capacity(SROW * self.ids.len());
-        for (i, &id) in self.ids.iter().enumerate() {
-            if self.owned[i] {
-                rows.push(u64::from(id));
-                rows.push(s.kind[i] as u64);
-                for col in [&s.x, &s.y, &s.vx, &s.vy, &s.rho, &s.p, &s.mass, &s.tau_xy] {
-                    rows.push(col[i].to_bits());
-                }
-                rows.push(0);
+    fn prepare(&mut self) -> Result<(), WorldError> {
+        if self.pending {
+            self.pending = false;
+            if let Err(e) = self.exchange() {
+                eprintln!("error: rank {}: {e:#}", self.rank);
+                return Err(WorldError::StateMismatch);
             }
         }
-        self.snap = rows;
+        let u2 = all_max_f64(self.local.predicted_speed2());
+        self.local.set_external_speed2(Some(u2));
+        Ok(())
     }
 
     /// The step report of the whole run from this rank's world and its owned particles.
@@ -378,9 +372,9 @@ impl<'a, R: Real> Distributed<'a, R> {
             }
             fluid += 1;
             let v2 = vx * vx + vy * vy;
-            vmax2 = vmax2.max(v2);
-            let (ax, ay) = (v(7), v(8));
-            amax2 = amax2.max(ax * ax + ay * ay);
+            // the squares in R, as the core takes them (a maximum is exact in any order)
+            vmax2 = vmax2.max(norm2::<R>(a[3][i], a[4][i]));
+            amax2 = amax2.max(norm2::<R>(a[7][i], a[8][i]));
             ke += 0.5 * v(11) * v2;
             if rho.is_nan() || rho <= 0.0 {
                 nonpos += 1;
@@ -407,14 +401,14 @@ impl<'a, R: Real> Distributed<'a, R> {
         );
         let mins = all_reduce_f64s(&[local.limits.cfl, rho_min, first_bad as f64], SystemOperation::min());
         let mut ke = all_reduce_f64s(&[ke], SystemOperation::sum())[0];
-        let amax = maxs[2].sqrt();
+        let amax = root::<R>(maxs[2]);
         let h = self.params.h;
         let limits = DtLimits {
             cfl: mins[0],
             viscous: local.limits.viscous,
             force: if amax > 0.0 { 0.25 * (h / amax).sqrt() } else { f64::INFINITY },
         };
-        let max_speed = maxs[3].sqrt();
+        let max_speed = root::<R>(maxs[3]);
         if !ke.is_finite() || !max_speed.is_finite() {
             ke = f64::INFINITY;
         }
@@ -477,17 +471,17 @@ fn columns(rows: &[u64], aux: bool) -> Vec<Vec<u64>> {
 
 impl<R: Real> Engine for Distributed<'_, R> {
     fn step(&mut self) -> Result<StepReport, WorldError> {
-        self.prepare();
+        self.prepare()?;
         let r = self.local.step();
         self.finish(r)
     }
     fn step_on(&mut self, threads: &Threads) -> Result<StepReport, WorldError> {
-        self.prepare();
+        self.prepare()?;
         let r = self.local.step_on(threads);
         self.finish(r)
     }
     fn step_timed(&mut self, threads: &Threads, clock: &StageClock) -> Result<StepReport, WorldError> {
-        self.prepare();
+        self.prepare()?;
         let r = self.local.step_timed(threads, clock);
         self.finish(r)
     }
@@ -519,9 +513,8 @@ impl<R: Real> Engine for Distributed<'_, R> {
         }
         let mut xs: Vec<f64> = rows.chunks_exact(ROW).map(|r| pos::<R>(r[2])).collect();
         self.slabs = Slabs::balanced(&mut xs, self.slabs.ranks(), params);
-        self.load(&rows, step)?;
-        self.keep_snapshot();
-        Ok(())
+        self.pending = false;
+        self.load(&rows, step)
     }
     fn sort_by_cell(&mut self, _ids: &mut [u32]) -> Result<(), WorldError> {
         Err(WorldError::StateMismatch)
@@ -539,13 +532,11 @@ impl<R: Real> Engine for Distributed<'_, R> {
         let mut amax2 = 0.0f64;
         for (i, o) in self.owned.iter().enumerate() {
             if *o && a[0][i] == Kind::Fluid as u64 {
-                let (ax, ay) = (pos::<R>(a[7][i]), pos::<R>(a[8][i]));
-                amax2 = amax2.max(ax * ax + ay * ay);
+                amax2 = amax2.max(norm2::<R>(a[7][i], a[8][i]));
             }
         }
-        let amax = all_max_f64(amax2).sqrt();
+        let amax = root::<R>(all_max_f64(amax2));
         let h = self.params.h;
-        self.keep_snapshot();
         Ok(DtLimits {
             cfl: all_min_f64(l.cfl),
             viscous: l.viscous,
@@ -554,8 +545,18 @@ impl<R: Real> Engine for Distributed<'_, R> {
     }
     fn snapshot(&self) -> Snapshot {
         let s = self.local.snapshot();
-        let rows = &self.snap;
-        let all = all_gather_v(rows);
+        let mut rows = Vec::with_capacity(SROW * self.ids.len());
+        for (i, &id) in self.ids.iter().enumerate() {
+            if self.owned[i] {
+                rows.push(u64::from(id));
+                rows.push(s.kind[i] as u64);
+                for col in [&s.x, &s.y, &s.vx, &s.vy, &s.rho, &s.p, &s.mass, &s.tau_xy] {
+                    rows.push(col[i].to_bits());
+                }
+                rows.push(0);
+            }
+        }
+        let all = all_gather_v(&rows);
         let mut idx: Vec<usize> = (0..all.len() / SROW).collect();
         idx.sort_by_key(|&k| all[k * SROW]);
         let col = |c: usize| idx.iter().map(|&k| f64::from_bits(all[k * SROW + c])).collect::<Vec<f64>>();
@@ -672,13 +673,12 @@ where
             n_global,
             aux,
             step: 0,
-            snap: Vec::new(),
+            pending: false,
             sent_rows: 0,
             exchanges: 0,
             rebalances: 0,
             _r: std::marker::PhantomData,
         };
-        d.keep_snapshot();
         let res = f(&mut d);
         // what the decomposition cost, for the scaling notes
         let sent = all_sum_u64s(&[d.sent_rows])[0];
