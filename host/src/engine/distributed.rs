@@ -166,6 +166,8 @@ pub struct Distributed<'a, R: Real> {
     step: u64,
     /// The last step's exchange is still to be made (at the start of the next step).
     pending: bool,
+    /// The owned rows of the stepped world, kept for that exchange.
+    after: Option<Vec<u64>>,
     /// Particle rows this rank sent to others so far, and the re-cuts (for the scaling notes).
     sent_rows: u64,
     exchanges: u64,
@@ -194,7 +196,11 @@ fn root<R: Real>(v: f64) -> f64 {
 impl<'a, R: Real> Distributed<'a, R> {
     /// Rows `[id, kind, x, y, vx, vy, rho, drho, ax, ay, u, du, mass]` of the owned particles.
     fn owned_rows(&self) -> Vec<u64> {
-        let a = self.local.state_arrays();
+        self.owned_rows_of(&self.local.state_arrays())
+    }
+
+    /// [`Self::owned_rows`] from the world's state arrays.
+    fn owned_rows_of(&self, a: &[Vec<u64>]) -> Vec<u64> {
         let mut rows = Vec::with_capacity(ROW * self.ids.len());
         for (i, &id) in self.ids.iter().enumerate() {
             if self.owned[i] {
@@ -250,7 +256,10 @@ impl<'a, R: Real> Distributed<'a, R> {
     /// After a step: send the owned particles some other rank holds, receive theirs, re-cut
     /// when the counts drift, rebuild.
     fn exchange(&mut self) -> Result<()> {
-        let rows = self.owned_rows();
+        let rows = match self.after.take() {
+            Some(r) => r,
+            None => self.owned_rows(),
+        };
         let ranks = self.slabs.ranks();
         let step = self.step;
         let mut rebalance = false;
@@ -342,8 +351,10 @@ impl<'a, R: Real> Distributed<'a, R> {
     }
 
     /// The step report of the whole run from this rank's world and its owned particles.
-    fn combine(&self, local: &StepReport) -> StepReport {
+    fn combine(&mut self, local: &StepReport) -> StepReport {
         let a = self.local.state_arrays();
+        // the rows the next exchange sends (the world does not change until then)
+        self.after = Some(self.owned_rows_of(&a));
         let b = &self.params.barriers;
         let periodic = self.params.domain.periodic;
         let bounds = self.params.domain.bounds;
@@ -514,6 +525,7 @@ impl<R: Real> Engine for Distributed<'_, R> {
         let mut xs: Vec<f64> = rows.chunks_exact(ROW).map(|r| pos::<R>(r[2])).collect();
         self.slabs = Slabs::balanced(&mut xs, self.slabs.ranks(), params);
         self.pending = false;
+        self.after = None;
         self.load(&rows, step)
     }
     fn sort_by_cell(&mut self, _ids: &mut [u32]) -> Result<(), WorldError> {
@@ -674,6 +686,7 @@ where
             aux,
             step: 0,
             pending: false,
+            after: None,
             sent_rows: 0,
             exchanges: 0,
             rebalances: 0,
