@@ -376,16 +376,11 @@ fn cylinder_fringe_16(ctx: &Ctx) -> Result<Vec<Row>> {
 fn cylinder_open(ctx: &Ctx) -> Result<Vec<Row>> {
     use crate::reference::channel;
     let name = "square_cylinder_open_8";
-    let case = ctx.out.join(format!("{name}.toml"));
-    fs::write(&case, include_str!("../../../../cases/square_cylinder_open_8.toml"))
-        .with_context(|| format!("writing {}", case.display()))?;
-    let base = case::load(&case)?;
+    let (base, t_end, t_avg) = written_case(ctx, name, include_str!("../../../../cases/square_cylinder_open_8.toml"))?;
     let [st_ref, cd_ref] = sohankar_finest(&crate::studies::dambreak::reference_dir())?;
     let g = crate::studies::cylinder::geometry(&base)?;
     let f = base.params.fringe;
     ensure!(f.on(), "{name}: the open channel needs its fringe");
-    let t_end = base.steps as f64 * base.params.dt * base.u_ref;
-    let t_avg = base.probes.iter().find_map(|p| p.average).map_or(0.5 * t_end, |a| a.from * base.u_ref);
     let (x_u, x_d) = (g.cylinder[0] - g.x_range[0], f.x[0] - g.cylinder[1]);
     let mut cfg = channel::ChannelConfig::sohankar(1.0 / base.params.nu, 20, g.channel[1] - g.channel[0], x_u, x_d);
     ensure!(
@@ -396,37 +391,11 @@ fn cylinder_open(ctx: &Ctx) -> Result<Vec<Row>> {
     cfg.periodic_sides = true;
     cfg.t_end = t_end;
     cfg.t_avg = t_avg;
-    let ref_dir = ctx.out.join("cylinder_reference_open_n20");
-    if !ref_dir.join("summary.json").exists() {
-        let sol = channel::solve(&cfg)?;
-        channel::write(&sol, &ref_dir)?;
-    }
-    let resolution = format!("dx = L/{:.0}", 1.0 / base.params.h);
+    let ref_dir = channel_reference(ctx, "cylinder_reference_open_n20", &cfg)?;
     let mut rows = Vec::new();
-    for wall in ["collision", "lennard-jones"] {
-        let mut scene = base.clone();
-        scene.set_wall(wall).map_err(anyhow::Error::msg)?;
-        let opts = crate::engine::run::RunOptions {
-            out: Some(ctx.out.join(format!("{name}_{wall}"))),
-            ..Default::default()
-        };
-        let s = crate::studies::cylinder::simulate(&scene, &opts, Some(&ref_dir))?;
-        let note = if s.completed() {
-            format!("t = {:.0} L/U, {:.1} shedding periods in the window", s.t_end, s.forces.periods)
-        } else {
-            s.status.clone()
-        };
+    for run in both_walls(ctx, name, &base, &ref_dir, "cylinder, open channel")? {
+        let (s, row) = (&run.summary, |m: &str, v: f64, r: String, t: Target| run.row(m, v, r, t));
         let rf = s.reference_forces.unwrap_or([f64::NAN; 3]);
-        let row = |metric: &str, value: f64, reference: String, target: Target| Row {
-            case: "cylinder, open channel".into(),
-            wall: wall.into(),
-            resolution: resolution.clone(),
-            metric: metric.into(),
-            value,
-            reference,
-            target,
-            note: note.clone(),
-        };
         let rel = |v: f64, r: f64| (v / r - 1.0).abs();
         let (st, cd) = (s.forces.strouhal, s.forces.cd_mean);
         rows.push(row(
@@ -489,8 +458,9 @@ pub fn sohankar_finest(dir: &Path) -> Result<[f64; 2]> {
     bail!("{}: no row for the finest grid", path.display())
 }
 
-fn cylinder_series(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
-    use crate::reference::channel;
+/// A cylinder case written into the output directory and loaded, with the end of its run and
+/// the start of its averaging window (the probes' `average_from`, else half the run), in L/U.
+fn written_case(ctx: &Ctx, name: &str, text: &str) -> Result<(Scene, f64, f64)> {
     let case = ctx.out.join(format!("{name}.toml"));
     fs::write(&case, text).with_context(|| format!("writing {}", case.display()))?;
     let base = case::load(&case)?;
@@ -500,6 +470,70 @@ fn cylinder_series(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
         .iter()
         .find_map(|p| p.average)
         .map_or(0.5 * t_end, |a| a.from * base.u_ref);
+    Ok((base, t_end, t_avg))
+}
+
+/// The grid's channel solution in `ctx.out/dir_name` (computed unless it is already there).
+fn channel_reference(ctx: &Ctx, dir_name: &str, cfg: &crate::reference::channel::ChannelConfig) -> Result<PathBuf> {
+    use crate::reference::channel;
+    let dir = ctx.out.join(dir_name);
+    if !dir.join("summary.json").exists() {
+        let sol = channel::solve(cfg)?;
+        channel::write(&sol, &dir)?;
+    }
+    Ok(dir)
+}
+
+/// One wall model's cylinder run of a validation case, and the labels of its rows.
+struct CylinderRun {
+    summary: crate::studies::cylinder::Summary,
+    case: &'static str,
+    wall: &'static str,
+    resolution: String,
+    note: String,
+}
+
+impl CylinderRun {
+    fn row(&self, metric: &str, value: f64, reference: String, target: Target) -> Row {
+        Row {
+            case: self.case.into(),
+            wall: self.wall.into(),
+            resolution: self.resolution.clone(),
+            metric: metric.into(),
+            value,
+            reference,
+            target,
+            note: self.note.clone(),
+        }
+    }
+}
+
+/// `base` run with the collision wall, then with Lennard-Jones, each into `ctx.out/NAME_WALL`
+/// and analysed against the grid solution in `ref_dir`.
+fn both_walls(ctx: &Ctx, name: &str, base: &Scene, ref_dir: &Path, case: &'static str) -> Result<Vec<CylinderRun>> {
+    let resolution = format!("dx = L/{:.0}", 1.0 / base.params.h);
+    let mut runs = Vec::new();
+    for wall in ["collision", "lennard-jones"] {
+        let mut scene = base.clone();
+        scene.set_wall(wall).map_err(anyhow::Error::msg)?;
+        let opts = crate::engine::run::RunOptions {
+            out: Some(ctx.out.join(format!("{name}_{wall}"))),
+            ..Default::default()
+        };
+        let summary = crate::studies::cylinder::simulate(&scene, &opts, Some(ref_dir))?;
+        let note = if summary.completed() {
+            format!("t = {:.0} L/U, {:.1} shedding periods in the window", summary.t_end, summary.forces.periods)
+        } else {
+            summary.status.clone()
+        };
+        runs.push(CylinderRun { summary, case, wall, resolution: resolution.clone(), note });
+    }
+    Ok(runs)
+}
+
+fn cylinder_series(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
+    use crate::reference::channel;
+    let (base, t_end, t_avg) = written_case(ctx, name, text)?;
     let mut cfg = channel::ChannelConfig::paper(1.0 / base.params.nu, 40);
     cfg.t_end = t_end;
     cfg.t_avg = t_avg;
@@ -516,41 +550,12 @@ fn cylinder_series(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
         cfg.fringe_rate = f.rate;
         ref_name = format!("cylinder_reference_n40_fringe{:.0}", cfg.fringe);
     }
-    let ref_dir = ctx.out.join(ref_name);
-    if !ref_dir.join("summary.json").exists() {
-        let sol = channel::solve(&cfg)?;
-        channel::write(&sol, &ref_dir)?;
-    }
-    let dx = base.params.h;
-    let resolution = format!("dx = L/{:.0}", 1.0 / dx);
+    let ref_dir = channel_reference(ctx, &ref_name, &cfg)?;
+    let label = if f.on() { "cylinder, fringe" } else { "cylinder" };
     let mut rows = Vec::new();
-    for wall in ["collision", "lennard-jones"] {
-        let mut scene = base.clone();
-        scene.set_wall(wall).map_err(anyhow::Error::msg)?;
-        let opts = crate::engine::run::RunOptions {
-            out: Some(ctx.out.join(format!("{name}_{wall}"))),
-            ..Default::default()
-        };
-        let s = crate::studies::cylinder::simulate(&scene, &opts, Some(&ref_dir))?;
-        let note = if s.completed() {
-            format!(
-                "t = {:.0} L/U, {:.1} shedding periods in the window",
-                s.t_end, s.forces.periods
-            )
-        } else {
-            s.status.clone()
-        };
+    for run in both_walls(ctx, name, &base, &ref_dir, label)? {
+        let (s, row) = (&run.summary, |m: &str, v: f64, r: String, t: Target| run.row(m, v, r, t));
         let rf = s.reference_forces.unwrap_or([f64::NAN; 3]);
-        let row = |metric: &str, value: f64, reference: String, target: Target| Row {
-            case: if f.on() { "cylinder, fringe".into() } else { "cylinder".into() },
-            wall: wall.into(),
-            resolution: resolution.clone(),
-            metric: metric.into(),
-            value,
-            reference,
-            target,
-            note: note.clone(),
-        };
         let rel = |v: f64, r: f64| (v / r - 1.0).abs();
         rows.push(row(
             "Strouhal number, rel. error",
