@@ -21,6 +21,32 @@ def g(v):
     return repr(float(v))
 
 
+def probes_and_output(rec_comment, rec_from, rec_to, y, rec_points, tau_x, tau_top, tau_points, t_avg, every):
+    """The cases' two probes (the wake recovery along y from rec_from to rec_to, the shear
+    stress across the channel at tau_x) and their [output] table."""
+    return f"""[[probe]]               # {rec_comment}
+name = "recovery"
+from = [{g(rec_from)}, {g(y)}]
+to = [{g(rec_to)}, {g(y)}]
+points = {rec_points}
+average_from = {g(t_avg)}
+sample_every = {every}
+
+[[probe]]               # shear stress across the channel
+name = "tau"
+from = [{g(tau_x)}, 0.0]
+to = [{g(tau_x)}, {g(tau_top)}]
+points = {tau_points}
+average_from = {g(t_avg)}
+sample_every = {every}
+
+[output]
+every = 0
+u_ref = 1.0
+forces = true
+"""
+
+
 def case(name, n, form, t_end, t_avg, comment, c=10.0, dt=None, fringe=None):
     dx = 1.0 / n
     if dt is None:
@@ -148,27 +174,7 @@ mean_speed = 1.0
 time_constant = 1.0
 ramp = 5.0
 {fringe_block}
-[[probe]]               # wake recovery along the mid-line (Tables 2-3)
-name = "recovery"
-from = [{g(rec_from)}, 2.5]
-to = [20.0, 2.5]
-points = {rec_points}
-average_from = {g(t_avg)}
-sample_every = {every}
-
-[[probe]]               # shear stress across the channel
-name = "tau"
-from = [12.0, 0.0]
-to = [12.0, 5.0]
-points = {10 * n + 1}
-average_from = {g(t_avg)}
-sample_every = {every}
-
-[output]
-every = 0
-u_ref = 1.0
-forces = true
-"""
+{probes_and_output("wake recovery along the mid-line (Tables 2-3)", rec_from, 20.0, 2.5, rec_points, 12.0, 5.0, 10 * n + 1, t_avg, every)}"""
     with open(os.path.join(CASES, name + ".toml"), "w") as f:
         f.write(text)
 
@@ -313,27 +319,7 @@ rate = 10.0
 speed = 1.0
 profile = "uniform"
 
-[[probe]]               # wake recovery along the centre line, rear face to outlet
-name = "recovery"
-from = [{g(rec_from)}, {g(yc)}]
-to = [{g(rec_to)}, {g(yc)}]
-points = {rec_points}
-average_from = {g(t_avg)}
-sample_every = {every}
-
-[[probe]]               # shear stress across the channel
-name = "tau"
-from = [{g(x_u + 4.5)}, 0.0]
-to = [{g(x_u + 4.5)}, {g(height)}]
-points = {round(height * n) + 1}
-average_from = {g(t_avg)}
-sample_every = {every}
-
-[output]
-every = 0
-u_ref = 1.0
-forces = true
-"""
+{probes_and_output("wake recovery along the centre line, rear face to outlet", rec_from, rec_to, yc, rec_points, x_u + 4.5, height, round(height * n) + 1, t_avg, every)}"""
     with open(os.path.join(CASES, name + ".toml"), "w") as f:
         f.write(text)
 
