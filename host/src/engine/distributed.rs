@@ -213,10 +213,29 @@ impl<'a, R: Real> Distributed<'a, R> {
         rows
     }
 
+    /// Rows `[global index, values...]` of `width` values, one for each owned particle `i`
+    /// for which `values(i, row)` appends its values and returns true, from every rank, in
+    /// global order.
+    fn gather_owned(&self, width: usize, mut values: impl FnMut(usize, &mut Vec<u64>) -> bool) -> Vec<u64> {
+        let mut rows = Vec::new();
+        for (i, &id) in self.ids.iter().enumerate() {
+            if self.owned[i] {
+                let start = rows.len();
+                rows.push(u64::from(id));
+                if !values(i, &mut rows) {
+                    rows.truncate(start);
+                }
+            }
+        }
+        let mut all = all_gather_v(&rows);
+        sort_rows(&mut all, width);
+        all
+    }
+
     /// Every rank's owned rows, in global order: the whole state's arrays.
     fn gather_arrays(&self) -> Vec<Vec<u64>> {
         let mut rows = all_gather_v(&self.owned_rows());
-        sort_rows(&mut rows);
+        sort_rows(&mut rows, ROW);
         columns(&rows, self.aux)
     }
 
@@ -229,7 +248,7 @@ impl<'a, R: Real> Distributed<'a, R> {
                 mine.extend_from_slice(r);
             }
         }
-        sort_rows(&mut mine);
+        sort_rows(&mut mine, ROW);
         self.ids = mine.chunks_exact(ROW).map(|r| r[0] as u32).collect();
         self.owned = mine.chunks_exact(ROW).map(|r| self.slabs.owner(pos::<R>(r[2])) == self.rank).collect();
         let arrays = columns(&mine, self.aux);
@@ -290,7 +309,7 @@ impl<'a, R: Real> Distributed<'a, R> {
         self.exchanges += 1;
         self.rebalances += u64::from(rebalance);
         got.extend_from_slice(&rows);
-        sort_rows(&mut got);
+        sort_rows(&mut got, ROW);
         self.load(&got, step)
     }
 
@@ -319,19 +338,13 @@ impl<'a, R: Real> Distributed<'a, R> {
             return [0.0, 0.0];
         }
         let terms = self.local.wall_force_terms();
-        let mut rows = Vec::new();
-        for (i, t) in terms.iter().enumerate() {
-            // a zero term leaves a sum unchanged (it is never -0 - -0 here: the sums start at +0)
-            if self.owned[i] && t.iter().any(|&b| R::from_bits64(b) != R::ZERO) {
-                rows.push(u64::from(self.ids[i]));
-                rows.extend_from_slice(t);
-            }
-        }
-        let all = all_gather_v(&rows);
-        let mut idx: Vec<usize> = (0..all.len() / 5).collect();
-        idx.sort_by_key(|&k| all[5 * k]);
-        let sorted: Vec<[u64; 4]> =
-            idx.iter().map(|&k| [all[5 * k + 1], all[5 * k + 2], all[5 * k + 3], all[5 * k + 4]]).collect();
+        // a zero term leaves a sum unchanged (it is never -0 - -0 here: the sums start at +0)
+        let all = self.gather_owned(5, |i, row| {
+            let t = &terms[i];
+            row.extend_from_slice(t);
+            t.iter().any(|&b| R::from_bits64(b) != R::ZERO)
+        });
+        let sorted: Vec<[u64; 4]> = all.chunks_exact(5).map(|r| [r[1], r[2], r[3], r[4]]).collect();
         self.local.sum_wall_force(&sorted)
     }
 
@@ -457,12 +470,13 @@ fn local_params(params: &Params, ids: &[u32]) -> Params {
     p
 }
 
-fn sort_rows(rows: &mut Vec<u64>) {
-    let mut idx: Vec<usize> = (0..rows.len() / ROW).collect();
-    idx.sort_by_key(|&k| rows[k * ROW]);
+/// Sorts rows of `width` values by their first (the global index).
+fn sort_rows(rows: &mut Vec<u64>, width: usize) {
+    let mut idx: Vec<usize> = (0..rows.len() / width).collect();
+    idx.sort_by_key(|&k| rows[k * width]);
     let mut out = Vec::with_capacity(rows.len());
     for k in idx {
-        out.extend_from_slice(&rows[k * ROW..(k + 1) * ROW]);
+        out.extend_from_slice(&rows[k * width..(k + 1) * width]);
     }
     *rows = out;
 }
@@ -557,28 +571,20 @@ impl<R: Real> Engine for Distributed<'_, R> {
     }
     fn snapshot(&self) -> Snapshot {
         let s = self.local.snapshot();
-        let mut rows = Vec::with_capacity(SROW * self.ids.len());
-        for (i, &id) in self.ids.iter().enumerate() {
-            if self.owned[i] {
-                rows.push(u64::from(id));
-                rows.push(s.kind[i] as u64);
-                for col in [&s.x, &s.y, &s.vx, &s.vy, &s.rho, &s.p, &s.mass, &s.tau_xy] {
-                    rows.push(col[i].to_bits());
-                }
-                rows.push(0);
+        let all = self.gather_owned(SROW, |i, row| {
+            row.push(s.kind[i] as u64);
+            for col in [&s.x, &s.y, &s.vx, &s.vy, &s.rho, &s.p, &s.mass, &s.tau_xy] {
+                row.push(col[i].to_bits());
             }
-        }
-        let all = all_gather_v(&rows);
-        let mut idx: Vec<usize> = (0..all.len() / SROW).collect();
-        idx.sort_by_key(|&k| all[k * SROW]);
-        let col = |c: usize| idx.iter().map(|&k| f64::from_bits(all[k * SROW + c])).collect::<Vec<f64>>();
+            row.push(0);
+            true
+        });
+        let rows: Vec<&[u64]> = all.chunks_exact(SROW).collect();
+        let col = |c: usize| rows.iter().map(|r| f64::from_bits(r[c])).collect::<Vec<f64>>();
         Snapshot {
             step: s.step,
             time: s.time,
-            kind: idx
-                .iter()
-                .map(|&k| if all[k * SROW + 1] == Kind::Wall as u64 { Kind::Wall } else { Kind::Fluid })
-                .collect(),
+            kind: rows.iter().map(|r| if r[1] == Kind::Wall as u64 { Kind::Wall } else { Kind::Fluid }).collect(),
             x: col(2),
             y: col(3),
             vx: col(4),
@@ -607,18 +613,13 @@ impl<R: Real> Engine for Distributed<'_, R> {
     fn fluid_momentum_x(&self) -> (f64, f64) {
         // (id, m, vx) of the owned fluid, summed in global order as the single process does
         let a = self.local.state_arrays();
-        let mut rows = Vec::new();
-        for (i, &id) in self.ids.iter().enumerate() {
-            if self.owned[i] && a[0][i] == Kind::Fluid as u64 {
-                rows.extend_from_slice(&[u64::from(id), pos::<R>(a[11][i]).to_bits(), pos::<R>(a[3][i]).to_bits()]);
-            }
-        }
-        let all = all_gather_v(&rows);
-        let mut idx: Vec<usize> = (0..all.len() / 3).collect();
-        idx.sort_by_key(|&k| all[3 * k]);
+        let all = self.gather_owned(3, |i, row| {
+            row.extend_from_slice(&[pos::<R>(a[11][i]).to_bits(), pos::<R>(a[3][i]).to_bits()]);
+            a[0][i] == Kind::Fluid as u64
+        });
         let (mut m, mut mtot) = (0.0, 0.0);
-        for k in idx {
-            let (ms, v) = (f64::from_bits(all[3 * k + 1]), f64::from_bits(all[3 * k + 2]));
+        for r in all.chunks_exact(3) {
+            let (ms, v) = (f64::from_bits(r[1]), f64::from_bits(r[2]));
             m += ms * v;
             mtot += ms;
         }
@@ -630,14 +631,10 @@ impl<R: Real> Engine for Distributed<'_, R> {
     fn wall_force_terms(&self) -> Vec<[u64; 4]> {
         // in global order, gathered like the state
         let terms = self.local.wall_force_terms();
-        let mut rows = Vec::new();
-        for (i, t) in terms.iter().enumerate() {
-            if self.owned[i] {
-                rows.push(u64::from(self.ids[i]));
-                rows.extend_from_slice(t);
-            }
-        }
-        let all = all_gather_v(&rows);
+        let all = self.gather_owned(5, |i, row| {
+            row.extend_from_slice(&terms[i]);
+            true
+        });
         let mut out = vec![[0u64; 4]; self.n_global];
         for r in all.chunks_exact(5) {
             out[r[0] as usize] = [r[1], r[2], r[3], r[4]];
