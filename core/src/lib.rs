@@ -31,6 +31,9 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+#[cfg(feature = "alloc")]
+extern crate alloc;
+
 mod batch;
 pub mod digest;
 pub mod error;
@@ -44,6 +47,7 @@ pub mod real;
 pub mod report;
 pub mod scenes;
 pub mod stages;
+pub mod storage;
 pub mod wall;
 pub mod world;
 
@@ -62,4 +66,7 @@ pub use wall::{CollisionForm, WallModel};
 pub use error::{CapacityError, Resource, WorldError};
 #[cfg(feature = "fixed")]
 pub use world::LeanFixedWorld;
-pub use world::{digest_state, LeanWorld, ParticleInit, State, World};
+pub use world::{digest_state, LeanWorld, ParticleInit, State, World, WorldIn};
+pub use storage::{Capacity, Fixed, Storage};
+#[cfg(feature = "alloc")]
+pub use storage::Heap;

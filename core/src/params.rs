@@ -343,6 +343,22 @@ impl Params {
         }
     }
 
+    /// Does the step run the wall-state pass: the generalised wall, the transport velocity,
+    /// δ-SPH diffusion or shifting?
+    pub fn wall_state(&self) -> bool {
+        matches!(self.wall_sums, WallSums::Generalised { .. })
+            || self.transport_pressure > 0.0
+            || (self.density_diffusion > 0.0 && self.diffusion_form == DiffusionForm::DeltaSph)
+            || self.shifting.factor > 0.0
+    }
+
+    /// Does the scene need a world's auxiliary arrays (capacity `A` of
+    /// [`crate::World`]): the energy equation, XSPH, a measured wall or the wall-state pass
+    /// ([`Params::wall_state`])?
+    pub fn needs_auxiliary(&self) -> bool {
+        self.energy || self.xsph > 0.0 || self.measured_walls.is_some() || self.wall_state()
+    }
+
     /// Dynamic viscosity μ = ρ0 ν.
     pub fn mu(&self) -> f64 {
         self.rho0 * self.nu

@@ -33,7 +33,8 @@ use crate::real::Real;
 use crate::particle::Kind;
 use crate::wall::{CollisionForm, WallModel};
 use crate::error::WorldError;
-use crate::world::{ParticleInit, World};
+use crate::storage::Storage;
+use crate::world::{ParticleInit, WorldIn};
 
 /// Particle spacing and smoothing length of the paper cavity, `dx = h` (m).
 pub const PAPER_DX: f64 = 2.5e-5;
@@ -249,8 +250,8 @@ struct WallLine {
 ///
 /// Fails when the parameters are refused or a capacity is too small (size the world with
 /// [`paper_cavity_len`] and [`paper_cavity_cells`]).
-pub fn build_paper_cavity<R: Real, const N: usize, const C: usize, const A: usize, const S: usize>(
-    world: &mut World<R, N, C, A, S>,
+pub fn build_paper_cavity<R: Real, St: Storage>(
+    world: &mut WorldIn<R, St>,
     per_side: u32,
     wall: WallModel,
 ) -> Result<(), WorldError> {
@@ -353,8 +354,8 @@ pub fn paper_cavity_natural(per_side: u32, wall: WallModel) -> Params {
 
 /// [`build_paper_cavity`] in natural units: the scene for fixed point, which cannot hold the SI
 /// values (a particle mass of 6.25e-7 kg is 2684 units of I32F32's last place).
-pub fn build_paper_cavity_natural<R: Real, const N: usize, const C: usize, const A: usize, const S: usize>(
-    world: &mut World<R, N, C, A, S>,
+pub fn build_paper_cavity_natural<R: Real, St: Storage>(
+    world: &mut WorldIn<R, St>,
     per_side: u32,
     wall: WallModel,
 ) -> Result<(), WorldError> {
@@ -380,6 +381,7 @@ pub fn build_paper_cavity_natural<R: Real, const N: usize, const C: usize, const
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::World;
 
     #[test]
     fn counts_and_corners() {

@@ -1,6 +1,7 @@
 //! What a step reports: the time-step limits, penetrations, density range and the measured wall force.
 
-use super::{EvalSummary, World};
+use super::{EvalSummary, WorldIn};
+use crate::storage::Storage;
 use crate::exec::Serial;
 use crate::grid::NO_CELL;
 use crate::error::WorldError;
@@ -8,7 +9,7 @@ use crate::particle::Kind;
 use crate::real::Real;
 use crate::report::{DtLimits, StepReport};
 
-impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> World<R, N, C, A, S> {
+impl<R: Real, St: Storage> WorldIn<R, St> {
     /// Evaluates the rates at the current state without advancing it and returns the time-step
     /// limits they imply (for checking a time step before a run). Only valid before the first
     /// step; afterwards it returns the limits of the last step's report.

@@ -10,10 +10,13 @@ use crate::grid::Grid;
 use crate::error::ParamError;
 pub use crate::error::{CapacityError, Resource, WorldError};
 use crate::geometry::Aabb;
-use crate::params::{DiffusionForm, Params, WallSums};
+use crate::params::Params;
 use crate::particle::Kind;
 use crate::real::Real;
 use crate::stages::Consts;
+use crate::storage::{Arr, Capacity, Fixed, Storage};
+#[cfg(feature = "alloc")]
+use crate::storage::{boxed, Heap};
 
 
 /// A particle to add.
@@ -85,61 +88,69 @@ pub type LeanFixedWorld<const N: usize, const C: usize> = World<crate::real::Fix
 /// the same pairs in the same order, the same bits, somewhat slower.
 ///
 /// Particles keep the index they were added with. Fluid and wall particles may be interleaved.
-pub struct World<R: Real, const N: usize, const C: usize, const A: usize = 0, const S: usize = N> {
+///
+/// The arrays are [`Fixed`] arrays inside the world; [`WorldIn`] is the same world over any
+/// [`Storage`] (with the `alloc` feature, [`Heap`]: sized at run time).
+pub type World<R, const N: usize, const C: usize, const A: usize = 0, const S: usize = N> =
+    WorldIn<R, Fixed<N, C, A, S>>;
+
+/// The world over storage `St` ([`World`] is the one with compile-time capacities): the same
+/// step, the same bits, whatever the storage.
+pub struct WorldIn<R: Real, St: Storage> {
     params: Params,
     consts: Consts<R>,
     grid: Grid<R>,
     configured: bool,
     n: usize,
     step: u64,
-    kind: [Kind; N],
-    x: [R; N],
-    y: [R; N],
+    kind: St::Slots<Kind>,
+    x: St::Slots<R>,
+    y: St::Slots<R>,
     /// Velocity at the half step (the leapfrog's stored velocity); walls: prescribed.
-    vx: [R; N],
-    vy: [R; N],
+    vx: St::Slots<R>,
+    vy: St::Slots<R>,
     /// Velocity at the full step, where rates are evaluated.
-    vpx: [R; N],
-    vpy: [R; N],
-    ax: [R; N],
-    ay: [R; N],
+    vpx: St::Slots<R>,
+    vpy: St::Slots<R>,
+    ax: St::Slots<R>,
+    ay: St::Slots<R>,
     /// Integrated density (half step for the continuity equation).
-    rho: [R; N],
+    rho: St::Slots<R>,
     /// Density where rates are evaluated.
-    rhoe: [R; N],
-    drho: [R; N],
-    p: [R; N],
-    m: [R; N],
-    exx: [R; N],
-    exy: [R; N],
-    eyy: [R; N],
-    xsx: [R; A],
-    xsy: [R; A],
-    u: [R; A],
-    ue: [R; A],
-    du: [R; A],
-    fbx: [R; A],
-    fby: [R; A],
+    rhoe: St::Slots<R>,
+    drho: St::Slots<R>,
+    p: St::Slots<R>,
+    m: St::Slots<R>,
+    exx: St::Slots<R>,
+    exy: St::Slots<R>,
+    eyy: St::Slots<R>,
+    xsx: St::Aux<R>,
+    xsy: St::Aux<R>,
+    u: St::Aux<R>,
+    ue: St::Aux<R>,
+    du: St::Aux<R>,
+    fbx: St::Aux<R>,
+    fby: St::Aux<R>,
     /// The wall state ([`WallSums::Generalised`], transport velocity): the velocity the
     /// viscous terms see, `ṽ - v`, and the wall pressures and densities before they are copied.
-    gvx: [R; A],
-    gvy: [R; A],
-    tvx: [R; A],
-    tvy: [R; A],
-    wp: [R; A],
-    wrho: [R; A],
+    gvx: St::Aux<R>,
+    gvy: St::Aux<R>,
+    tvx: St::Aux<R>,
+    tvy: St::Aux<R>,
+    wp: St::Aux<R>,
+    wrho: St::Aux<R>,
     /// The renormalised density gradient (δ-SPH); `λ` of the free-surface detection and the
     /// shift `δr` (δ⁺ shifting).
-    grx: [R; A],
-    gry: [R; A],
-    lam: [R; A],
-    shx: [R; A],
-    shy: [R; A],
-    start: [u32; C],
-    sorted: [u32; N],
+    grx: St::Aux<R>,
+    gry: St::Aux<R>,
+    lam: St::Aux<R>,
+    shx: St::Aux<R>,
+    shy: St::Aux<R>,
+    start: St::Cells,
+    sorted: St::Slots<u32>,
     /// Positions in cell order (`xs[k] = x[sorted[k]]`), for the pair scans, when `S >= n`.
-    xs: [R; S],
-    ys: [R; S],
+    xs: St::Copy<R>,
+    ys: St::Copy<R>,
     /// A squared fluid speed reached outside this world (another part of a decomposed domain),
     /// which the shift's scale includes ([`World::set_external_speed2`]).
     external_speed2: Option<R>,
@@ -155,45 +166,45 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             configured: false,
             n: 0,
             step: 0,
-            kind: [Kind::Fluid; N],
-            x: [R::ZERO; N],
-            y: [R::ZERO; N],
-            vx: [R::ZERO; N],
-            vy: [R::ZERO; N],
-            vpx: [R::ZERO; N],
-            vpy: [R::ZERO; N],
-            ax: [R::ZERO; N],
-            ay: [R::ZERO; N],
-            rho: [R::ZERO; N],
-            rhoe: [R::ZERO; N],
-            drho: [R::ZERO; N],
-            p: [R::ZERO; N],
-            m: [R::ZERO; N],
-            exx: [R::ZERO; N],
-            exy: [R::ZERO; N],
-            eyy: [R::ZERO; N],
-            xsx: [R::ZERO; A],
-            xsy: [R::ZERO; A],
-            u: [R::ZERO; A],
-            ue: [R::ZERO; A],
-            du: [R::ZERO; A],
-            fbx: [R::ZERO; A],
-            fby: [R::ZERO; A],
-            gvx: [R::ZERO; A],
-            gvy: [R::ZERO; A],
-            tvx: [R::ZERO; A],
-            tvy: [R::ZERO; A],
-            wp: [R::ZERO; A],
-            wrho: [R::ZERO; A],
-            grx: [R::ZERO; A],
-            gry: [R::ZERO; A],
-            lam: [R::ZERO; A],
-            shx: [R::ZERO; A],
-            shy: [R::ZERO; A],
-            start: [0; C],
-            sorted: [0; N],
-            xs: [R::ZERO; S],
-            ys: [R::ZERO; S],
+            kind: Arr([Kind::Fluid; N]),
+            x: Arr([R::ZERO; N]),
+            y: Arr([R::ZERO; N]),
+            vx: Arr([R::ZERO; N]),
+            vy: Arr([R::ZERO; N]),
+            vpx: Arr([R::ZERO; N]),
+            vpy: Arr([R::ZERO; N]),
+            ax: Arr([R::ZERO; N]),
+            ay: Arr([R::ZERO; N]),
+            rho: Arr([R::ZERO; N]),
+            rhoe: Arr([R::ZERO; N]),
+            drho: Arr([R::ZERO; N]),
+            p: Arr([R::ZERO; N]),
+            m: Arr([R::ZERO; N]),
+            exx: Arr([R::ZERO; N]),
+            exy: Arr([R::ZERO; N]),
+            eyy: Arr([R::ZERO; N]),
+            xsx: Arr([R::ZERO; A]),
+            xsy: Arr([R::ZERO; A]),
+            u: Arr([R::ZERO; A]),
+            ue: Arr([R::ZERO; A]),
+            du: Arr([R::ZERO; A]),
+            fbx: Arr([R::ZERO; A]),
+            fby: Arr([R::ZERO; A]),
+            gvx: Arr([R::ZERO; A]),
+            gvy: Arr([R::ZERO; A]),
+            tvx: Arr([R::ZERO; A]),
+            tvy: Arr([R::ZERO; A]),
+            wp: Arr([R::ZERO; A]),
+            wrho: Arr([R::ZERO; A]),
+            grx: Arr([R::ZERO; A]),
+            gry: Arr([R::ZERO; A]),
+            lam: Arr([R::ZERO; A]),
+            shx: Arr([R::ZERO; A]),
+            shy: Arr([R::ZERO; A]),
+            start: Arr([0; C]),
+            sorted: Arr([0; N]),
+            xs: Arr([R::ZERO; S]),
+            ys: Arr([R::ZERO; S]),
             external_speed2: None,
         }
     }
@@ -203,21 +214,23 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         core::mem::size_of::<Self>()
     }
 
+    /// Particle capacity `N`.
+    pub const fn capacity() -> usize {
+        N
+    }
+}
+
+impl<R: Real, St: Storage> WorldIn<R, St> {
+
     /// Does the scene need the auxiliary arrays (energy, XSPH, a measured wall, the
     /// generalised wall, the transport velocity, δ-SPH diffusion or shifting)?
     fn aux(&self) -> bool {
-        self.params.energy
-            || self.params.xsph > 0.0
-            || self.params.measured_walls.is_some()
-            || self.wall_state_on()
+        self.params.needs_auxiliary()
     }
 
     /// Does the step run the wall-state pass ([`Ctx::wall_state`])?
     fn wall_state_on(&self) -> bool {
-        matches!(self.params.wall_sums, WallSums::Generalised { .. })
-            || self.params.transport_pressure > 0.0
-            || (self.params.density_diffusion > 0.0 && self.params.diffusion_form == DiffusionForm::DeltaSph)
-            || self.params.shifting.factor > 0.0
+        self.params.wall_state()
     }
 
     /// Length of the auxiliary slices in use.
@@ -229,9 +242,28 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         }
     }
 
-    /// Particle capacity `N`.
-    pub const fn capacity() -> usize {
-        N
+    /// Particle slots.
+    pub fn particle_capacity(&self) -> usize {
+        self.kind.len()
+    }
+
+    /// Bytes this world takes: the value itself and, for [`Heap`] storage, its buffers.
+    pub fn bytes(&self) -> usize {
+        let own = core::mem::size_of::<Self>();
+        if !St::HEAP {
+            return own;
+        }
+        own + self.capacities().buffer_bytes::<R>()
+    }
+
+    /// The world's capacities.
+    pub fn capacities(&self) -> Capacity {
+        Capacity {
+            particles: self.kind.len(),
+            cells: self.start.len(),
+            aux: self.xsx.len(),
+            copy: self.xs.len(),
+        }
     }
 
     /// Validates `params`, sets up the grid and removes all particles.
@@ -240,13 +272,13 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         let grid = Grid::new(&params.domain, params.support()).map_err(|e| CapacityError {
             what: Resource::Cells,
             needed: e.0,
-            capacity: C,
+            capacity: self.start.len(),
         })?;
-        if grid.cells() + 1 > C {
+        if grid.cells() + 1 > self.start.len() {
             return Err(CapacityError {
                 what: Resource::Cells,
                 needed: grid.cells() + 1,
-                capacity: C,
+                capacity: self.start.len(),
             }
             .into());
         }
@@ -281,11 +313,11 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             return Err(WorldError::NotConfigured);
         }
         let index = self.n as u32;
-        if self.n >= N {
+        if self.n >= self.kind.len() {
             return Err(CapacityError {
                 what: Resource::Particles,
                 needed: self.n + 1,
-                capacity: N,
+                capacity: self.kind.len(),
             }
             .into());
         }
@@ -297,11 +329,11 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         if p.mass <= 0.0 || (kind == Kind::Fluid && p.rho <= 0.0) {
             return Err(WorldError::NonPositiveInput { index });
         }
-        if self.aux() && self.n >= A {
+        if self.aux() && self.n >= self.xsx.len() {
             return Err(CapacityError {
                 what: Resource::Auxiliary,
                 needed: self.n + 1,
-                capacity: A,
+                capacity: self.xsx.len(),
             }
             .into());
         }
@@ -575,6 +607,64 @@ mod step;
 #[cfg(test)]
 #[allow(clippy::expect_used)]
 mod tests;
+
+#[cfg(feature = "alloc")]
+impl<R: Real> WorldIn<R, Heap> {
+    /// An empty, unconfigured world with run-time capacities, its buffers allocated now (the
+    /// step allocates nothing). `cap.aux` and `cap.copy` are 0 or at least `cap.particles`.
+    /// Refused with the bytes asked for when the allocator cannot provide them.
+    pub fn with_capacity(cap: Capacity) -> Result<Self, usize> {
+        let z = R::ZERO;
+        Ok(Self {
+            params: Params::DEFAULT,
+            consts: Consts::EMPTY,
+            grid: Grid::EMPTY,
+            configured: false,
+            n: 0,
+            step: 0,
+            kind: boxed(cap.particles, Kind::Fluid)?,
+            x: boxed(cap.particles, z)?,
+            y: boxed(cap.particles, z)?,
+            vx: boxed(cap.particles, z)?,
+            vy: boxed(cap.particles, z)?,
+            vpx: boxed(cap.particles, z)?,
+            vpy: boxed(cap.particles, z)?,
+            ax: boxed(cap.particles, z)?,
+            ay: boxed(cap.particles, z)?,
+            rho: boxed(cap.particles, z)?,
+            rhoe: boxed(cap.particles, z)?,
+            drho: boxed(cap.particles, z)?,
+            p: boxed(cap.particles, z)?,
+            m: boxed(cap.particles, z)?,
+            exx: boxed(cap.particles, z)?,
+            exy: boxed(cap.particles, z)?,
+            eyy: boxed(cap.particles, z)?,
+            xsx: boxed(cap.aux, z)?,
+            xsy: boxed(cap.aux, z)?,
+            u: boxed(cap.aux, z)?,
+            ue: boxed(cap.aux, z)?,
+            du: boxed(cap.aux, z)?,
+            fbx: boxed(cap.aux, z)?,
+            fby: boxed(cap.aux, z)?,
+            gvx: boxed(cap.aux, z)?,
+            gvy: boxed(cap.aux, z)?,
+            tvx: boxed(cap.aux, z)?,
+            tvy: boxed(cap.aux, z)?,
+            wp: boxed(cap.aux, z)?,
+            wrho: boxed(cap.aux, z)?,
+            grx: boxed(cap.aux, z)?,
+            gry: boxed(cap.aux, z)?,
+            lam: boxed(cap.aux, z)?,
+            shx: boxed(cap.aux, z)?,
+            shy: boxed(cap.aux, z)?,
+            start: boxed(cap.cells, 0)?,
+            sorted: boxed(cap.particles, 0)?,
+            xs: boxed(cap.copy, z)?,
+            ys: boxed(cap.copy, z)?,
+            external_speed2: None,
+        })
+    }
+}
 
 impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Default
     for World<R, N, C, A, S>

@@ -1,12 +1,13 @@
 //! Re-sorting the fluid particles into cell order.
 
-use super::World;
+use super::WorldIn;
+use crate::storage::Storage;
 use crate::grid::{self, NO_CELL};
 use crate::error::WorldError;
 use crate::particle::Kind;
 use crate::real::Real;
 
-impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> World<R, N, C, A, S> {
+impl<R: Real, St: Storage> WorldIn<R, St> {
     /// Reorders the fluid particles into cell order, so that a cell's neighbours lie close
     /// together in memory. Wall particles keep their indices (and so does a measured wall
     /// range); the fluid particles are redistributed over the fluid slots in the order of the
@@ -56,7 +57,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             }
         }
         let na = self.na();
-        let World {
+        let WorldIn {
             sorted, x, y, vx, vy, vpx, vpy, ax, ay, rho, rhoe, drho, p, m, exx, exy, eyy, xsx,
             xsy, u, ue, du, fbx, fby, ..
         } = self;

@@ -1,11 +1,12 @@
 //! The state of a world: saved, restored and digested.
 
-use super::{ParticleInit, State, World};
+use super::{ParticleInit, State, WorldIn};
+use crate::storage::Storage;
 use crate::error::{CapacityError, Resource, WorldError};
 use crate::params::Params;
 use crate::real::Real;
 
-impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> World<R, N, C, A, S> {
+impl<R: Real, St: Storage> WorldIn<R, St> {
     /// The state, for a checkpoint.
     pub fn state(&self) -> State<'_, R> {
         let n = self.n;
@@ -46,11 +47,11 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             return Err(WorldError::StateMismatch);
         }
         self.configure(params)?;
-        if n > N {
+        if n > self.kind.len() {
             return Err(CapacityError {
                 what: Resource::Particles,
                 needed: n,
-                capacity: N,
+                capacity: self.kind.len(),
             }
             .into());
         }

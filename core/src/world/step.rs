@@ -1,6 +1,7 @@
 //! The WCSPH step: predict, bin, evaluate the rates, integrate, collide with the walls.
 
-use super::{EvalSummary, World};
+use super::{EvalSummary, WorldIn};
+use crate::storage::Storage;
 use crate::exec::{self, Executor, Optional, Serial, Stage};
 use crate::grid::{self, Bins};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, Quintic, WendlandC2};
@@ -13,7 +14,7 @@ use crate::wall::{Contacts, ImpulseConsts};
 use crate::batch::Near;
 use crate::stages::{Ctx, Fields, ForceScratch, PairStats, StateScratch, StrainScratch, WallState};
 
-impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> World<R, N, C, A, S> {
+impl<R: Real, St: Storage> WorldIn<R, St> {
     /// One leapfrog step (SPEC §4). The stages, in order: predict → bin particles → density →
     /// EOS → strain rate → forces (pressure, viscous, body, wall model) → integrate →
     /// diagnostics.
@@ -202,7 +203,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             &mut self.start,
             &mut self.sorted[..n],
         );
-        if S >= n {
+        if self.xs.len() >= n {
             // the cell-order copy of the positions, `xs[k] = x[sorted[k]]` for the binned
             // particles, split over the executor: each slot is one read, so any split gives the
             // same copy
@@ -233,7 +234,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
         let continuity = matches!(self.params.density, DensityMethod::Continuity);
         let none: &[R] = &[];
         // the positions the pair scans read: the cell-order copy when the world keeps one
-        let near = if S >= n {
+        let near = if self.xs.len() >= n {
             Near::CellOrder { x: &self.xs[..n], y: &self.ys[..n] }
         } else {
             Near::Indexed { x: &self.x[..n], y: &self.y[..n] }

@@ -57,7 +57,7 @@ fn continuity_in_the_force_loop_has_the_bits_of_the_separate_pass() {
     }
 }
 
-impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> World<R, N, C, A, S> {
+impl<R: Real, St: Storage> WorldIn<R, St> {
     /// What the stages read after [`World::evaluate`]: every field at the evaluation level.
     fn evaluated(&self) -> Ctx<'_, R> {
         let n = self.n;
@@ -66,7 +66,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             c: &self.consts,
             grid: &self.grid,
             bins: Bins { start: &self.start[..cells + 1], sorted: &self.sorted[..n] },
-            near: if S >= n {
+            near: if self.xs.len() >= n {
                 Near::CellOrder { x: &self.xs[..n], y: &self.ys[..n] }
             } else {
                 Near::Indexed { x: &self.x[..n], y: &self.y[..n] }

@@ -73,12 +73,16 @@ pub fn run(a: &Args) -> Result<()> {
         p.dt * scene.steps as f64
     );
     println!("grid cells needed: {}", mem.cells);
-    let (pn, pc) = mem.preset;
+    let h = mem.host;
     let f32m = &mem.backends[0];
     println!(
-        "capacity preset: {pn} particles, {pc} cells; static memory {} bytes ({:.1} bytes per particle slot)",
-        f32m.preset_bytes,
-        f32m.preset_bytes as f64 / pn as f64
+        "host world: {} particles, {} cells, {} auxiliary slots; {} bytes in f32 ({:.1} bytes per particle, {:.3}× the exact fit)",
+        h.particles,
+        h.cells,
+        h.aux,
+        f32m.host_bytes,
+        f32m.host_bytes as f64 / h.particles.max(1) as f64,
+        f32m.host_bytes as f64 / f32m.exact_bytes.max(1) as f64
     );
     println!("memory:");
     if mem.needs_aux {
@@ -87,30 +91,31 @@ pub fn run(a: &Args) -> Result<()> {
             mem.aux_reasons.join(", ")
         );
     } else {
-        println!("  auxiliary arrays: not needed (no energy equation, XSPH or measured walls): not stored");
+        println!(
+            "  auxiliary arrays: not needed (no energy equation, XSPH, measured walls or wall-state pass): not stored"
+        );
     }
     println!(
-        "  {:<7} {:>6} {:>11} {:>12} {:>13} {:>12} {:>12} {:>12}  lean fits 128 KiB",
-        "scalar", "B/val", "B/particle", "exact fit", "B/particle*", "lean (S=0)", "preset", "preset A=0"
+        "  {:<7} {:>6} {:>11} {:>12} {:>13} {:>12} {:>12}  lean fits 128 KiB",
+        "scalar", "B/val", "B/particle", "exact fit", "B/particle*", "lean (S=0)", "host"
     );
     for b in &mem.backends {
         println!(
-            "  {:<7} {:>6} {:>11} {:>12} {:>13.1} {:>12} {:>12} {:>12}  {}",
+            "  {:<7} {:>6} {:>11} {:>12} {:>13.1} {:>12} {:>12}  {}",
             b.scalar,
             b.value_bytes,
             b.bytes_per_particle,
             b.exact_bytes,
             b.exact_bytes_per_particle,
             b.lean_bytes,
-            b.preset_bytes,
-            b.preset_bytes_without_aux,
+            b.host_bytes,
             if b.fits_128k { "yes" } else { "no" }
         );
     }
     println!(
         "  (B/particle: particle slot + cell-order copy{}; exact fit: World<R, {}, {}, {}>, the scene's \
          own capacities; B/particle*: exact fit / particles; lean: the exact fit without the \
-         cell-order copy of the positions (S = 0, as the firmware); preset: the host's world, A = N; 64-bit layout, \
+         cell-order copy of the positions (S = 0, as the firmware); host: the host's heap-backed world (its value and buffers); 64-bit layout, \
          up to 16 B less on 32-bit targets. f32 also stands for micromath.)",
         if mem.needs_aux { " + auxiliary slot" } else { "" },
         mem.particles,

@@ -2,11 +2,12 @@
 //!
 //! Memory figures are exact (`size_of` of the core's `World`, a `const fn`), not estimates:
 //!
-//! - the host's capacity preset: the world the host would build for the scene (the host always
-//!   carries the auxiliary arrays, `A = N`, so that any scene fits one binary);
+//! - the host's world: the heap-backed world the host builds for the scene
+//!   ([`sim::capacity_for`]: the scene's own capacities), its value plus its buffers;
 //! - the exact fit: `World<R, n, cells, A>` with the scene's own particle and cell counts and
-//!   `A = n` only if the scene needs the auxiliary arrays (energy equation, XSPH or measured
-//!   walls), else `A = 0` — what a firmware built for this scene takes in `.bss` (the layout
+//!   `A = n` only if the scene needs the auxiliary arrays
+//!   ([`wcsph_core::Params::needs_auxiliary`]), else `A = 0` — what a firmware built for this
+//!   scene takes in `.bss` (the layout
 //!   is the host's: on a 32-bit target a few `usize` fields are 4 bytes shorter, so the world
 //!   is up to 16 bytes smaller there — 8 for the paper cavity);
 //! - bytes per particle (the per-slot cost of the particle arrays, plus the auxiliary arrays when
@@ -25,7 +26,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use wcsph_core::real::Fix;
-use wcsph_core::{Real, World};
+use wcsph_core::{Capacity, Heap, Real, World, WorldIn};
 
 use crate::scenes::Scene;
 use crate::engine::sim;
@@ -46,8 +47,9 @@ pub struct Layout {
     pub copy: usize,
     /// Bytes per grid cell slot (the cell start index).
     pub cell: usize,
-    /// Bytes per auxiliary slot: 7 scalar arrays (energy, its predictor and rate, the XSPH
-    /// correction, the measured-wall force).
+    /// Bytes per auxiliary slot: 18 scalar arrays (energy, its predictor and rate, the XSPH
+    /// correction, the measured-wall force, the wall state: viscous and transport velocities,
+    /// wall pressure and density, density gradient, surface λ, shift).
     pub aux: usize,
     /// Alignment of the world.
     pub align: usize,
@@ -124,10 +126,8 @@ pub struct BackendMemory {
     pub value_bytes: usize,
     /// The world's layout.
     pub layout: Layout,
-    /// The host's preset world (`A = N`), bytes.
-    pub preset_bytes: usize,
-    /// The preset world without the auxiliary arrays (`A = 0`), bytes.
-    pub preset_bytes_without_aux: usize,
+    /// The host's world for the scene (its value and its heap buffers), bytes.
+    pub host_bytes: usize,
     /// The exact-fit world for the scene (`N = particles`, `C = cells`, `A = particles` only if
     /// the scene needs the auxiliary arrays), bytes.
     pub exact_bytes: usize,
@@ -160,6 +160,19 @@ pub struct FirmwareSize {
     pub sections: Vec<(String, u64)>,
 }
 
+/// The capacities of the host's world ([`wcsph_core::Capacity`]).
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub struct HostCapacity {
+    /// Particle slots.
+    pub particles: usize,
+    /// Grid cell slots.
+    pub cells: usize,
+    /// Auxiliary slots.
+    pub aux: usize,
+    /// Slots of the cell-order copy of the positions.
+    pub copy: usize,
+}
+
 /// The memory report.
 #[derive(Clone, Debug, Serialize)]
 pub struct Memory {
@@ -167,11 +180,12 @@ pub struct Memory {
     pub particles: usize,
     /// Grid cell slots the scene needs.
     pub cells: usize,
-    /// The host's capacity preset `(particles, cells)`.
-    pub preset: (usize, usize),
+    /// The capacities of the host's world.
+    pub host: HostCapacity,
     /// Does the scene need the auxiliary arrays?
     pub needs_aux: bool,
-    /// Which of its settings need them (`energy`, `xsph`, `measured walls`).
+    /// Which of its settings need them (`energy`, `xsph`, `measured walls`, `generalised walls`,
+    /// `transport velocity`, `delta-SPH diffusion`, `shifting`).
     pub aux_reasons: Vec<&'static str>,
     /// Per scalar backend.
     pub backends: Vec<BackendMemory>,
@@ -213,6 +227,19 @@ pub fn aux_reasons(scene: &Scene) -> Vec<&'static str> {
     if p.measured_walls.is_some() {
         v.push("measured walls");
     }
+    if matches!(p.wall_sums, wcsph_core::WallSums::Generalised { .. }) {
+        v.push("generalised walls");
+    }
+    if p.transport_pressure > 0.0 {
+        v.push("transport velocity");
+    }
+    if p.density_diffusion > 0.0 && p.diffusion_form == wcsph_core::DiffusionForm::DeltaSph {
+        v.push("delta-SPH diffusion");
+    }
+    if p.shifting.factor > 0.0 {
+        v.push("shifting");
+    }
+    debug_assert_eq!(v.is_empty(), !p.needs_auxiliary());
     v
 }
 
@@ -220,7 +247,7 @@ fn backend<R: Real>(
     scalar: &'static str,
     n: usize,
     cells: usize,
-    preset: (usize, usize),
+    host: Capacity,
     aux: bool,
 ) -> BackendMemory {
     let layout = Layout::of::<R>();
@@ -230,8 +257,7 @@ fn backend<R: Real>(
         scalar,
         value_bytes: R::BYTES,
         layout,
-        preset_bytes: layout.bytes(preset.0, preset.1, preset.0),
-        preset_bytes_without_aux: layout.bytes(preset.0, preset.1, 0),
+        host_bytes: core::mem::size_of::<WorldIn<R, Heap>>() + host.buffer_bytes::<R>(),
         exact_bytes: exact,
         bytes_per_particle: layout.particle + layout.copy + if aux { layout.aux } else { 0 },
         exact_bytes_per_particle: exact as f64 / n.max(1) as f64,
@@ -244,7 +270,7 @@ fn backend<R: Real>(
 pub fn memory(scene: &Scene, firmware: &[PathBuf]) -> Result<Memory> {
     let n = scene.particles.len();
     let cells = sim::cells_needed(scene);
-    let preset = sim::pick_preset(scene)?;
+    let host = sim::capacity_for(scene, n)?;
     let reasons = aux_reasons(scene);
     let aux = !reasons.is_empty();
     let mut fw = Vec::new();
@@ -254,13 +280,13 @@ pub fn memory(scene: &Scene, firmware: &[PathBuf]) -> Result<Memory> {
     Ok(Memory {
         particles: n,
         cells,
-        preset,
+        host: HostCapacity { particles: host.particles, cells: host.cells, aux: host.aux, copy: host.copy },
         needs_aux: aux,
         aux_reasons: reasons,
         backends: vec![
-            backend::<f32>("f32", n, cells, preset, aux),
-            backend::<f64>("f64", n, cells, preset, aux),
-            backend::<Fix>("fixed", n, cells, preset, aux),
+            backend::<f32>("f32", n, cells, host, aux),
+            backend::<f64>("f64", n, cells, host, aux),
+            backend::<Fix>("fixed", n, cells, host, aux),
         ],
         target_ram: TARGET_RAM,
         firmware: fw,
@@ -476,6 +502,27 @@ mod tests {
         check::<Fix, 33, 7, 5>();
         check::<f32, 2048, 4096, 2048>();
         check::<f64, 8192, 16384, 8192>();
+    }
+
+    /// The heap world's buffers ([`Capacity::buffer_bytes`]) hold what the fixed world's arrays
+    /// hold: the same bytes per particle, auxiliary, copy and cell slot.
+    fn heap_matches<R: Real>() {
+        let l = Layout::of::<R>();
+        let one = |particles, cells, aux, copy| Capacity { particles, cells, aux, copy }.buffer_bytes::<R>();
+        assert_eq!(one(1, 0, 0, 0), l.particle);
+        assert_eq!(one(0, 1, 0, 0), l.cell);
+        assert_eq!(one(0, 0, 1, 0), l.aux);
+        assert_eq!(one(0, 0, 0, 1), l.copy);
+        let w = WorldIn::<R, Heap>::with_capacity(Capacity { particles: 37, cells: 11, aux: 37, copy: 37 }).unwrap();
+        assert_eq!(w.capacities(), Capacity { particles: 37, cells: 11, aux: 37, copy: 37 });
+        assert_eq!(w.bytes(), core::mem::size_of::<WorldIn<R, Heap>>() + one(37, 11, 37, 37));
+    }
+
+    #[test]
+    fn heap_world_buffers_match_the_fixed_layout() {
+        heap_matches::<f32>();
+        heap_matches::<f64>();
+        heap_matches::<Fix>();
     }
 
     #[test]

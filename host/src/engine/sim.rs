@@ -1,25 +1,14 @@
-//! Building a core world from a scene: capacity presets and a type-erased engine.
+//! Building a core world from a scene and a type-erased engine.
 //!
-//! The core's capacity is a compile-time constant, so the host compiles a few presets and
-//! picks the smallest that fits the scene. A world lives on the stack of the thread that runs
-//! it (a preset can be tens of megabytes, more than a default stack and more than a `Box` can
-//! be built without a temporary), so [`with_engine`] runs the caller's closure on a scoped
-//! thread with a stack sized for the preset.
+//! The host's world keeps its arrays on the heap ([`wcsph_core::Heap`]), allocated once with
+//! the scene's own capacities ([`capacity_for`]): exactly its particles, its grid's cells, the
+//! auxiliary arrays only when the scene needs them. Its step is the core's step over the same
+//! slices as a fixed-capacity [`wcsph_core::World`]: the same bits.
 
 use anyhow::{anyhow, Context, Result};
-use wcsph_core::{DtLimits, ParticleInit, Real, StepReport, World, WorldError};
+use wcsph_core::{Capacity, DtLimits, Heap, ParticleInit, Real, StepReport, Storage, WorldError, WorldIn};
 
 use crate::scenes::{Kind, Scene};
-
-/// Particle and cell capacities compiled into the host, smallest first.
-pub const PRESETS: [(usize, usize); 6] = [
-    (2_048, 4_096),
-    (8_192, 16_384),
-    (32_768, 65_536),
-    (131_072, 262_144),
-    (524_288, 1_048_576),
-    (1_310_720, 2_097_152),
-];
 
 /// The particle data of a world, in `f64`, for output.
 #[derive(Clone, Debug, Default)]
@@ -254,23 +243,26 @@ pub trait Engine: Send {
     /// The digest a world of this scalar type would have in the state written as `arrays`
     /// ([`Engine::state_arrays`]) at `step`.
     fn digest_of(&self, step: u64, arrays: &[Vec<u64>]) -> Result<u64>;
-    /// [`World::predicted_speed2`].
+    /// [`WorldIn::predicted_speed2`].
     fn predicted_speed2(&self) -> f64;
-    /// [`World::set_external_speed2`].
+    /// [`WorldIn::set_external_speed2`].
     fn set_external_speed2(&mut self, u2: Option<f64>);
-    /// [`World::wall_force_terms`] of every particle, as bit patterns.
+    /// [`WorldIn::wall_force_terms`] of every particle, as bit patterns.
     fn wall_force_terms(&self) -> Vec<[u64; 4]>;
-    /// [`World::sum_wall_force`] of terms given as bit patterns.
+    /// [`WorldIn::sum_wall_force`] of terms given as bit patterns.
     fn sum_wall_force(&self, terms: &[[u64; 4]]) -> [f64; 2];
 }
 
-impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R, N, C, A> {
+impl<R: Real, St: Storage> Engine for WorldIn<R, St>
+where
+    WorldIn<R, St>: Send,
+{
     fn step(&mut self) -> Result<StepReport, WorldError> {
-        World::step(self)
+        WorldIn::step(self)
     }
     fn step_on(&mut self, threads: &Threads) -> Result<StepReport, WorldError> {
         match &threads.pool {
-            None => World::step(self),
+            None => WorldIn::step(self),
             Some(pool) => {
                 let grain = (self.len() / (4 * threads.threads)).max(64);
                 pool.install(|| self.step_with(&Join { grain }))
@@ -287,13 +279,13 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R
         }
     }
     fn digest(&self) -> u64 {
-        World::digest(self)
+        WorldIn::digest(self)
     }
     fn initial_limits(&mut self) -> Result<DtLimits, WorldError> {
-        World::initial_limits(self)
+        WorldIn::initial_limits(self)
     }
     fn sort_by_cell(&mut self, ids: &mut [u32]) -> Result<(), WorldError> {
-        World::sort_by_cell(self, ids)
+        WorldIn::sort_by_cell(self, ids)
     }
     fn state_arrays(&self) -> Vec<Vec<u64>> {
         crate::engine::state::state_arrays(&self.state())
@@ -302,7 +294,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R
         crate::engine::state::restore(self, params, step, arrays)
     }
     fn set_body_force(&mut self, f: [f64; 2]) -> Result<(), WorldError> {
-        World::set_body_force(self, f)
+        WorldIn::set_body_force(self, f)
     }
     fn snapshot(&self) -> Snapshot {
         let f = |s: &[R]| s.iter().map(|v| v.to_f64()).collect::<Vec<f64>>();
@@ -323,16 +315,17 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R
         }
     }
     fn capacity(&self) -> (usize, usize) {
-        (N, C)
+        let c = self.capacities();
+        (c.particles, c.cells)
     }
     fn static_bytes(&self) -> usize {
-        World::<R, N, C, A>::static_bytes()
+        self.bytes()
     }
     fn scalar_bytes(&self) -> usize {
         R::BYTES
     }
     fn step_count(&self) -> u64 {
-        World::step_count(self)
+        WorldIn::step_count(self)
     }
     fn particle_count(&self) -> usize {
         self.len()
@@ -341,16 +334,16 @@ impl<R: Real, const N: usize, const C: usize, const A: usize> Engine for World<R
         crate::engine::state::digest_of::<R>(step, arrays)
     }
     fn predicted_speed2(&self) -> f64 {
-        World::predicted_speed2(self).to_f64()
+        WorldIn::predicted_speed2(self).to_f64()
     }
     fn set_external_speed2(&mut self, u2: Option<f64>) {
-        World::set_external_speed2(self, u2.map(R::from_f64));
+        WorldIn::set_external_speed2(self, u2.map(R::from_f64));
     }
     fn wall_force_terms(&self) -> Vec<[u64; 4]> {
-        (0..self.len()).map(|i| World::wall_force_terms(self, i).map(|v| v.to_bits64())).collect()
+        (0..self.len()).map(|i| WorldIn::wall_force_terms(self, i).map(|v| v.to_bits64())).collect()
     }
     fn sum_wall_force(&self, terms: &[[u64; 4]]) -> [f64; 2] {
-        World::sum_wall_force(self, terms.iter().map(|t| t.map(R::from_bits64)))
+        WorldIn::sum_wall_force(self, terms.iter().map(|t| t.map(R::from_bits64)))
     }
     fn fluid_momentum_x(&self) -> (f64, f64) {
         let (mut m, mut mtot) = (0.0, 0.0);
@@ -369,32 +362,25 @@ pub fn cells_needed(scene: &Scene) -> usize {
     scene.params.grid_cells()
 }
 
-/// The smallest preset that holds the scene.
-pub fn pick_preset(scene: &Scene) -> Result<(usize, usize)> {
-    pick_preset_for(scene, scene.particles.len())
-}
-
-/// The smallest preset that holds the scene's grid and `n` particles.
-pub fn pick_preset_for(scene: &Scene, n: usize) -> Result<(usize, usize)> {
+/// The capacities of the host's world for `scene` with room for `n` particles (at least the
+/// scene's): its grid's cells, the auxiliary arrays only when the scene needs them, the
+/// cell-order copy of the positions.
+pub fn capacity_for(scene: &Scene, n: usize) -> Result<Capacity> {
+    let particles = n.max(scene.particles.len());
     let cells = cells_needed(scene);
-    PRESETS.iter().copied().find(|&(pn, pc)| n <= pn && cells <= pc).ok_or_else(|| {
-        let (pn, pc) = PRESETS[PRESETS.len() - 1];
-        let cells = if cells == usize::MAX {
-            "more than 10⁶ × 10⁶".to_string()
-        } else {
-            cells.to_string()
-        };
-        anyhow!(
-            "the scene needs {n} particles and {cells} grid cells; the largest capacity compiled \
-             in is {pn} particles and {pc} cells (use a coarser dx or a smaller domain)"
-        )
-    })
+    anyhow::ensure!(
+        cells != usize::MAX,
+        "the scene's grid needs more than 10⁶ cells along an axis (use a coarser h or a smaller domain)"
+    );
+    anyhow::ensure!(
+        particles < u32::MAX as usize / 2 && cells < u32::MAX as usize / 2,
+        "the scene needs {particles} particles and {cells} grid cells; a world holds fewer than 2³¹ of each"
+    );
+    let aux = if scene.params.needs_auxiliary() { particles } else { 0 };
+    Ok(Capacity { particles, cells, aux, copy: particles })
 }
 
-fn fill<R: Real, const N: usize, const C: usize, const A: usize>(
-    w: &mut World<R, N, C, A>,
-    scene: &Scene,
-) -> Result<()> {
+fn fill<R: Real, St: Storage>(w: &mut WorldIn<R, St>, scene: &Scene) -> Result<()> {
     w.configure(&scene.params).map_err(|e| anyhow!("{e}"))?;
     for (i, p) in scene.particles.iter().enumerate() {
         let init = ParticleInit { x: p.x, v: p.v, rho: p.rho, mass: p.mass };
@@ -405,47 +391,21 @@ fn fill<R: Real, const N: usize, const C: usize, const A: usize>(
     Ok(())
 }
 
-fn run_on<R, const N: usize, const C: usize, T, F>(scene: &Scene, f: F) -> Result<T>
-where
-    R: Real + Send,
-    T: Send,
-    F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
-{
-    let stack = World::<R, N, C, N>::static_bytes() * 2 + (16 << 20);
-    std::thread::scope(|s| {
-        let h = std::thread::Builder::new()
-            .name("wcsph-world".into())
-            .stack_size(stack)
-            .spawn_scoped(s, move || {
-                // the host always carries the auxiliary arrays (A = N), so any scene fits
-                let mut w = World::<R, N, C, N>::new();
-                fill(&mut w, scene)?;
-                f(&mut w)
-            })
-            .context("starting the simulation thread")?;
-        h.join().map_err(|_| anyhow!("the simulation thread panicked"))?
-    })
+/// The host's world of scalar `R` for `scene`, with room for `n` particles, filled.
+pub fn world_for<R: Real>(scene: &Scene, n: usize) -> Result<WorldIn<R, Heap>> {
+    let cap = capacity_for(scene, n)?;
+    let mut w = WorldIn::<R, Heap>::with_capacity(cap).map_err(|bytes| {
+        anyhow!(
+            "could not allocate {bytes} bytes for a world of {} particles and {} cells",
+            cap.particles,
+            cap.cells
+        )
+    })?;
+    fill(&mut w, scene)?;
+    Ok(w)
 }
 
-/// Like [`with_engine`] but with the smallest preset only (for the extra scalar backends, so
-/// that they are not compiled for every capacity).
-pub fn with_small_engine<R, T, F>(scene: &Scene, f: F) -> Result<T>
-where
-    R: Real + Send,
-    T: Send,
-    F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
-{
-    let (n, c) = PRESETS[0];
-    let cells = cells_needed(scene);
-    anyhow::ensure!(
-        scene.particles.len() <= n && cells <= c,
-        "this backend is compiled for at most {n} particles and {c} cells; the scene needs {} and {cells}",
-        scene.particles.len()
-    );
-    run_on::<R, 2_048, 4_096, T, F>(scene, f)
-}
-
-/// Builds the scene in the smallest preset world of scalar `R` and runs `f` on it.
+/// Builds the scene in a world of scalar `R` and runs `f` on it.
 pub fn with_engine<R, T, F>(scene: &Scene, f: F) -> Result<T>
 where
     R: Real + Send,
@@ -455,20 +415,22 @@ where
     with_engine_at::<R, T, F>(scene, scene.particles.len(), f)
 }
 
-/// [`with_engine`] in the smallest preset that holds at least `n` particles (room for a part
-/// of a decomposed run to grow).
+/// [`with_engine`] with room for at least `n` particles (for a part of a decomposed run to
+/// grow). The closure runs on a thread of its own with a 16 MiB stack (the pair loops' scratch
+/// buffers live on the stack).
 pub fn with_engine_at<R, T, F>(scene: &Scene, n: usize, f: F) -> Result<T>
 where
     R: Real + Send,
     T: Send,
     F: FnOnce(&mut dyn Engine) -> Result<T> + Send,
 {
-    match pick_preset_for(scene, n.max(scene.particles.len()))? {
-        (2_048, _) => run_on::<R, 2_048, 4_096, T, F>(scene, f),
-        (8_192, _) => run_on::<R, 8_192, 16_384, T, F>(scene, f),
-        (32_768, _) => run_on::<R, 32_768, 65_536, T, F>(scene, f),
-        (131_072, _) => run_on::<R, 131_072, 262_144, T, F>(scene, f),
-        (524_288, _) => run_on::<R, 524_288, 1_048_576, T, F>(scene, f),
-        _ => run_on::<R, 1_310_720, 2_097_152, T, F>(scene, f),
-    }
+    let mut w = world_for::<R>(scene, n)?;
+    std::thread::scope(|s| {
+        let h = std::thread::Builder::new()
+            .name("wcsph-world".into())
+            .stack_size(16 << 20)
+            .spawn_scoped(s, move || f(&mut w))
+            .context("starting the simulation thread")?;
+        h.join().map_err(|_| anyhow!("the simulation thread panicked"))?
+    })
 }

@@ -1,7 +1,7 @@
 //! A world's state as arrays of exact bit patterns (what a checkpoint stores).
 
 use anyhow::{ensure, Result};
-use wcsph_core::{Kind, Params, Real, State, World};
+use wcsph_core::{Kind, Params, Real, State, Storage, WorldIn};
 
 /// Serialises a world's state.
 pub fn state_arrays<R: Real>(s: &State<'_, R>) -> Vec<Vec<u64>> {
@@ -23,8 +23,8 @@ pub fn state_arrays<R: Real>(s: &State<'_, R>) -> Vec<Vec<u64>> {
 }
 
 /// Restores a world from serialised state arrays.
-pub fn restore<R: Real, const N: usize, const C: usize, const A: usize>(
-    w: &mut World<R, N, C, A>,
+pub fn restore<R: Real, St: Storage>(
+    w: &mut WorldIn<R, St>,
     params: &Params,
     step: u64,
     arrays: &[Vec<u64>],
@@ -34,7 +34,7 @@ pub fn restore<R: Real, const N: usize, const C: usize, const A: usize>(
     })
 }
 
-/// The digest ([`World::digest`]) of the state in serialised arrays.
+/// The digest ([`wcsph_core::World::digest`]) of the state in serialised arrays.
 pub fn digest_of<R: Real>(step: u64, arrays: &[Vec<u64>]) -> Result<u64> {
     with_state::<R, _>(step, arrays, |state| Ok(wcsph_core::digest_state(state)))
 }

@@ -35,7 +35,7 @@ pub struct Outcome {
 pub fn run_backend<R: Real + Send>(name: &'static str, scene: &Scene, units: Units) -> Result<Outcome> {
     let s = scene.scaled(units);
     let steps = s.steps;
-    sim::with_small_engine::<R, _, _>(&s, |e: &mut dyn Engine| {
+    sim::with_engine::<R, _, _>(&s, |e: &mut dyn Engine| {
         let policy = Policy { end_step: steps, dt: s.params.dt, ..Default::default() };
         let outcome = engine::drive(e, &s.params, &Threads::serial(), &policy, None, &mut [])?;
         let done = outcome.last.step;

@@ -265,6 +265,51 @@ fn capacity_does_not_change_the_digest() {
     });
 }
 
+/// The storage is not part of the computation: the host's heap-backed world of the scene's
+/// exact capacities (`wcsph::engine::sim::world_for`, [`wcsph_core::Heap`]) and a
+/// fixed-capacity world of other capacities give the same digest at every step, for scenes
+/// with and without the auxiliary arrays (the paper cavity; the Liu & Liu cavity with
+/// summation density and XSPH; the accurate Re = 100 cavity with generalised walls, transport
+/// velocity and δ⁺ shifting; the dam break with Lennard-Jones walls), in f32 and f64.
+#[test]
+fn heap_storage_does_not_change_the_digest() {
+    fn compare<R: Real + Send>(case: &str, set: &[&str], steps: u64) {
+        let sets: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        let scene = wcsph::scenes::overrides::load(&repo(case), &sets).expect("case");
+        let parts = scene_parts(&scene);
+        let params = scene.params;
+        let mut heap = wcsph::engine::sim::world_for::<R>(&scene, 0).expect("heap world");
+        let cap = heap.capacities();
+        assert_eq!(cap.particles, parts.len(), "{case}: exactly the scene's particles");
+        assert_eq!(cap.aux, if params.needs_auxiliary() { parts.len() } else { 0 }, "{case}");
+        let fixed = big_stack(move || {
+            let mut w = Box::new(World::<R, 8192, 16384, 8192>::new());
+            w.configure(&params).expect("configure");
+            for (k, p) in &parts {
+                w.push(*k, p).expect("push");
+            }
+            let mut d = vec![w.digest()];
+            for _ in 0..steps {
+                w.step().expect("steps");
+                d.push(w.digest());
+            }
+            d
+        });
+        let mut d = vec![heap.digest()];
+        for _ in 0..steps {
+            heap.step().expect("steps");
+            d.push(heap.digest());
+        }
+        assert_eq!(fixed, d, "{case} {set:?}: heap and fixed storage");
+        assert!(fixed.windows(2).all(|w| w[0] != w[1]), "{case}: the state moves");
+    }
+    compare::<f32>("cases/cavity_paper.toml", &[], 30);
+    compare::<f64>("cases/cavity_paper.toml", &[], 10);
+    compare::<f32>("cases/cavity_liu.toml", &[], 20);
+    compare::<f32>("cases/cavity_re100_accurate.toml", &[], 20);
+    compare::<f32>("cases/dam_break.toml", &["wall.model=lennard-jones"], 20);
+}
+
 /// `core/examples/digest.rs` built with `cargo build` (the dev profile: opt-level 0, debug
 /// assertions and overflow checks) into its own target directory.
 fn debug_example() -> PathBuf {

@@ -197,7 +197,7 @@ fn host(per_side: u32, steps: u64) -> (u64, usize, u64) {
 fn host_fixed(steps: u64) -> (u64, usize, u64) {
     let scene = wcsph::scenes::case::load(&wcsph_tests::repo("cases/cavity_paper.toml")).expect("case");
     let scaled = scene.scaled(natural_units(&scene));
-    wcsph::engine::sim::with_small_engine::<Fix, _, _>(&scaled, |e| {
+    wcsph::engine::sim::with_engine::<Fix, _, _>(&scaled, |e| {
         let mut ke = 0.0f64;
         for _ in 0..steps {
             ke = e
