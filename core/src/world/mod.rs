@@ -77,10 +77,10 @@ pub type LeanFixedWorld<const N: usize, const C: usize> = World<crate::real::Fix
 
 /// A fluid world of at most `N` particles on a grid of at most `C - 1` cells, computing in `R`.
 ///
-/// `A` is the capacity of the auxiliary arrays that only some scenes need: the internal energy
-/// (three values per particle) and the XSPH correction (two). A scene that asks for neither
-/// does not pay for them: with the default `A = 0` they take no memory, and a scene that does
-/// ask needs `A >= ` its particle count.
+/// `A` is the capacity of the auxiliary arrays that only some scenes need
+/// ([`Params::needs_auxiliary`]: the energy equation, XSPH, a measured wall, the wall-state
+/// pass). A scene that asks for none does not pay for them: with the default `A = 0` they take
+/// no memory, and a scene that does ask needs `A >= ` its particle count.
 ///
 /// `S` is the capacity of a copy of the positions in grid-cell order that the pair scans read
 /// contiguously (two values per particle). The default `S = N` keeps it; `S = 0` saves its

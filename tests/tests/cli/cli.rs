@@ -172,7 +172,20 @@ fn info_reports_memory() {
         .assert()
         .success()
         .stdout(predicate::str::contains("1600 fluid + 160 wall = 1760"))
-        .stdout(predicate::str::contains("bytes per particle slot"));
+        .stdout(predicate::str::contains("host world: 1760 particles, 325 cells, 0 auxiliary slots"));
+    // the host's world is the scene's size: within 1.2× of the exact-fit fixed world for a
+    // scene without and one with the auxiliary arrays
+    for (case, aux) in [("cases/dam_break.toml", 0), ("cases/cavity_re100_accurate.toml", 3136)] {
+        let out = wcsph().args(["info", "--json", case]).current_dir(repo("")).output().expect("runs");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+        let m = &v["memory"];
+        assert_eq!(m["host"]["aux"], aux, "{case}");
+        for b in m["backends"].as_array().expect("backends") {
+            let (host, exact) = (b["host_bytes"].as_f64().expect("host"), b["exact_bytes"].as_f64().expect("exact"));
+            assert!(host >= exact * 0.99 && host <= exact * 1.2, "{case} {}: host {host} B, exact fit {exact} B", b["scalar"]);
+        }
+    }
 }
 
 #[test]
