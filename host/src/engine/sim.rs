@@ -117,6 +117,16 @@ struct Join {
     grain: usize,
 }
 
+/// Pieces per thread that a particle loop is split into: enough that work stealing evens out
+/// pieces of unequal cost (fluid and wall particles, a free surface), few enough that making
+/// each piece's scratch buffers stays negligible.
+const PIECES_PER_THREAD: usize = 16;
+
+/// The smallest piece of a particle loop run on its own ([`wcsph_core::Executor::grain`]).
+fn grain(particles: usize, threads: usize) -> usize {
+    (particles / (PIECES_PER_THREAD * threads.max(1))).max(64)
+}
+
 impl wcsph_core::Executor for Join {
     fn join<A, B, RA, RB>(&self, a: A, b: B) -> (RA, RB)
     where
@@ -264,7 +274,7 @@ where
         match &threads.pool {
             None => WorldIn::step(self),
             Some(pool) => {
-                let grain = (self.len() / (4 * threads.threads)).max(64);
+                let grain = grain(self.len(), threads.threads);
                 pool.install(|| self.step_with(&Join { grain }))
             }
         }
@@ -273,7 +283,7 @@ where
         match &threads.pool {
             None => self.step_with(&Timed { inner: &wcsph_core::Serial, clock }),
             Some(pool) => {
-                let join = Join { grain: (self.len() / (4 * threads.threads)).max(64) };
+                let join = Join { grain: grain(self.len(), threads.threads) };
                 pool.install(|| self.step_with(&Timed { inner: &join, clock }))
             }
         }
