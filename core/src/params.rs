@@ -346,17 +346,42 @@ impl Params {
     /// Does the step run the wall-state pass: the generalised wall, the transport velocity,
     /// δ-SPH diffusion or shifting?
     pub fn wall_state(&self) -> bool {
-        matches!(self.wall_sums, WallSums::Generalised { .. })
-            || self.transport_pressure > 0.0
-            || (self.density_diffusion > 0.0 && self.diffusion_form == DiffusionForm::DeltaSph)
-            || self.shifting.factor > 0.0
+        self.wall_state_uses().iter().any(|&(_, on)| on)
     }
 
-    /// Does the scene need a world's auxiliary arrays (capacity `A` of
-    /// [`crate::World`]): the energy equation, XSPH, a measured wall or the wall-state pass
-    /// ([`Params::wall_state`])?
+    /// The terms that run the wall-state pass, each named and whether the scene uses it.
+    fn wall_state_uses(&self) -> [(&'static str, bool); 4] {
+        [
+            ("generalised walls", matches!(self.wall_sums, WallSums::Generalised { .. })),
+            ("transport velocity", self.transport_pressure > 0.0),
+            (
+                "delta-SPH diffusion",
+                self.density_diffusion > 0.0 && self.diffusion_form == DiffusionForm::DeltaSph,
+            ),
+            ("shifting", self.shifting.factor > 0.0),
+        ]
+    }
+
+    /// The settings that need a world's auxiliary arrays, each named and whether the scene
+    /// uses it: the energy equation, XSPH, a measured wall and the terms of the wall-state pass
+    /// ([`Params::wall_state`]).
+    pub fn auxiliary_uses(&self) -> [(&'static str, bool); 7] {
+        let [g, t, d, s] = self.wall_state_uses();
+        [
+            ("energy", self.energy),
+            ("xsph", self.xsph > 0.0),
+            ("measured walls", self.measured_walls.is_some()),
+            g,
+            t,
+            d,
+            s,
+        ]
+    }
+
+    /// Does the scene need a world's auxiliary arrays (capacity `A` of [`crate::World`]):
+    /// any of [`Params::auxiliary_uses`]?
     pub fn needs_auxiliary(&self) -> bool {
-        self.energy || self.xsph > 0.0 || self.measured_walls.is_some() || self.wall_state()
+        self.auxiliary_uses().iter().any(|&(_, on)| on)
     }
 
     /// Dynamic viscosity μ = ρ0 ν.

@@ -242,11 +242,6 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         }
     }
 
-    /// Particle slots.
-    pub fn particle_capacity(&self) -> usize {
-        self.kind.len()
-    }
-
     /// Bytes this world takes: the value itself and, for [`Heap`] storage, its buffers.
     pub fn bytes(&self) -> usize {
         let own = core::mem::size_of::<Self>();

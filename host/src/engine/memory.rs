@@ -216,31 +216,7 @@ pub struct Info {
 
 /// Which settings of `scene` need the auxiliary arrays (empty: none do).
 pub fn aux_reasons(scene: &Scene) -> Vec<&'static str> {
-    let p = &scene.params;
-    let mut v = Vec::new();
-    if p.energy {
-        v.push("energy");
-    }
-    if p.xsph > 0.0 {
-        v.push("xsph");
-    }
-    if p.measured_walls.is_some() {
-        v.push("measured walls");
-    }
-    if matches!(p.wall_sums, wcsph_core::WallSums::Generalised { .. }) {
-        v.push("generalised walls");
-    }
-    if p.transport_pressure > 0.0 {
-        v.push("transport velocity");
-    }
-    if p.density_diffusion > 0.0 && p.diffusion_form == wcsph_core::DiffusionForm::DeltaSph {
-        v.push("delta-SPH diffusion");
-    }
-    if p.shifting.factor > 0.0 {
-        v.push("shifting");
-    }
-    debug_assert_eq!(v.is_empty(), !p.needs_auxiliary());
-    v
+    scene.params.auxiliary_uses().iter().filter(|&&(_, on)| on).map(|&(name, _)| name).collect()
 }
 
 fn backend<R: Real>(
