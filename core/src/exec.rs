@@ -141,6 +141,35 @@ impl<A: Chunk, B: Chunk> Chunk for (A, B) {
     }
 }
 
+impl Chunk for () {
+    type Item = ();
+    fn split(self, _: usize) -> (Self, Self) {
+        ((), ())
+    }
+    #[inline(always)]
+    fn set(&mut self, _: usize, _: ()) {}
+}
+
+/// Output slices whose slots can also be read back: the per-particle updates in place
+/// ([`update`]).
+pub(crate) trait ChunkGet: Chunk {
+    fn get(&self, k: usize) -> Self::Item;
+}
+
+impl<T: Send + Copy> ChunkGet for &mut [T] {
+    #[inline(always)]
+    fn get(&self, k: usize) -> T {
+        self[k]
+    }
+}
+
+impl<A: ChunkGet, B: ChunkGet> ChunkGet for (A, B) {
+    #[inline(always)]
+    fn get(&self, k: usize) -> Self::Item {
+        (self.0.get(k), self.1.get(k))
+    }
+}
+
 /// A slice that may be empty (an optional output): written only where it has room.
 pub(crate) struct Optional<'a, T>(pub &'a mut [T]);
 
@@ -159,6 +188,13 @@ impl<T: Send> Chunk for Optional<'_, T> {
         if let Some(slot) = self.0.get_mut(k) {
             *slot = v;
         }
+    }
+}
+
+impl<T: Send + Copy + Default> ChunkGet for Optional<'_, T> {
+    #[inline(always)]
+    fn get(&self, k: usize) -> T {
+        <[T]>::get(self.0, k).copied().unwrap_or_default()
     }
 }
 
@@ -186,7 +222,7 @@ where
 /// [`fill`] with a scratch value: every undivided range makes one with `scratch()` and hands it
 /// to `f` for each of its particles in turn (buffers set up once per range instead of once per
 /// particle). `f` must not let a particle's result depend on what an earlier one left there.
-pub(crate) fn fill_with<E, O, S, W, N, F>(exec: &E, lo: usize, mut out: O, len: usize, scratch: &N, f: &F) -> S
+pub(crate) fn fill_with<E, O, S, W, N, F>(exec: &E, lo: usize, out: O, len: usize, scratch: &N, f: &F) -> S
 where
     E: Executor,
     O: Chunk,
@@ -194,11 +230,37 @@ where
     N: Fn() -> W + Sync,
     F: Fn(&mut W, usize) -> (O::Item, S) + Sync,
 {
+    split(exec, lo, out, len, scratch, &|w: &mut W, _: &O, _, i| f(w, i))
+}
+
+/// Replaces `out[k]` by `f(lo + k, out[k]).0` for every k, splitting the range with `exec`, and
+/// merges the statistics: a particle's update reads its own slots and read-only inputs, so any
+/// split gives the same bits.
+pub(crate) fn update<E, O, S, F>(exec: &E, lo: usize, out: O, len: usize, f: &F) -> S
+where
+    E: Executor,
+    O: ChunkGet,
+    S: Stat,
+    F: Fn(usize, O::Item) -> (O::Item, S) + Sync,
+{
+    split(exec, lo, out, len, &|| (), &|_: &mut (), o: &O, k, i| f(i, o.get(k)))
+}
+
+/// Sets `out[k]` to `f(scratch, out, k, lo + k).0` for every k, halving the range with `exec`
+/// down to its grain (one scratch value per undivided range), and merges the statistics.
+fn split<E, O, S, W, N, F>(exec: &E, lo: usize, mut out: O, len: usize, scratch: &N, f: &F) -> S
+where
+    E: Executor,
+    O: Chunk,
+    S: Stat,
+    N: Fn() -> W + Sync,
+    F: Fn(&mut W, &O, usize, usize) -> (O::Item, S) + Sync,
+{
     if len <= exec.grain() || len < 2 {
         let mut s = S::default();
         let mut w = scratch();
         for k in 0..len {
-            let (v, st) = f(&mut w, lo + k);
+            let (v, st) = f(&mut w, &out, k, lo + k);
             out.set(k, v);
             s = s.merge(st);
         }
@@ -207,8 +269,8 @@ where
         let mid = len / 2;
         let (a, b) = out.split(mid);
         let (sa, sb) = exec.join(
-            || fill_with(exec, lo, a, mid, scratch, f),
-            || fill_with(exec, lo + mid, b, len - mid, scratch, f),
+            || split(exec, lo, a, mid, scratch, f),
+            || split(exec, lo + mid, b, len - mid, scratch, f),
         );
         sa.merge(sb)
     }

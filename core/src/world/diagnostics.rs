@@ -2,7 +2,7 @@
 
 use super::{EvalSummary, WorldIn};
 use crate::storage::Storage;
-use crate::exec::Serial;
+use crate::exec::{self, Executor, Serial, Stat};
 use crate::grid::NO_CELL;
 use crate::error::WorldError;
 use crate::particle::Kind;
@@ -40,7 +40,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         }
     }
 
-    pub(super) fn diagnose(&self, eval: &EvalSummary<R>) -> StepReport {
+    pub(super) fn diagnose<E: Executor>(&self, exec: &E, eval: &EvalSummary<R>) -> StepReport {
         let n = self.n;
         let b = &self.params.barriers;
         let periodic = self.params.domain.periodic;
@@ -52,53 +52,55 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             pairs: eval.pairs,
             wall_force: eval.wall_force,
             limits: self.limits(eval.vmax, eval.amax),
-            rho_min: f64::INFINITY,
-            rho_max: f64::NEG_INFINITY,
             ..StepReport::default()
         };
-        let mut ke = R::ZERO;
-        let mut vmax2 = R::ZERO;
         let mut occupancy = 0u32;
         let cells = self.grid.cells();
         for c in 0..cells {
             occupancy = occupancy.max(self.start[c + 1] - self.start[c]);
         }
         r.max_cell_occupancy = occupancy;
-        let half = R::from_f64(0.5);
-        for i in 0..n {
-            let vals = [
-                self.x[i],
-                self.y[i],
-                self.vx[i],
-                self.vy[i],
-                self.rho[i],
-                self.p[i],
-            ];
-            let bad = vals.iter().filter(|v| !v.is_finite()).count() as u32
-                + u32::from(self.params.energy && !self.u[i].is_finite());
+        // counts, extremes and the first bad index over the executor's split (all exact
+        // whatever the order); the kinetic energy, a sum, serially in index order below
+        let energy = self.params.energy;
+        let (grid, kind) = (&self.grid, &self.kind[..n]);
+        let (x, y, vx, vy, rho, p, u) = (&self.x[..n], &self.y[..n], &self.vx[..n], &self.vy[..n], &self.rho[..n], &self.p[..n], &self.u[..]);
+        let scan: Scan<R> = exec::fill(exec, 0, (), n, &|i| {
+            let mut s: Scan<R> = Scan::default();
+            let vals = [x[i], y[i], vx[i], vy[i], rho[i], p[i]];
             // (energy on implies the auxiliary arrays hold n values)
-            r.non_finite += bad;
-            if bad > 0 && r.first_non_finite.is_none() {
-                r.first_non_finite = Some(i as u32);
+            let bad = vals.iter().filter(|v| !v.is_finite()).count() as u32 + u32::from(energy && !u[i].is_finite());
+            s.non_finite = bad;
+            if bad > 0 {
+                s.first_non_finite = Some(i as u32);
             }
-            if self.grid.cell_of(self.x[i], self.y[i]) == NO_CELL {
-                r.out_of_domain += 1;
+            s.out_of_domain = u32::from(grid.cell_of(x[i], y[i]) == NO_CELL);
+            if kind[i] == Kind::Fluid {
+                s.fluid = 1;
+                s.vmax2 = s.vmax2.max(vx[i] * vx[i] + vy[i] * vy[i]);
+                let rho = rho[i].to_f64();
+                s.nonpositive_density = u32::from(rho.is_nan() || rho <= 0.0);
+                s.rho_min = s.rho_min.min(rho);
+                s.rho_max = s.rho_max.max(rho);
+                s.penetrations = u32::from(b.penetrated(periodic, x[i].to_f64(), y[i].to_f64()));
             }
-            if self.kind[i] != Kind::Fluid {
-                continue;
-            }
-            r.fluid += 1;
-            let v2 = self.vx[i] * self.vx[i] + self.vy[i] * self.vy[i];
-            vmax2 = vmax2.max(v2);
-            ke += half * self.m[i] * v2;
-            let rho = self.rho[i].to_f64();
-            if rho.is_nan() || rho <= 0.0 {
-                r.nonpositive_density += 1;
-            }
-            r.rho_min = r.rho_min.min(rho);
-            r.rho_max = r.rho_max.max(rho);
-            if b.penetrated(periodic, self.x[i].to_f64(), self.y[i].to_f64()) {
-                r.penetrations += 1;
+            ((), s)
+        });
+        r.non_finite = scan.non_finite;
+        r.first_non_finite = scan.first_non_finite;
+        r.out_of_domain = scan.out_of_domain;
+        r.fluid = scan.fluid;
+        r.nonpositive_density = scan.nonpositive_density;
+        r.rho_min = scan.rho_min;
+        r.rho_max = scan.rho_max;
+        r.penetrations = scan.penetrations;
+        let vmax2 = scan.vmax2;
+        let half = R::from_f64(0.5);
+        let mut ke = R::ZERO;
+        for i in 0..n {
+            if kind[i] == Kind::Fluid {
+                let v2 = vx[i] * vx[i] + vy[i] * vy[i];
+                ke += half * self.m[i] * v2;
             }
         }
         r.kinetic_energy = ke.to_f64();
@@ -112,5 +114,54 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             r.rho_max = 0.0;
         }
         r
+    }
+}
+
+/// One stretch of particles' share of the step report ([`WorldIn::diagnose`]).
+struct Scan<R> {
+    non_finite: u32,
+    first_non_finite: Option<u32>,
+    out_of_domain: u32,
+    fluid: u32,
+    vmax2: R,
+    nonpositive_density: u32,
+    rho_min: f64,
+    rho_max: f64,
+    penetrations: u32,
+}
+
+impl<R: Real> Default for Scan<R> {
+    fn default() -> Self {
+        Self {
+            non_finite: 0,
+            first_non_finite: None,
+            out_of_domain: 0,
+            fluid: 0,
+            vmax2: R::ZERO,
+            nonpositive_density: 0,
+            rho_min: f64::INFINITY,
+            rho_max: f64::NEG_INFINITY,
+            penetrations: 0,
+        }
+    }
+}
+
+impl<R: Real> Stat for Scan<R> {
+    fn merge(self, o: Self) -> Self {
+        Self {
+            non_finite: self.non_finite + o.non_finite,
+            first_non_finite: match (self.first_non_finite, o.first_non_finite) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            },
+            out_of_domain: self.out_of_domain + o.out_of_domain,
+            fluid: self.fluid + o.fluid,
+            // squares are never negative and a NaN never enters (the max keeps its left side)
+            vmax2: self.vmax2.max(o.vmax2),
+            nonpositive_density: self.nonpositive_density + o.nonpositive_density,
+            rho_min: self.rho_min.min(o.rho_min),
+            rho_max: self.rho_max.max(o.rho_max),
+            penetrations: self.penetrations + o.penetrations,
+        }
     }
 }

@@ -33,108 +33,111 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         let c = self.consts;
         let continuity = matches!(self.params.density, DensityMethod::Continuity);
 
-        // predict: values at the full step, from the half-step state and the last rates
+        // predict: values at the full step, from the half-step state and the last rates (each
+        // particle from its own slots: any split of the loop gives the same bits)
         exec.stage(Stage::Predict);
         let generalised = c.generalised;
-        for i in 0..n {
-            if self.kind[i] != Kind::Fluid {
-                // a generalised wall's evaluation density is recomputed from the fluid every
-                // step; until then it is its rest density (what a restored world starts from)
-                if generalised {
-                    self.rhoe[i] = self.rho[i];
+        let started = self.step > 0;
+        let na = self.na();
+        {
+            let (kind, vx, vy, ax, ay) = (&self.kind[..n], &self.vx[..n], &self.vy[..n], &self.ax[..n], &self.ay[..n]);
+            let (rho, drho, u, du) = (&self.rho[..n], &self.drho[..n], &self.u[..na], &self.du[..na]);
+            let out = (
+                (&mut self.vpx[..n], &mut self.vpy[..n]),
+                (&mut self.rhoe[..n], Optional(&mut self.ue[..na])),
+            );
+            exec::update(exec, 0, out, n, &|i, cur| {
+                let ((vpx, vpy), (rhoe, ue)) = cur;
+                if kind[i] != Kind::Fluid {
+                    // a generalised wall's evaluation density is recomputed from the fluid
+                    // every step; until then it is its rest density (what a restored world
+                    // starts from)
+                    return (((vpx, vpy), (if generalised { rho[i] } else { rhoe }, ue)), ());
                 }
-                continue;
-            }
-            if self.step > 0 {
-                self.vpx[i] = self.vx[i] + c.half_dt * self.ax[i];
-                self.vpy[i] = self.vy[i] + c.half_dt * self.ay[i];
-                if continuity {
-                    self.rhoe[i] = self.rho[i] + c.half_dt * self.drho[i];
-                }
-                if c.energy {
-                    self.ue[i] = self.u[i] + c.half_dt * self.du[i];
-                }
-            } else {
-                self.vpx[i] = self.vx[i];
-                self.vpy[i] = self.vy[i];
-                self.rhoe[i] = self.rho[i];
-                if c.energy {
-                    self.ue[i] = self.u[i];
-                }
-            }
+                let next = if started {
+                    (
+                        (vx[i] + c.half_dt * ax[i], vy[i] + c.half_dt * ay[i]),
+                        (
+                            if continuity { rho[i] + c.half_dt * drho[i] } else { rhoe },
+                            if c.energy { u[i] + c.half_dt * du[i] } else { ue },
+                        ),
+                    )
+                } else {
+                    ((vx[i], vy[i]), (rho[i], if c.energy { u[i] } else { ue }))
+                };
+                (next, ())
+            });
         }
 
         let mut eval = self.evaluate(exec);
 
-        // integrate
+        // integrate (per particle from its own slots, split over the executor like predict)
         exec.stage(Stage::Integrate);
         let first = self.step == 0;
         let kdt = if first { c.half_dt } else { c.dt };
         // the collision wall's impulse acts between the kick and the drift
         let impulse = c.wall.impulse();
-        for i in 0..n {
-            if self.kind[i] != Kind::Fluid {
-                continue;
-            }
-            self.vx[i] += kdt * self.ax[i];
-            self.vy[i] += kdt * self.ay[i];
-            if let Some(f) = &c.fringe {
-                (self.vx[i], self.vy[i]) = f.relax(self.x[i], self.y[i], self.vx[i], self.vy[i], kdt);
-            }
-            if continuity {
-                self.rho[i] += kdt * self.drho[i];
-            } else {
-                self.rho[i] = self.rhoe[i];
-            }
-            if c.energy {
-                self.u[i] += kdt * self.du[i];
-            }
-            if c.xsph_on {
-                self.vx[i] += self.xsx[i];
-                self.vy[i] += self.xsy[i];
-            }
-            if impulse.is_none() {
-                self.drift(i);
-            }
+        {
+            let grid = &self.grid;
+            let (kind, ax, ay, drho, rhoe) = (&self.kind[..n], &self.ax[..n], &self.ay[..n], &self.drho[..n], &self.rhoe[..n]);
+            let (du, xsx, xsy) = (&self.du[..na], &self.xsx[..na], &self.xsy[..na]);
+            let moves = Moves::of(&self.tvx[..na], &self.tvy[..na], &self.shx[..na], &self.shy[..na]);
+            let drift_now = impulse.is_none();
+            let out = (
+                ((&mut self.vx[..n], &mut self.vy[..n]), (&mut self.rho[..n], Optional(&mut self.u[..na]))),
+                (&mut self.x[..n], &mut self.y[..n]),
+            );
+            exec::update(exec, 0, out, n, &|i, cur| {
+                if kind[i] != Kind::Fluid {
+                    return (cur, ());
+                }
+                let (((mut vx, mut vy), (mut rho, mut u)), (mut x, mut y)) = cur;
+                vx += kdt * ax[i];
+                vy += kdt * ay[i];
+                if let Some(f) = &c.fringe {
+                    (vx, vy) = f.relax(x, y, vx, vy, kdt);
+                }
+                if continuity {
+                    rho += kdt * drho[i];
+                } else {
+                    rho = rhoe[i];
+                }
+                if c.energy {
+                    u += kdt * du[i];
+                }
+                if c.xsph_on {
+                    vx += xsx[i];
+                    vy += xsy[i];
+                }
+                if drift_now {
+                    (x, y) = moves.drift(&c, grid, i, x, y, vx, vy);
+                }
+                ((((vx, vy), (rho, u)), (x, y)), ())
+            });
         }
         if let Some(k) = impulse {
             let f = self.collide(exec, k);
             eval.wall_force[0] += f[0];
             eval.wall_force[1] += f[1];
-            for i in 0..n {
-                if self.kind[i] != Kind::Fluid {
-                    continue;
+            let grid = &self.grid;
+            let (kind, vpx, vpy) = (&self.kind[..n], &self.vpx[..n], &self.vpy[..n]);
+            let moves = Moves::of(&self.tvx[..na], &self.tvy[..na], &self.shx[..na], &self.shy[..na]);
+            let out = ((&mut self.vx[..n], &mut self.vy[..n]), (&mut self.x[..n], &mut self.y[..n]));
+            exec::update(exec, 0, out, n, &|i, cur| {
+                if kind[i] != Kind::Fluid {
+                    return (cur, ());
                 }
-                self.vx[i] = self.vpx[i];
-                self.vy[i] = self.vpy[i];
-                self.drift(i);
-            }
+                let (_, (x, y)) = cur;
+                let (vx, vy) = (vpx[i], vpy[i]);
+                (((vx, vy), moves.drift(&c, grid, i, x, y, vx, vy)), ())
+            });
         }
         self.step += 1;
 
         exec.stage(Stage::Diagnose);
-        let report = self.diagnose(&eval);
+        let report = self.diagnose(exec, &eval);
         exec.stage(Stage::Done);
         Ok(report)
-    }
-
-    /// Moves fluid particle i over the step with its velocity, plus `ṽ - v` with the
-    /// transport velocity, plus the shift `δr` with shifting.
-    #[inline(always)]
-    fn drift(&mut self, i: usize) {
-        let dt = self.consts.dt;
-        let (mut vx, mut vy) = (self.vx[i], self.vy[i]);
-        if self.consts.transport_on {
-            vx += self.tvx[i];
-            vy += self.tvy[i];
-        }
-        let (mut x, mut y) = (self.x[i] + dt * vx, self.y[i] + dt * vy);
-        if self.consts.shift_on {
-            x += self.shx[i];
-            y += self.shy[i];
-        }
-        self.x[i] = self.grid.wrap(x, 0);
-        self.y[i] = self.grid.wrap(y, 1);
     }
 
     /// The collision wall's impulse ([`crate::wall`]): the new velocities of the fluid
@@ -263,10 +266,11 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         }
         // EOS (fluid; walls keep EOS(ρ0) unless the wall state below sets them)
         exec.stage(Stage::Eos);
-        for i in 0..n {
-            if self.kind[i] == Kind::Fluid {
-                self.p[i] = c.pressure(self.rhoe[i]);
-            }
+        {
+            let (kind, rhoe) = (&self.kind[..n], &self.rhoe[..n]);
+            exec::update(exec, 0, &mut self.p[..n], n, &|i, p: R| {
+                (if kind[i] == Kind::Fluid { c.pressure(rhoe[i]) } else { p }, ())
+            });
         }
         // the wall state (generalised wall, transport velocity), still in the EOS stage
         let wall_state = self.wall_state_on();
@@ -408,14 +412,16 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         }
 
         // reductions for the time-step limits
-        let mut vmax2 = R::ZERO;
-        let mut amax2 = R::ZERO;
-        for i in 0..n {
-            vmax2 = vmax2.max(self.vpx[i] * self.vpx[i] + self.vpy[i] * self.vpy[i]);
-            if self.kind[i] == Kind::Fluid {
-                amax2 = amax2.max(self.ax[i] * self.ax[i] + self.ay[i] * self.ay[i]);
+        // (maxima of squares: exact whatever the split)
+        let (kind, vpx, vpy, ax, ay) = (&self.kind[..n], &self.vpx[..n], &self.vpy[..n], &self.ax[..n], &self.ay[..n]);
+        let Maxima { v2: vmax2, a2: amax2 } = exec::fill(exec, 0, (), n, &|i| {
+            let mut m: Maxima<R> = Maxima::default();
+            m.v2 = m.v2.max(vpx[i] * vpx[i] + vpy[i] * vpy[i]);
+            if kind[i] == Kind::Fluid {
+                m.a2 = m.a2.max(ax[i] * ax[i] + ay[i] * ay[i]);
             }
-        }
+            ((), m)
+        });
         EvalSummary {
             wall_force: [body[0].to_f64(), body[1].to_f64()],
             vmax: vmax2.sqrt(),
@@ -424,5 +430,58 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             coincident: pairs.coincident,
             pairs: pairs.pairs,
         }
+    }
+}
+
+/// What moves a fluid particle over the step besides its velocity: the transport velocity's
+/// `ṽ - v` and the shift `δr` (the auxiliary arrays; read only where the scene turns them on).
+struct Moves<'a, R> {
+    tvx: &'a [R],
+    tvy: &'a [R],
+    shx: &'a [R],
+    shy: &'a [R],
+}
+
+impl<'a, R: Real> Moves<'a, R> {
+    fn of(tvx: &'a [R], tvy: &'a [R], shx: &'a [R], shy: &'a [R]) -> Self {
+        Self { tvx, tvy, shx, shy }
+    }
+
+    /// Fluid particle i's position after the step with velocity `(vx, vy)`, plus `ṽ - v` with
+    /// the transport velocity, plus the shift `δr` with shifting, wrapped on periodic axes.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn drift(&self, c: &crate::stages::Consts<R>, grid: &crate::grid::Grid<R>, i: usize, x: R, y: R, vx: R, vy: R) -> (R, R) {
+        let dt = c.dt;
+        let (mut vx, mut vy) = (vx, vy);
+        if c.transport_on {
+            vx += self.tvx[i];
+            vy += self.tvy[i];
+        }
+        let (mut x, mut y) = (x + dt * vx, y + dt * vy);
+        if c.shift_on {
+            x += self.shx[i];
+            y += self.shy[i];
+        }
+        (grid.wrap(x, 0), grid.wrap(y, 1))
+    }
+}
+
+/// The largest squared speed and acceleration of a stretch of particles (both start at zero, so
+/// a NaN never enters: the max keeps its left side).
+struct Maxima<R> {
+    v2: R,
+    a2: R,
+}
+
+impl<R: Real> Default for Maxima<R> {
+    fn default() -> Self {
+        Self { v2: R::ZERO, a2: R::ZERO }
+    }
+}
+
+impl<R: Real> crate::exec::Stat for Maxima<R> {
+    fn merge(self, o: Self) -> Self {
+        Self { v2: self.v2.max(o.v2), a2: self.a2.max(o.a2) }
     }
 }
