@@ -217,6 +217,8 @@ pub enum Resource {
     /// Auxiliary slots (`A`) for the energy equation, XSPH, a measured wall, the generalised
     /// wall and the transport velocity.
     Auxiliary,
+    /// Strain-rate slots (`E`) for the stress viscosity.
+    Strain,
 }
 
 /// A compile-time capacity was too small.
@@ -235,6 +237,7 @@ impl core::fmt::Display for CapacityError {
         let what = match self.what {
             Resource::Particles => "particles",
             Resource::Cells => "grid cells",
+            Resource::Strain => "strain-rate (stress viscosity) slots",
             Resource::Auxiliary => "auxiliary (energy, XSPH, measured wall, generalised wall, transport velocity) slots",
         };
         write!(

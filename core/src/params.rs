@@ -384,6 +384,12 @@ impl Params {
         self.auxiliary_uses().iter().any(|&(_, on)| on)
     }
 
+    /// Does the scene need a world's strain-rate arrays (capacity `E` of [`crate::World`]): the
+    /// stress viscosity?
+    pub fn needs_strain(&self) -> bool {
+        matches!(self.viscosity, Viscosity::Stress)
+    }
+
     /// Dynamic viscosity μ = ρ0 ν.
     pub fn mu(&self) -> f64 {
         self.rho0 * self.nu

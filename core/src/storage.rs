@@ -18,6 +18,8 @@ pub trait Storage {
     type Aux<T: Copy>: Deref<Target = [T]> + DerefMut;
     /// The cell-order copy of the positions (capacity `S`).
     type Copy<T: Copy>: Deref<Target = [T]> + DerefMut;
+    /// The strain rates of the stress viscosity (capacity `E`).
+    type Strain<T: Copy>: Deref<Target = [T]> + DerefMut;
     /// The cell start indices (capacity `C`).
     type Cells: Deref<Target = [u32]> + DerefMut;
     /// Does the storage live outside the world value (its bytes are not in `size_of`)?
@@ -44,14 +46,16 @@ impl<T, const K: usize> DerefMut for Arr<T, K> {
 }
 
 /// Compile-time capacities in arrays inside the world: `N` particles, `C` cell slots, `A`
-/// auxiliary slots, `S` slots of the cell-order copy. Allocates nothing.
+/// auxiliary slots, `S` slots of the cell-order copy, `E` slots of the strain rates.
+/// Allocates nothing.
 #[derive(Clone, Copy, Debug)]
-pub struct Fixed<const N: usize, const C: usize, const A: usize, const S: usize>;
+pub struct Fixed<const N: usize, const C: usize, const A: usize, const S: usize, const E: usize>;
 
-impl<const N: usize, const C: usize, const A: usize, const S: usize> Storage for Fixed<N, C, A, S> {
+impl<const N: usize, const C: usize, const A: usize, const S: usize, const E: usize> Storage for Fixed<N, C, A, S, E> {
     type Slots<T: Copy> = Arr<T, N>;
     type Aux<T: Copy> = Arr<T, A>;
     type Copy<T: Copy> = Arr<T, S>;
+    type Strain<T: Copy> = Arr<T, E>;
     type Cells = Arr<u32, C>;
     const HEAP: bool = false;
 }
@@ -67,6 +71,7 @@ impl Storage for Heap {
     type Slots<T: Copy> = alloc::boxed::Box<[T]>;
     type Aux<T: Copy> = alloc::boxed::Box<[T]>;
     type Copy<T: Copy> = alloc::boxed::Box<[T]>;
+    type Strain<T: Copy> = alloc::boxed::Box<[T]>;
     type Cells = alloc::boxed::Box<[u32]>;
     const HEAP: bool = true;
 }
@@ -82,6 +87,9 @@ pub struct Capacity {
     pub aux: usize,
     /// Slots of the cell-order copy of the positions: 0, or at least the particle count.
     pub copy: usize,
+    /// Slots of the strain rates: 0, or at least the particle count for a scene with the stress
+    /// viscosity ([`crate::Params::needs_strain`]).
+    pub strain: usize,
 }
 
 impl Capacity {
@@ -91,12 +99,15 @@ impl Capacity {
         self.particles * (SLOT_ARRAYS * r + core::mem::size_of::<Kind>() + 4)
             + self.aux * AUX_ARRAYS * r
             + self.copy * 2 * r
+            + self.strain * STRAIN_ARRAYS * r
             + self.cells * 4
     }
 }
 
 /// Scalar arrays per particle slot.
-pub const SLOT_ARRAYS: usize = 16;
+pub const SLOT_ARRAYS: usize = 13;
+/// Scalar arrays per strain-rate slot.
+pub const STRAIN_ARRAYS: usize = 3;
 /// Scalar arrays per auxiliary slot.
 pub const AUX_ARRAYS: usize = 18;
 

@@ -68,7 +68,9 @@ pub struct State<'a, R> {
 /// The lean configuration: `f32`, no auxiliary arrays (`A = 0`: no energy equation, XSPH,
 /// measured wall, generalised wall, δ-SPH or transport velocity) and no cell-ordered copy of the
 /// positions (`S = 0`): the smallest world for the scenes it can hold (the paper's cavity), with
-/// the same bits as a world of any other `S`. `C` is [`Params::grid_cells`].
+/// the same bits as a world of any other `S`. `C` is [`Params::grid_cells`]. It keeps the strain
+/// rates of the paper's stress viscosity (`E = N`); `World<f32, N, C, 0, 0, 0>` is the same
+/// without them, for scenes with another viscosity.
 pub type LeanWorld<const N: usize, const C: usize> = World<f32, N, C, 0, 0>;
 
 /// [`LeanWorld`] in I32F32 fixed point, for targets without a floating-point unit.
@@ -87,12 +89,17 @@ pub type LeanFixedWorld<const N: usize, const C: usize> = World<crate::real::Fix
 /// memory (for small targets) and the scans read the positions through the cell index instead:
 /// the same pairs in the same order, the same bits, somewhat slower.
 ///
+/// `E` is the capacity of the strain rates (three values per particle) that only the stress
+/// viscosity reads ([`Params::needs_strain`]). The default `E = N` keeps them; a world for
+/// scenes with another viscosity can take `E = 0` and save their memory (a stress scene is then
+/// refused when its particles are added).
+///
 /// Particles keep the index they were added with. Fluid and wall particles may be interleaved.
 ///
 /// The arrays are [`Fixed`] arrays inside the world; [`WorldIn`] is the same world over any
 /// [`Storage`] (with the `alloc` feature, [`Heap`]: sized at run time).
-pub type World<R, const N: usize, const C: usize, const A: usize = 0, const S: usize = N> =
-    WorldIn<R, Fixed<N, C, A, S>>;
+pub type World<R, const N: usize, const C: usize, const A: usize = 0, const S: usize = N, const E: usize = N> =
+    WorldIn<R, Fixed<N, C, A, S, E>>;
 
 /// The world over storage `St` ([`World`] is the one with compile-time capacities): the same
 /// step, the same bits, whatever the storage.
@@ -121,9 +128,10 @@ pub struct WorldIn<R: Real, St: Storage> {
     drho: St::Slots<R>,
     p: St::Slots<R>,
     m: St::Slots<R>,
-    exx: St::Slots<R>,
-    exy: St::Slots<R>,
-    eyy: St::Slots<R>,
+    /// Strain rate (the stress viscosity; capacity `E`).
+    exx: St::Strain<R>,
+    exy: St::Strain<R>,
+    eyy: St::Strain<R>,
     xsx: St::Aux<R>,
     xsy: St::Aux<R>,
     u: St::Aux<R>,
@@ -156,7 +164,7 @@ pub struct WorldIn<R: Real, St: Storage> {
     external_speed2: Option<R>,
 }
 
-impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> World<R, N, C, A, S> {
+impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize, const E: usize> World<R, N, C, A, S, E> {
     /// An empty, unconfigured world (`const`, so it can be a `static`).
     pub const fn new() -> Self {
         Self {
@@ -180,9 +188,9 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize> Wo
             drho: Arr([R::ZERO; N]),
             p: Arr([R::ZERO; N]),
             m: Arr([R::ZERO; N]),
-            exx: Arr([R::ZERO; N]),
-            exy: Arr([R::ZERO; N]),
-            eyy: Arr([R::ZERO; N]),
+            exx: Arr([R::ZERO; E]),
+            exy: Arr([R::ZERO; E]),
+            eyy: Arr([R::ZERO; E]),
             xsx: Arr([R::ZERO; A]),
             xsy: Arr([R::ZERO; A]),
             u: Arr([R::ZERO; A]),
@@ -242,6 +250,15 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         }
     }
 
+    /// Length of the strain-rate slices in use.
+    fn ns(&self) -> usize {
+        if self.params.needs_strain() {
+            self.n
+        } else {
+            0
+        }
+    }
+
     /// Bytes this world takes: the value itself and, for [`Heap`] storage, its buffers.
     pub fn bytes(&self) -> usize {
         let own = core::mem::size_of::<Self>();
@@ -258,6 +275,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             cells: self.start.len(),
             aux: self.xsx.len(),
             copy: self.xs.len(),
+            strain: self.exx.len(),
         }
     }
 
@@ -332,6 +350,14 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             }
             .into());
         }
+        if self.params.needs_strain() && self.n >= self.exx.len() {
+            return Err(CapacityError {
+                what: Resource::Strain,
+                needed: self.n + 1,
+                capacity: self.exx.len(),
+            }
+            .into());
+        }
         let i = self.n;
         let rho = if kind == Kind::Wall {
             self.consts.rho0
@@ -352,9 +378,11 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         self.drho[i] = R::ZERO;
         self.p[i] = self.consts.pressure(rho);
         self.m[i] = R::from_f64(p.mass);
-        self.exx[i] = R::ZERO;
-        self.exy[i] = R::ZERO;
-        self.eyy[i] = R::ZERO;
+        if self.params.needs_strain() {
+            self.exx[i] = R::ZERO;
+            self.exy[i] = R::ZERO;
+            self.eyy[i] = R::ZERO;
+        }
         if self.aux() {
             self.xsx[i] = R::ZERO;
             self.xsy[i] = R::ZERO;
@@ -575,13 +603,11 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
     pub fn mass(&self) -> &[R] {
         &self.m[..self.n]
     }
-    /// Strain rate `(ε_xx, ε_xy, ε_yy)` at the last evaluation (stress viscosity only).
+    /// Strain rate `(ε_xx, ε_xy, ε_yy)` at the last evaluation (empty unless the scene has the
+    /// stress viscosity).
     pub fn strain_rate(&self) -> (&[R], &[R], &[R]) {
-        (
-            &self.exx[..self.n],
-            &self.exy[..self.n],
-            &self.eyy[..self.n],
-        )
+        let ns = self.ns();
+        (&self.exx[..ns], &self.exy[..ns], &self.eyy[..ns])
     }
     /// Accelerations at the last evaluation.
     pub fn acceleration(&self) -> (&[R], &[R]) {
@@ -606,7 +632,8 @@ mod tests;
 #[cfg(feature = "alloc")]
 impl<R: Real> WorldIn<R, Heap> {
     /// An empty, unconfigured world with run-time capacities, its buffers allocated now (the
-    /// step allocates nothing). `cap.aux` and `cap.copy` are 0 or at least `cap.particles`.
+    /// step allocates nothing). `cap.aux`, `cap.copy` and `cap.strain` are 0 or at least
+    /// `cap.particles`.
     /// Refused with the bytes asked for when the allocator cannot provide them.
     pub fn with_capacity(cap: Capacity) -> Result<Self, usize> {
         let z = R::ZERO;
@@ -631,9 +658,9 @@ impl<R: Real> WorldIn<R, Heap> {
             drho: boxed(cap.particles, z)?,
             p: boxed(cap.particles, z)?,
             m: boxed(cap.particles, z)?,
-            exx: boxed(cap.particles, z)?,
-            exy: boxed(cap.particles, z)?,
-            eyy: boxed(cap.particles, z)?,
+            exx: boxed(cap.strain, z)?,
+            exy: boxed(cap.strain, z)?,
+            eyy: boxed(cap.strain, z)?,
             xsx: boxed(cap.aux, z)?,
             xsy: boxed(cap.aux, z)?,
             u: boxed(cap.aux, z)?,

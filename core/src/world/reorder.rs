@@ -57,6 +57,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             }
         }
         let na = self.na();
+        let ns = self.ns();
         let WorldIn {
             sorted, x, y, vx, vy, vpx, vpy, ax, ay, rho, rhoe, drho, p, m, exx, exy, eyy, xsx,
             xsy, u, ue, du, fbx, fby, ..
@@ -64,7 +65,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         let mut main: [&mut [R]; 17] = [
             &mut x[..n], &mut y[..n], &mut vx[..n], &mut vy[..n], &mut vpx[..n], &mut vpy[..n],
             &mut ax[..n], &mut ay[..n], &mut rho[..n], &mut rhoe[..n], &mut drho[..n],
-            &mut p[..n], &mut m[..n], &mut exx[..n], &mut exy[..n], &mut eyy[..n],
+            &mut p[..n], &mut m[..n], &mut exx[..ns], &mut exy[..ns], &mut eyy[..ns],
             &mut xsx[..na],
         ];
         let mut aux: [&mut [R]; 6] =

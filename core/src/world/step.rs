@@ -227,6 +227,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
 
     pub(super) fn evaluate_with<K: Kernel, E: Executor>(&mut self, exec: &E) -> EvalSummary<R> {
         let n = self.n;
+        let ns = self.ns();
         let cells = self.grid.cells();
         let c = &self.consts;
         let grid = &self.grid;
@@ -369,9 +370,9 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             near,
             f: Fields {
                 p: &self.p[..n],
-                exx: &self.exx[..n],
-                exy: &self.exy[..n],
-                eyy: &self.eyy[..n],
+                exx: &self.exx[..ns],
+                exy: &self.exy[..ns],
+                eyy: &self.eyy[..ns],
                 gvx,
                 gvy,
                 tvx,

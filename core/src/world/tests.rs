@@ -61,6 +61,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
     /// What the stages read after [`World::evaluate`]: every field at the evaluation level.
     fn evaluated(&self) -> Ctx<'_, R> {
         let n = self.n;
+        let ns = self.ns();
         let cells = self.grid.cells();
         Ctx {
             c: &self.consts,
@@ -73,9 +74,9 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             },
             f: Fields {
                 p: &self.p[..n],
-                exx: &self.exx[..n],
-                exy: &self.exy[..n],
-                eyy: &self.eyy[..n],
+                exx: &self.exx[..ns],
+                exy: &self.exy[..ns],
+                eyy: &self.eyy[..ns],
                 gvx: self.viscous_velocity().0,
                 gvy: self.viscous_velocity().1,
                 tvx: self.transport_shift().0,
@@ -268,6 +269,49 @@ fn grid_cells_sizes_the_world() {
     let mut wide = p;
     wide.domain.bounds.max[0] = 1e9;
     assert_eq!(wide.grid_cells(), usize::MAX);
+}
+
+/// The strain rates take memory only where the stress viscosity reads them (`E`): a world
+/// without them steps a scene with another viscosity to the same bits, and refuses a stress
+/// scene with the capacity it lacks.
+#[test]
+fn strain_slots_only_for_the_stress_viscosity() {
+    let mut p = paper_cavity(12, WallModel::LennardJones { d: 1e-2, r0: 2.5e-5, n1: 12, n2: 4 });
+    p.viscosity = Viscosity::Artificial { alpha: 0.1, beta: 0.0 };
+    p.eos = Eos::Tait { gamma: 7 };
+    let mut with = World::<f32, 256, 1024, 0, 256, 256>::new();
+    let mut without = World::<f32, 256, 1024, 0, 256, 0>::new();
+    with.fill(&p);
+    without.fill(&p);
+    for step in 0..20 {
+        with.step().expect("step");
+        without.step().expect("step");
+        assert_eq!(with.digest(), without.digest(), "step {step}: the strain slots change no bit");
+    }
+    assert!(World::<f32, 256, 1024, 0, 256, 0>::static_bytes() + 3 * 4 * 256 <= World::<f32, 256, 1024, 0, 256, 256>::static_bytes());
+    p.viscosity = Viscosity::Stress;
+    let mut short = World::<f32, 256, 1024, 0, 256, 0>::new();
+    short.configure(&p).expect("configure");
+    let e = short.push_fluid(&ParticleInit { x: [5e-4, 5e-4], v: [0.0, 0.0], rho: p.rho0, mass: 1e-6 });
+    assert_eq!(
+        e,
+        Err(WorldError::Capacity(crate::CapacityError { what: crate::Resource::Strain, needed: 1, capacity: 0 }))
+    );
+}
+
+/// Fills a world with the 12 × 12 paper cavity.
+trait Pusher {
+    fn fill(&mut self, p: &Params);
+}
+
+impl<St: Storage> Pusher for WorldIn<f32, St> {
+    fn fill(&mut self, p: &Params) {
+        self.configure(p).expect("configure");
+        paper_cavity_particles(12, |k, init| {
+            let r = if k == Kind::Fluid { self.push_fluid(&init) } else { self.push_wall(&init) };
+            assert!(r.is_ok(), "{r:?}");
+        });
+    }
 }
 
 /// The shift's scale takes a squared speed from outside the world

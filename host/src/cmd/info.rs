@@ -76,10 +76,11 @@ pub fn run(a: &Args) -> Result<()> {
     let h = mem.host;
     let f32m = &mem.backends[0];
     println!(
-        "host world: {} particles, {} cells, {} auxiliary slots; {} bytes in f32 ({:.1} bytes per particle, {:.3}× the exact fit)",
+        "host world: {} particles, {} cells, {} auxiliary slots, {} strain-rate slots; {} bytes in f32 ({:.1} bytes per particle, {:.3}× the exact fit)",
         h.particles,
         h.cells,
         h.aux,
+        h.strain,
         f32m.host_bytes,
         f32m.host_bytes as f64 / h.particles.max(1) as f64,
         f32m.host_bytes as f64 / f32m.exact_bytes.max(1) as f64
@@ -95,32 +96,41 @@ pub fn run(a: &Args) -> Result<()> {
             "  auxiliary arrays: not needed (no energy equation, XSPH, measured walls or wall-state pass): not stored"
         );
     }
+    if mem.needs_strain {
+        println!("  strain-rate arrays: needed (stress viscosity)");
+    } else {
+        println!("  strain-rate arrays: not needed (no stress viscosity): not stored");
+    }
     println!(
-        "  {:<7} {:>6} {:>11} {:>12} {:>13} {:>12} {:>12}  lean fits 128 KiB",
-        "scalar", "B/val", "B/particle", "exact fit", "B/particle*", "lean (S=0)", "host"
+        "  {:<7} {:>6} {:>11} {:>12} {:>13} {:>12} {:>11} {:>12}  lean fits 128 KiB",
+        "scalar", "B/val", "B/particle", "exact fit", "B/particle*", "lean (S=0)", "lean B/part", "host"
     );
     for b in &mem.backends {
         println!(
-            "  {:<7} {:>6} {:>11} {:>12} {:>13.1} {:>12} {:>12}  {}",
+            "  {:<7} {:>6} {:>11} {:>12} {:>13.1} {:>12} {:>11} {:>12}  {}",
             b.scalar,
             b.value_bytes,
             b.bytes_per_particle,
             b.exact_bytes,
             b.exact_bytes_per_particle,
             b.lean_bytes,
+            b.lean_bytes_per_particle,
             b.host_bytes,
             if b.fits_128k { "yes" } else { "no" }
         );
     }
     println!(
-        "  (B/particle: particle slot + cell-order copy{}; exact fit: World<R, {}, {}, {}>, the scene's \
+        "  (B/particle: particle slot + cell-order copy{}{}; exact fit: World<R, {}, {}, {}, {}, {}>, the scene's \
          own capacities; B/particle*: exact fit / particles; lean: the exact fit without the \
          cell-order copy of the positions (S = 0, as the firmware); host: the host's heap-backed world (its value and buffers); 64-bit layout, \
          up to 16 B less on 32-bit targets. f32 also stands for micromath.)",
         if mem.needs_aux { " + auxiliary slot" } else { "" },
+        if mem.needs_strain { " + strain-rate slot" } else { "" },
         mem.particles,
         mem.cells,
         if mem.needs_aux { mem.particles } else { 0 },
+        mem.particles,
+        if mem.needs_strain { mem.particles } else { 0 },
     );
     if mem.firmware.is_empty() {
         println!("firmware: no wcsph-firmware ELF built (cd firmware && cargo build --release --target thumbv7em-none-eabihf)");

@@ -34,17 +34,20 @@ use crate::engine::sim;
 /// The RAM the paper cavity must fit in on the Cortex-M4F build (issue 5): 128 KiB.
 pub const TARGET_RAM: usize = 128 * 1024;
 
-/// The layout of `World<R, N, C, A, S>` as an affine function of its capacities:
-/// `size = round_up(base + particle·N + cell·C + aux·A + copy·S, align)`, with `S = N` (the
-/// default world) or `S = 0` (without the cell-order copy of the positions, as the firmware).
+/// The layout of `World<R, N, C, A, S, E>` as an affine function of its capacities:
+/// `size = round_up(base + particle·N + cell·C + aux·A + copy·S + strain·E, align)`, with
+/// `S = N` (the default world) or `S = 0` (without the cell-order copy of the positions, as the
+/// firmware), and `E = N` (a scene with the stress viscosity) or `E = 0`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct Layout {
     /// Bytes independent of the capacities (parameters, constants, grid geometry, counters).
     pub base: usize,
-    /// Bytes per particle slot: 16 scalar arrays, the kind byte and the sorted index.
+    /// Bytes per particle slot: 13 scalar arrays, the kind byte and the sorted index.
     pub particle: usize,
     /// Bytes per slot of the cell-order copy of the positions (2 scalar arrays).
     pub copy: usize,
+    /// Bytes per strain-rate slot (3 scalar arrays; the stress viscosity only).
+    pub strain: usize,
     /// Bytes per grid cell slot (the cell start index).
     pub cell: usize,
     /// Bytes per auxiliary slot: 18 scalar arrays (energy, its predictor and rate, the XSPH
@@ -59,24 +62,25 @@ impl Layout {
     /// The layout of `World<R, …>`, from the sizes of a few instances.
     pub fn of<R: Real>() -> Layout {
         const K: usize = 64;
-        let padded = World::<R, 0, 0, 0>::static_bytes();
-        let align = core::mem::align_of::<World<R, 0, 0, 0>>();
-        let particle = (World::<R, K, 0, 0, 0>::static_bytes() - padded) / K;
-        let copy = (World::<R, K, 0, 0>::static_bytes() - padded) / K - particle;
-        let cell = (World::<R, 0, K, 0>::static_bytes() - padded) / K;
-        let aux = (World::<R, 0, 0, K>::static_bytes() - padded) / K;
+        let padded = World::<R, 0, 0, 0, 0, 0>::static_bytes();
+        let align = core::mem::align_of::<World<R, 0, 0, 0, 0, 0>>();
+        let particle = (World::<R, K, 0, 0, 0, 0>::static_bytes() - padded) / K;
+        let copy = (World::<R, 0, 0, 0, K, 0>::static_bytes() - padded) / K;
+        let strain = (World::<R, 0, 0, 0, 0, K>::static_bytes() - padded) / K;
+        let cell = (World::<R, 0, K, 0, 0, 0>::static_bytes() - padded) / K;
+        let aux = (World::<R, 0, 0, K, 0, 0>::static_bytes() - padded) / K;
         // `padded` is the fixed part rounded up to the alignment; the fixed part itself is the
         // one value that rounds like the worlds of 1 to 8 particles do (the particle slot has
         // an odd size, the kind byte, so these cover every remainder)
         let small = [
-            World::<R, 1, 0, 0, 0>::static_bytes(),
-            World::<R, 2, 0, 0, 0>::static_bytes(),
-            World::<R, 3, 0, 0, 0>::static_bytes(),
-            World::<R, 4, 0, 0, 0>::static_bytes(),
-            World::<R, 5, 0, 0, 0>::static_bytes(),
-            World::<R, 6, 0, 0, 0>::static_bytes(),
-            World::<R, 7, 0, 0, 0>::static_bytes(),
-            World::<R, 8, 0, 0, 0>::static_bytes(),
+            World::<R, 1, 0, 0, 0, 0>::static_bytes(),
+            World::<R, 2, 0, 0, 0, 0>::static_bytes(),
+            World::<R, 3, 0, 0, 0, 0>::static_bytes(),
+            World::<R, 4, 0, 0, 0, 0>::static_bytes(),
+            World::<R, 5, 0, 0, 0, 0>::static_bytes(),
+            World::<R, 6, 0, 0, 0, 0>::static_bytes(),
+            World::<R, 7, 0, 0, 0, 0>::static_bytes(),
+            World::<R, 8, 0, 0, 0, 0>::static_bytes(),
         ];
         let round = |b: usize| b.div_ceil(align) * align;
         let base = (0..align)
@@ -93,26 +97,32 @@ impl Layout {
             base,
             particle,
             copy,
+            strain,
             cell,
             aux,
             align,
         }
     }
 
-    /// `World::<R, n, cells, aux>::static_bytes()` (the default world, with the cell-order copy)
-    /// for run-time capacities.
-    pub fn bytes(&self, n: usize, cells: usize, aux: usize) -> usize {
-        self.bytes_with_copy(n, cells, aux, n)
+    /// `World::<R, n, cells, aux, n, strain>::static_bytes()` (the default world, with the
+    /// cell-order copy) for run-time capacities.
+    pub fn bytes(&self, n: usize, cells: usize, aux: usize, strain: usize) -> usize {
+        self.bytes_with_copy(n, cells, aux, n, strain)
     }
 
-    /// `World::<R, n, cells, aux, 0>::static_bytes()`: without the cell-order copy (the
+    /// `World::<R, n, cells, aux, 0, strain>::static_bytes()`: without the cell-order copy (the
     /// firmware's world).
-    pub fn lean_bytes(&self, n: usize, cells: usize, aux: usize) -> usize {
-        self.bytes_with_copy(n, cells, aux, 0)
+    pub fn lean_bytes(&self, n: usize, cells: usize, aux: usize, strain: usize) -> usize {
+        self.bytes_with_copy(n, cells, aux, 0, strain)
     }
 
-    fn bytes_with_copy(&self, n: usize, cells: usize, aux: usize, copy: usize) -> usize {
-        let raw = self.base + self.particle * n + self.cell * cells + self.aux * aux + self.copy * copy;
+    fn bytes_with_copy(&self, n: usize, cells: usize, aux: usize, copy: usize, strain: usize) -> usize {
+        let raw = self.base
+            + self.particle * n
+            + self.cell * cells
+            + self.aux * aux
+            + self.copy * copy
+            + self.strain * strain;
         raw.div_ceil(self.align) * self.align
     }
 }
@@ -139,6 +149,9 @@ pub struct BackendMemory {
     /// The exact fit without the cell-order copy of the positions (`S = 0`, as the firmware),
     /// bytes.
     pub lean_bytes: usize,
+    /// Bytes per particle of the lean exact fit: the particle slot and, where the scene needs
+    /// them, the auxiliary and strain-rate slots.
+    pub lean_bytes_per_particle: usize,
     /// Does the lean exact fit fit in [`TARGET_RAM`]?
     pub fits_128k: bool,
 }
@@ -171,6 +184,8 @@ pub struct HostCapacity {
     pub aux: usize,
     /// Slots of the cell-order copy of the positions.
     pub copy: usize,
+    /// Strain-rate slots.
+    pub strain: usize,
 }
 
 /// The memory report.
@@ -184,6 +199,8 @@ pub struct Memory {
     pub host: HostCapacity,
     /// Does the scene need the auxiliary arrays?
     pub needs_aux: bool,
+    /// Does the scene need the strain-rate arrays (the stress viscosity)?
+    pub needs_strain: bool,
     /// Which of its settings need them (`energy`, `xsph`, `measured walls`, `generalised walls`,
     /// `transport velocity`, `delta-SPH diffusion`, `shifting`).
     pub aux_reasons: Vec<&'static str>,
@@ -225,20 +242,26 @@ fn backend<R: Real>(
     cells: usize,
     host: Capacity,
     aux: bool,
+    strain: bool,
 ) -> BackendMemory {
     let layout = Layout::of::<R>();
     let a = if aux { n } else { 0 };
-    let exact = layout.bytes(n, cells, a);
+    let e = if strain { n } else { 0 };
+    let exact = layout.bytes(n, cells, a, e);
     BackendMemory {
         scalar,
         value_bytes: R::BYTES,
         layout,
         host_bytes: core::mem::size_of::<WorldIn<R, Heap>>() + host.buffer_bytes::<R>(),
         exact_bytes: exact,
-        bytes_per_particle: layout.particle + layout.copy + if aux { layout.aux } else { 0 },
+        bytes_per_particle: layout.particle
+            + layout.copy
+            + if aux { layout.aux } else { 0 }
+            + if strain { layout.strain } else { 0 },
         exact_bytes_per_particle: exact as f64 / n.max(1) as f64,
-        lean_bytes: layout.lean_bytes(n, cells, a),
-        fits_128k: layout.lean_bytes(n, cells, a) <= TARGET_RAM,
+        lean_bytes: layout.lean_bytes(n, cells, a, e),
+        lean_bytes_per_particle: layout.particle + if aux { layout.aux } else { 0 } + if strain { layout.strain } else { 0 },
+        fits_128k: layout.lean_bytes(n, cells, a, e) <= TARGET_RAM,
     }
 }
 
@@ -249,6 +272,7 @@ pub fn memory(scene: &Scene, firmware: &[PathBuf]) -> Result<Memory> {
     let host = sim::capacity_for(scene, n)?;
     let reasons = aux_reasons(scene);
     let aux = !reasons.is_empty();
+    let strain = scene.params.needs_strain();
     let mut fw = Vec::new();
     for p in firmware {
         fw.push(firmware_size(p).with_context(|| format!("reading {}", p.display()))?);
@@ -256,13 +280,20 @@ pub fn memory(scene: &Scene, firmware: &[PathBuf]) -> Result<Memory> {
     Ok(Memory {
         particles: n,
         cells,
-        host: HostCapacity { particles: host.particles, cells: host.cells, aux: host.aux, copy: host.copy },
+        host: HostCapacity {
+            particles: host.particles,
+            cells: host.cells,
+            aux: host.aux,
+            copy: host.copy,
+            strain: host.strain,
+        },
         needs_aux: aux,
+        needs_strain: strain,
         aux_reasons: reasons,
         backends: vec![
-            backend::<f32>("f32", n, cells, host, aux),
-            backend::<f64>("f64", n, cells, host, aux),
-            backend::<Fix>("fixed", n, cells, host, aux),
+            backend::<f32>("f32", n, cells, host, aux, strain),
+            backend::<f64>("f64", n, cells, host, aux, strain),
+            backend::<Fix>("fixed", n, cells, host, aux, strain),
         ],
         target_ram: TARGET_RAM,
         firmware: fw,
@@ -455,14 +486,24 @@ mod tests {
 
     fn check<R: Real, const N: usize, const C: usize, const A: usize>() {
         assert_eq!(
-            Layout::of::<R>().bytes(N, C, A),
+            Layout::of::<R>().bytes(N, C, A, N),
             World::<R, N, C, A>::static_bytes(),
             "{N} {C} {A}"
         );
         assert_eq!(
-            Layout::of::<R>().lean_bytes(N, C, A),
+            Layout::of::<R>().lean_bytes(N, C, A, N),
             World::<R, N, C, A, 0>::static_bytes(),
             "{N} {C} {A} without the copy"
+        );
+        assert_eq!(
+            Layout::of::<R>().lean_bytes(N, C, A, 0),
+            World::<R, N, C, A, 0, 0>::static_bytes(),
+            "{N} {C} {A} without the copy and the strain rates"
+        );
+        assert_eq!(
+            Layout::of::<R>().bytes(N, C, A, 0),
+            World::<R, N, C, A, N, 0>::static_bytes(),
+            "{N} {C} {A} without the strain rates"
         );
     }
 
@@ -484,14 +525,16 @@ mod tests {
     /// hold: the same bytes per particle, auxiliary, copy and cell slot.
     fn heap_matches<R: Real>() {
         let l = Layout::of::<R>();
-        let one = |particles, cells, aux, copy| Capacity { particles, cells, aux, copy }.buffer_bytes::<R>();
-        assert_eq!(one(1, 0, 0, 0), l.particle);
-        assert_eq!(one(0, 1, 0, 0), l.cell);
-        assert_eq!(one(0, 0, 1, 0), l.aux);
-        assert_eq!(one(0, 0, 0, 1), l.copy);
-        let w = WorldIn::<R, Heap>::with_capacity(Capacity { particles: 37, cells: 11, aux: 37, copy: 37 }).unwrap();
-        assert_eq!(w.capacities(), Capacity { particles: 37, cells: 11, aux: 37, copy: 37 });
-        assert_eq!(w.bytes(), core::mem::size_of::<WorldIn<R, Heap>>() + one(37, 11, 37, 37));
+        let one = |particles, cells, aux, copy, strain| Capacity { particles, cells, aux, copy, strain }.buffer_bytes::<R>();
+        assert_eq!(one(1, 0, 0, 0, 0), l.particle);
+        assert_eq!(one(0, 1, 0, 0, 0), l.cell);
+        assert_eq!(one(0, 0, 1, 0, 0), l.aux);
+        assert_eq!(one(0, 0, 0, 1, 0), l.copy);
+        assert_eq!(one(0, 0, 0, 0, 1), l.strain);
+        let cap = Capacity { particles: 37, cells: 11, aux: 37, copy: 37, strain: 37 };
+        let w = WorldIn::<R, Heap>::with_capacity(cap).unwrap();
+        assert_eq!(w.capacities(), cap);
+        assert_eq!(w.bytes(), core::mem::size_of::<WorldIn<R, Heap>>() + one(37, 11, 37, 37, 37));
     }
 
     #[test]
@@ -503,9 +546,10 @@ mod tests {
 
     #[test]
     fn paper_cavity_fits_128k_in_f32() {
-        // the firmware's world: 40 × 40 fluid + 160 wall, 325 cell slots, no auxiliary arrays
+        // the firmware's world: 40 × 40 fluid + 160 wall, 325 cell slots, no auxiliary arrays,
+        // the strain rates of the stress viscosity
         let l = Layout::of::<f32>();
-        let b = l.lean_bytes(1760, 325, 0);
+        let b = l.lean_bytes(1760, 325, 0, 1760);
         assert_eq!(b, World::<f32, 1760, 325, 0, 0>::static_bytes());
         assert!(b <= TARGET_RAM, "{b}");
     }

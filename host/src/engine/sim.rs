@@ -321,7 +321,12 @@ where
             rho: f(self.rho()),
             p: f(self.p()),
             mass: f(self.mass()),
-            tau_xy: exy.iter().map(|v| mu * v.to_f64()).collect(),
+            // (no strain rates without the stress viscosity: its shear stress is not kept)
+            tau_xy: if exy.is_empty() {
+                vec![0.0; self.particle_count()]
+            } else {
+                exy.iter().map(|v| mu * v.to_f64()).collect()
+            },
         }
     }
     fn capacity(&self) -> (usize, usize) {
@@ -373,8 +378,8 @@ pub fn cells_needed(scene: &Scene) -> usize {
 }
 
 /// The capacities of the host's world for `scene` with room for `n` particles (at least the
-/// scene's): its grid's cells, the auxiliary arrays only when the scene needs them, the
-/// cell-order copy of the positions.
+/// scene's): its grid's cells, the auxiliary arrays and the strain rates only when the scene
+/// needs them, the cell-order copy of the positions.
 pub fn capacity_for(scene: &Scene, n: usize) -> Result<Capacity> {
     let particles = n.max(scene.particles.len());
     let cells = cells_needed(scene);
@@ -387,7 +392,8 @@ pub fn capacity_for(scene: &Scene, n: usize) -> Result<Capacity> {
         "the scene needs {particles} particles and {cells} grid cells; a world holds fewer than 2³¹ of each"
     );
     let aux = if scene.params.needs_auxiliary() { particles } else { 0 };
-    Ok(Capacity { particles, cells, aux, copy: particles })
+    let strain = if scene.params.needs_strain() { particles } else { 0 };
+    Ok(Capacity { particles, cells, aux, copy: particles, strain })
 }
 
 fn fill<R: Real, St: Storage>(w: &mut WorldIn<R, St>, scene: &Scene) -> Result<()> {

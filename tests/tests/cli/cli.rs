@@ -174,13 +174,22 @@ fn info_reports_memory() {
         .stdout(predicate::str::contains("1600 fluid + 160 wall = 1760"))
         .stdout(predicate::str::contains("host world: 1760 particles, 325 cells, 0 auxiliary slots"));
     // the host's world is the scene's size: within 1.2× of the exact-fit fixed world for a
-    // scene without and one with the auxiliary arrays
-    for (case, aux) in [("cases/dam_break.toml", 0), ("cases/cavity_re100_accurate.toml", 3136)] {
+    // scene without and one with the auxiliary arrays; the strain rates only with the stress
+    // viscosity (the paper cavity's), and the lean f32 particle slot without them is 57 B (13
+    // four-byte arrays, the kind byte, the sort index), 69 B with them
+    for (case, aux, strain, lean) in [
+        ("cases/dam_break.toml", 0, 0, 57),
+        ("cases/cavity_re100_accurate.toml", 3136, 0, 57 + 18 * 4),
+        ("cases/cavity_paper.toml", 0, 1760, 69),
+    ] {
         let out = wcsph().args(["info", "--json", case]).current_dir(repo("")).output().expect("runs");
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
         let m = &v["memory"];
         assert_eq!(m["host"]["aux"], aux, "{case}");
+        assert_eq!(m["host"]["strain"], strain, "{case}");
+        assert_eq!(m["backends"][0]["scalar"], "f32", "{case}");
+        assert_eq!(m["backends"][0]["lean_bytes_per_particle"], lean, "{case}");
         for b in m["backends"].as_array().expect("backends") {
             let (host, exact) = (b["host_bytes"].as_f64().expect("host"), b["exact_bytes"].as_f64().expect("exact"));
             assert!(host >= exact * 0.99 && host <= exact * 1.2, "{case} {}: host {host} B, exact fit {exact} B", b["scalar"]);

@@ -282,6 +282,7 @@ fn heap_storage_does_not_change_the_digest() {
         let cap = heap.capacities();
         assert_eq!(cap.particles, parts.len(), "{case}: exactly the scene's particles");
         assert_eq!(cap.aux, if params.needs_auxiliary() { parts.len() } else { 0 }, "{case}");
+        assert_eq!(cap.strain, if params.needs_strain() { parts.len() } else { 0 }, "{case}");
         let fixed = big_stack(move || {
             let mut w = Box::new(World::<R, 8192, 16384, 8192>::new());
             w.configure(&params).expect("configure");

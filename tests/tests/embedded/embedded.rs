@@ -278,9 +278,9 @@ fn sizes_agree(b: &Board, elf: &Path, n: usize, per_side: u32, world_bytes: usiz
         "fixed" => Layout::of::<Fix>(),
         _ => Layout::of::<f32>(),
     };
-    // the host's layout of the firmware's world (no cell-order copy): a few `usize` fields are 8
-    // bytes there and 4 on the thumb targets
-    let host_bytes = layout.lean_bytes(n, cells, 0);
+    // the host's layout of the firmware's world (no cell-order copy; the stress viscosity's
+    // strain rates): a few `usize` fields are 8 bytes there and 4 on the thumb targets
+    let host_bytes = layout.lean_bytes(n, cells, 0, n);
     assert!(
         world_bytes <= host_bytes && host_bytes - world_bytes <= 16,
         "wcsph info's world size {host_bytes} (host layout) vs the firmware's {world_bytes}"
