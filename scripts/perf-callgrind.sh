@@ -46,11 +46,11 @@ for c in "$@"; do
     incl() {
         awk -v pat="$1" 'index($0, pat) { gsub(",", "", $1); if ($1 + 0 > m) m = $1 + 0 } END { printf "%.0f", m }' "$tmp/ann.txt"
     }
-    step=$(incl "World<R,_,_,_,_>::step_with")
-    strain=$(incl "Ctx<R>::strain_rate")
-    forces=$(incl "Ctx<R>::forces")
-    cont=$(incl "Ctx<R>::continuity")
-    summ=$(incl "Ctx<R>::summation")
+    step=$(incl "WorldIn<R,St>>::step_with")
+    strain=$(incl "Ctx<R>>::strain_rate")
+    forces=$(incl "Ctx<R>>::forces")
+    cont=$(incl "Ctx<R>>::continuity")
+    summ=$(incl "Ctx<R>>::summation")
     awk -v c="$c" -v n="$n" -v s="$steps" -v st="$step" -v a="$strain" -v f="$forces" -v k="$cont" -v m="$summ" 'BEGIN {
         d = n * s
         printf "%-26s %9d %6d %14.0f %10.0f %10.0f %10.0f %10.0f %10.0f %10.0f\n", c, n, s, st, st / d, a / d, f / d, k / d, m / d, (st - a - f - k - m) / d
