@@ -241,7 +241,7 @@ impl<R: Real> Consts<R> {
             transport: R::from_f64(-0.5 * p.transport_pressure * p.dt),
             transport_on: p.transport_pressure > 0.0,
             visc,
-            stress: matches!(p.viscosity, Viscosity::Stress),
+            stress: p.needs_strain(),
             eta2: R::from_f64(0.01 * p.h * p.h),
             body: [R::from_f64(p.body_force[0]), R::from_f64(p.body_force[1])],
             xsph: R::from_f64(p.xsph),
