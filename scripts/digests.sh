@@ -5,6 +5,7 @@
 #
 #     scripts/digests.sh OLD_BINARY [NEW_BINARY]     # NEW defaults to target/release/wcsph
 #     STEPS=200 scripts/digests.sh /tmp/old/target/release/wcsph
+#     NEW_ARGS="--threads 2" scripts/digests.sh OLD NEW   # extra arguments for NEW only
 #
 # An old binary: `git worktree add /tmp/old REV && (cd /tmp/old && cargo build --release -p
 # wcsph)`. Prints each combination whose digests differ (or that produced none) and a summary;
@@ -15,6 +16,7 @@ cd "$(dirname "$0")/.."
 old=${1:?usage: scripts/digests.sh OLD_BINARY [NEW_BINARY]}
 new=${2:-target/release/wcsph}
 steps=${STEPS:-60}
+read -r -a new_args <<< "${NEW_ARGS:-}"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
@@ -30,7 +32,7 @@ for c in cases/*.toml; do
         # shellcheck disable=SC2086
         a=$(digest "$old" "$c" $variant)
         # shellcheck disable=SC2086
-        b=$(digest "$new" "$c" $variant)
+        b=$(digest "$new" "$c" $variant "${new_args[@]}")
         n=$((n + 1))
         if [ -z "$a" ] || [ "$a" != "$b" ]; then
             echo "differ: $c ${variant:-(f32)}: ${a:-none} ${b:-none}"

@@ -86,6 +86,15 @@ pub trait Executor: Sync {
 
     /// Ranges at most this long are not split further.
     fn grain(&self) -> usize;
+
+    /// How many closures of [`Executor::join`] can run at the same time (1 for [`Serial`]).
+    /// A stage whose every piece reads all particles (the binning's, [`crate::grid::bin_keyed`])
+    /// is split into this many pieces; like the grain, it decides who does the work, never a
+    /// result.
+    #[inline(always)]
+    fn threads(&self) -> usize {
+        1
+    }
 }
 
 /// Runs everything on the calling thread, in index order.

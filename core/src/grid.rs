@@ -14,6 +14,7 @@
 //! dropped silently.
 
 use crate::geometry::Domain;
+use crate::exec::{self, Executor};
 use crate::real::Real;
 
 /// Marks a particle that is not in any cell.
@@ -222,6 +223,145 @@ pub fn bin<R: Real>(
     binned
 }
 
+/// Most pieces [`bin_keyed`] splits into.
+const MAX_PARTS: usize = 64;
+
+/// [`bin`] split over `exec`, with the same result: the same `start` and `sorted`, bit for bit.
+///
+/// Each particle's cell is computed once, into `key` (a loop over the executor). The cells are
+/// then cut into [`Executor::threads`] stretches, and each piece counts, and then places, the
+/// particles of its own stretch: it reads every key but writes only its stretch's entries of
+/// `start` and its stretch's run of `sorted` (the cells are contiguous in `sorted`, so the run
+/// is one slice). Within a cell the particles come in increasing index, as in [`bin`]. The
+/// stretches are cut where the binning that `start` holds on entry (the last step's) had equal
+/// numbers of particles, or into equal numbers of cells when it holds none; either way the cut
+/// decides only who does the work. `key` needs `x.len()` entries.
+pub fn bin_keyed<R: Real, E: Executor>(
+    exec: &E,
+    grid: &Grid<R>,
+    x: &[R],
+    y: &[R],
+    key: &mut [u32],
+    start: &mut [u32],
+    sorted: &mut [u32],
+) -> u32 {
+    let n = x.len();
+    let cells = grid.cells();
+    let start = &mut start[..cells + 1];
+    let key = &mut key[..n];
+    exec::fill(exec, 0, &mut *key, n, &|i| (grid.cell_of(x[i], y[i]), ()));
+    let key = &*key;
+    let parts = exec.threads().clamp(1, MAX_PARTS).min(cells.max(1));
+    // the stretches' first cells, from the last binning's cell starts (monotone there; clamped
+    // so that any contents give ordered cuts)
+    let mut cut = [0usize; MAX_PARTS + 1];
+    let last = start[cells] as usize;
+    for p in 1..parts {
+        let c = if last > 0 {
+            let target = p * last / parts;
+            start[..cells].partition_point(|&s| (s as usize) < target)
+        } else {
+            p * cells / parts
+        };
+        cut[p] = c.clamp(cut[p - 1], cells);
+    }
+    cut[parts] = cells;
+    let cut = &cut[..parts + 1];
+    // the counts, cell c's at start[c]
+    let none = [0usize; MAX_PARTS + 1];
+    each_stretch(exec, cut, &none[..parts + 1], &mut start[..cells], &mut [], &|lo, _, counts, _| {
+        counts.fill(0);
+        for &k in key {
+            let r = k.wrapping_sub(lo) as usize;
+            if r < counts.len() {
+                counts[r] += 1;
+            }
+        }
+    });
+    // start[c] = the end of cell c
+    for c in 1..cells {
+        start[c] += start[c - 1];
+    }
+    let binned = if cells > 0 { start[cells - 1] } else { 0 };
+    let mut slot = [0usize; MAX_PARTS + 1];
+    for p in 1..parts {
+        slot[p] = if cut[p] == 0 { 0 } else { start[cut[p] - 1] as usize };
+    }
+    slot[parts] = binned as usize;
+    // each stretch fills its run backwards, so its cells' particles come out in increasing
+    // index and start[c] ends at the start of cell c
+    let sorted = &mut sorted[..binned as usize];
+    each_stretch(exec, cut, &slot[..parts + 1], &mut start[..cells], sorted, &|lo, first, ends, run| {
+        for i in (0..n).rev() {
+            let r = key[i].wrapping_sub(lo) as usize;
+            if r < ends.len() {
+                ends[r] -= 1;
+                run[ends[r] as usize - first] = i as u32;
+            }
+        }
+    });
+    start[cells] = binned;
+    binned
+}
+
+/// Runs `f(first cell, first slot, cells, slots)` for each stretch k of [`bin_keyed`], on
+/// `cells[cut[k] - cut[0]..cut[k + 1] - cut[0]]` and `slots[slot[k] - slot[0]..slot[k + 1] -
+/// slot[0]]`, halving the list of stretches with `exec.join`.
+fn each_stretch<E: Executor, F: Fn(u32, usize, &mut [u32], &mut [u32]) + Sync>(
+    exec: &E,
+    cut: &[usize],
+    slot: &[usize],
+    cells: &mut [u32],
+    slots: &mut [u32],
+    f: &F,
+) {
+    let k = cut.len() - 1;
+    if k <= 1 {
+        f(cut[0] as u32, slot[0], cells, slots);
+        return;
+    }
+    let m = k / 2;
+    let (c0, c1) = cells.split_at_mut(cut[m] - cut[0]);
+    let (s0, s1) = slots.split_at_mut(slot[m] - slot[0]);
+    exec.join(
+        || each_stretch(exec, &cut[..=m], &slot[..=m], c0, s0, f),
+        || each_stretch(exec, &cut[m..], &slot[m..], c1, s1, f),
+    );
+}
+
+/// Does `f(c)` hold for any of the 3×3 cells `c` around the point `(xi, yi)`, the cells
+/// [`for_each_near`] scans (wrapped on a periodic axis)? False for a point in no cell.
+#[inline(always)]
+pub fn any_cell_near<R: Real, F: FnMut(usize) -> bool>(grid: &Grid<R>, xi: R, yi: R, mut f: F) -> bool {
+    let Some((cx, cy)) = grid.cell_xy(xi, yi) else {
+        return false;
+    };
+    let [nx, ny] = [grid.n[0] as i64, grid.n[1] as i64];
+    let wrap = |k: i64, n: i64, periodic: bool| {
+        if (0..n).contains(&k) {
+            Some(k)
+        } else if periodic {
+            Some(k.rem_euclid(n))
+        } else {
+            None
+        }
+    };
+    for dy in -1i64..=1 {
+        let Some(ky) = wrap(i64::from(cy) + dy, ny, grid.periodic[1]) else {
+            continue;
+        };
+        for dx in -1i64..=1 {
+            let Some(kx) = wrap(i64::from(cx) + dx, nx, grid.periodic[0]) else {
+                continue;
+            };
+            if f((ky * nx + kx) as usize) {
+                return true;
+            }
+        }
+    }
+    false
+}
+
 /// Calls `f(j, x_ij, y_ij, r²)` for every binned particle j in the 3×3 cells around the point
 /// `(xi, yi)` (i itself included, at r = 0), in the fixed stencil order. `x_ij = x_i - x_j`
 /// with the periodic image shift applied.
@@ -334,6 +474,94 @@ fn scan_cells<R: Real, F: FnMut(u32, R, R, R)>(
                 let xij = xi - (x[ju] + sx);
                 let yij = yi - (y[ju] + sy);
                 f(j, xij, yij, xij * xij + yij * yij);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::expect_used)]
+mod tests {
+    use super::*;
+    use crate::geometry::Aabb;
+    extern crate std;
+
+    /// A serial executor that claims as many threads as it holds, so [`bin_keyed`] cuts its work
+    /// into that many stretches (run one after the other here).
+    struct Pieces(usize);
+
+    impl Executor for Pieces {
+        fn join<A, B, RA, RB>(&self, a: A, b: B) -> (RA, RB)
+        where
+            A: FnOnce() -> RA + Send,
+            B: FnOnce() -> RB + Send,
+            RA: Send,
+            RB: Send,
+        {
+            let ra = a();
+            (ra, b())
+        }
+        fn grain(&self) -> usize {
+            7
+        }
+        fn threads(&self) -> usize {
+            self.0
+        }
+    }
+
+    /// A xorshift generator: the test's positions are the same on every run.
+    fn next(s: &mut u64) -> f64 {
+        *s ^= *s << 13;
+        *s ^= *s >> 7;
+        *s ^= *s << 17;
+        (*s >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn keyed_binning_matches_the_serial_counting_sort() {
+        for periodic in [[false, false], [true, false], [true, true]] {
+            let domain = Domain {
+                bounds: Aabb { min: [-1.0, 0.0], max: [3.0, 2.0] },
+                periodic,
+            };
+            let grid: Grid<f32> = Grid::new(&domain, 0.3).expect("grid");
+            let cells = grid.cells();
+            let mut s = 0x9e37_79b9_7f4a_7c15u64;
+            for n in [0usize, 1, 5, 300, 2000] {
+                // clustered (most particles in a corner, as a dam-break column), some outside
+                // the domain, some not finite
+                let mut x = std::vec::Vec::new();
+                let mut y = std::vec::Vec::new();
+                for i in 0..n {
+                    let (a, b) = (next(&mut s), next(&mut s));
+                    let (px, py) = match i % 10 {
+                        0 => (-1.5 + 5.0 * a, -0.5 + 3.0 * b),
+                        1 if i % 20 == 1 => (f64::NAN, b),
+                        _ => (-1.0 + a * a, b * b * 0.8),
+                    };
+                    x.push(px as f32);
+                    y.push(py as f32);
+                }
+                let mut start0 = std::vec![0u32; cells + 1];
+                let mut sorted0 = std::vec![u32::MAX; n];
+                let binned0 = bin(&grid, &x, &y, &mut start0, &mut sorted0);
+                for parts in [1usize, 2, 3, 4, 5, 64, 1000] {
+                    // the cuts come from what `start` holds on entry: nothing, the right
+                    // binning, and garbage
+                    for entry in 0..3 {
+                        let mut start = match entry {
+                            0 => std::vec![0u32; cells + 1],
+                            1 => start0.clone(),
+                            _ => (0..=cells).map(|_| (next(&mut s) * 4000.0) as u32).collect(),
+                        };
+                        let mut sorted = std::vec![u32::MAX; n];
+                        let mut key = std::vec![0u32; n];
+                        let binned = bin_keyed(&Pieces(parts), &grid, &x, &y, &mut key, &mut start, &mut sorted);
+                        assert_eq!(binned, binned0, "{periodic:?} n {n} parts {parts} entry {entry}");
+                        assert_eq!(start, start0, "{periodic:?} n {n} parts {parts} entry {entry}");
+                        assert_eq!(sorted, sorted0, "{periodic:?} n {n} parts {parts} entry {entry}");
+                    }
+                }
             }
         }
     }

@@ -16,7 +16,7 @@ pub trait Storage {
     type Slots<T: Copy>: Deref<Target = [T]> + DerefMut;
     /// The auxiliary arrays (capacity `A`: energy, XSPH, measured walls, the wall state).
     type Aux<T: Copy>: Deref<Target = [T]> + DerefMut;
-    /// The cell-order copy of the positions (capacity `S`).
+    /// The cell-order copy of the positions and each particle's cell (capacity `S`).
     type Copy<T: Copy>: Deref<Target = [T]> + DerefMut;
     /// The strain rates of the stress viscosity (capacity `E`).
     type Strain<T: Copy>: Deref<Target = [T]> + DerefMut;
@@ -98,7 +98,7 @@ impl Capacity {
         let r = core::mem::size_of::<R>();
         self.particles * (SLOT_ARRAYS * r + core::mem::size_of::<Kind>() + 4)
             + self.aux * AUX_ARRAYS * r
-            + self.copy * 2 * r
+            + self.copy * (2 * r + 4)
             + self.strain * STRAIN_ARRAYS * r
             + self.cells * 4
     }

@@ -36,7 +36,7 @@
 //! With `approach_only` (the default of the impulse form) a pair collides only when
 //! `(v*_i - ṽ_j)·x_ij < 0`.
 
-use crate::grid::{for_each_within, Bins, Grid};
+use crate::grid::{any_cell_near, for_each_within, Bins, Grid};
 use crate::error::{Param, ParamError};
 use crate::real::{powi, Real};
 use crate::particle::Kind;
@@ -391,6 +391,9 @@ pub(crate) struct Contacts<'a, R> {
     pub measured: (u32, u32),
     pub grid: &'a Grid<R>,
     pub bins: Bins<'a>,
+    /// For each cell-order slot, nonzero where it is the first of a cell that holds a wall
+    /// particle (when the world keeps its cell index).
+    pub wall_cells: Option<&'a [u32]>,
     pub kind: &'a [Kind],
     pub x: &'a [R],
     pub y: &'a [R],
@@ -409,6 +412,20 @@ pub(crate) struct Impulse<R> {
 }
 
 impl<R: Real> Contacts<'_, R> {
+    /// Can any wall particle be among i's scanned neighbours? False only where no cell around i
+    /// holds one: then the scan meets no wall, and the impulse leaves i's velocity as it is.
+    #[inline(always)]
+    fn walls_near(&self, i: usize) -> bool {
+        let Some(w) = self.wall_cells else {
+            return true;
+        };
+        let start = self.bins.start;
+        any_cell_near(self.grid, self.x[i], self.y[i], |c| {
+            let s = start[c] as usize;
+            s < start[c + 1] as usize && w.get(s).is_some_and(|&f| f != 0)
+        })
+    }
+
     /// `v_i ← v*_i - (F v*_i - S)/max(1, F)` over i's wall contacts (module documentation),
     /// summed in the grid's fixed pair order. Wall particles keep their velocity.
     #[inline]
@@ -420,7 +437,7 @@ impl<R: Real> Contacts<'_, R> {
             mx: R::ZERO,
             my: R::ZERO,
         };
-        if self.kind[i] != Kind::Fluid {
+        if self.kind[i] != Kind::Fluid || !self.walls_near(i) {
             return out;
         }
         if self.normal {

@@ -85,9 +85,11 @@ pub type LeanFixedWorld<const N: usize, const C: usize> = World<crate::real::Fix
 /// no memory, and a scene that does ask needs `A >= ` its particle count.
 ///
 /// `S` is the capacity of a copy of the positions in grid-cell order that the pair scans read
-/// contiguously (two values per particle). The default `S = N` keeps it; `S = 0` saves its
-/// memory (for small targets) and the scans read the positions through the cell index instead:
-/// the same pairs in the same order, the same bits, somewhat slower.
+/// contiguously (two values per particle), and of each particle's cell, which lets the binning
+/// be split over threads (a `u32` per particle). The default `S = N` keeps them; `S = 0` saves
+/// their memory (for small targets): the scans read the positions through the cell index and
+/// the binning runs on the stepping thread: the same pairs in the same order, the same bits,
+/// somewhat slower.
 ///
 /// `E` is the capacity of the strain rates (three values per particle) that only the stress
 /// viscosity reads ([`Params::needs_strain`]). The default `E = N` keeps them; a world for
@@ -159,6 +161,9 @@ pub struct WorldIn<R: Real, St: Storage> {
     /// Positions in cell order (`xs[k] = x[sorted[k]]`), for the pair scans, when `S >= n`.
     xs: St::Copy<R>,
     ys: St::Copy<R>,
+    /// Each particle's cell, for the binning split over threads ([`crate::grid::bin_keyed`]), when
+    /// `S >= n`.
+    keys: St::Copy<u32>,
     /// A squared fluid speed reached outside this world (another part of a decomposed domain),
     /// which the shift's scale includes ([`World::set_external_speed2`]).
     external_speed2: Option<R>,
@@ -213,6 +218,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize, co
             sorted: Arr([0; N]),
             xs: Arr([R::ZERO; S]),
             ys: Arr([R::ZERO; S]),
+            keys: Arr([0; S]),
             external_speed2: None,
         }
     }
@@ -683,6 +689,7 @@ impl<R: Real> WorldIn<R, Heap> {
             sorted: boxed(cap.particles, 0)?,
             xs: boxed(cap.copy, z)?,
             ys: boxed(cap.copy, z)?,
+            keys: boxed(cap.copy, 0)?,
             external_speed2: None,
         })
     }

@@ -149,7 +149,26 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         let cells = self.grid.cells();
         let na = self.na();
         let reach = (2.0 * self.params.wall.range()).min(self.params.support());
+        // where the world keeps the cell index, it marks the first cell-order slot of each cell
+        // holding a wall particle (the index is free until the next binning): a fluid particle
+        // with no such cell around it has no contact, and its impulse is its velocity as it is
+        let binned = (self.start[cells] as usize).min(n);
+        let walls = self.keys.len() >= n && self.xs.len() >= n;
+        if walls {
+            let (grid, kind, start, sorted) = (&self.grid, &self.kind[..n], &self.start[..cells + 1], &self.sorted[..binned]);
+            let (xs, ys) = (&self.xs[..binned], &self.ys[..binned]);
+            exec::fill(exec, 0, &mut self.keys[..binned], binned, &|k| {
+                let c = grid.cell_of(xs[k], ys[k]);
+                let first = c != grid::NO_CELL && start[c as usize] as usize == k;
+                let wall = first && {
+                    let (s, e) = (start[c as usize] as usize, start[c as usize + 1] as usize);
+                    sorted[s..e].iter().any(|&j| kind[j as usize] == Kind::Wall)
+                };
+                (u32::from(wall), ())
+            });
+        }
         let contacts = Contacts {
+            wall_cells: if walls { Some(&self.keys[..binned]) } else { None },
             r0sq: k.r0sq,
             five_over_dp2: k.five_over_dp2,
             approach_only: k.approach_only,
@@ -199,13 +218,11 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
     pub(super) fn evaluate<E: Executor>(&mut self, exec: &E) -> EvalSummary<R> {
         let n = self.n;
         exec.stage(Stage::Bin);
-        grid::bin(
-            &self.grid,
-            &self.x[..n],
-            &self.y[..n],
-            &mut self.start,
-            &mut self.sorted[..n],
-        );
+        if self.keys.len() >= n {
+            grid::bin_keyed(exec, &self.grid, &self.x[..n], &self.y[..n], &mut self.keys[..n], &mut self.start, &mut self.sorted[..n]);
+        } else {
+            grid::bin(&self.grid, &self.x[..n], &self.y[..n], &mut self.start, &mut self.sorted[..n]);
+        }
         if self.xs.len() >= n {
             // the cell-order copy of the positions, `xs[k] = x[sorted[k]]` for the binned
             // particles, split over the executor: each slot is one read, so any split gives the

@@ -394,3 +394,45 @@ fn the_wall_force_is_the_sum_of_the_particles_terms() {
     }
     assert!(total > 100, "only {total} of 160 steps with a force");
 }
+
+/// The collision impulse skips the fluid particles with no wall particle in the cells around
+/// them (where the world keeps its cell index, `S = N`): a world without the index (`S = 0`)
+/// scans every fluid particle, and the two step to the same bits, for both impulse forms, with
+/// part of the fluid far enough from the walls to be skipped.
+#[test]
+fn the_impulse_skips_only_particles_with_no_wall_around() {
+    use crate::wall::CollisionForm;
+    for form in [CollisionForm::Impulse, CollisionForm::ImpulseUnguarded, CollisionForm::ImpulseNormal] {
+        let wall = WallModel::Collision { r0: crate::scenes::PAPER_DX, d_p: crate::scenes::PAPER_DX, approach_only: true, form };
+        let mut p = paper_cavity(32, wall);
+        p.body_force = [0.0, -2e-2];
+        let mut with = World::<f32, 2048, 1024, 0, 2048, 2048>::new();
+        let mut without = World::<f32, 2048, 1024, 0, 0, 2048>::new();
+        with.fill32(&p);
+        without.fill32(&p);
+        let mut skipped = 0;
+        for step in 0..60 {
+            with.step().expect("step");
+            without.step().expect("step");
+            assert_eq!(with.digest(), without.digest(), "{form:?} step {step}: the skip changes no bit");
+            // the fluid particles the skip leaves out, counted from the binning itself
+            let (n, start, sorted) = (with.n, &with.start, &with.sorted);
+            let wall_in = |c: usize| (start[c]..start[c + 1]).any(|k| with.kind[sorted[k as usize] as usize] == Kind::Wall);
+            skipped += (0..n)
+                .filter(|&i| with.kind[i] == Kind::Fluid && !crate::grid::any_cell_near(&with.grid, with.x[i], with.y[i], wall_in))
+                .count();
+        }
+        assert!(skipped > 0, "{form:?}: no particle was far enough from the walls to be skipped");
+    }
+}
+
+impl<St: Storage> WorldIn<f32, St> {
+    /// Fills the world with the 32 × 32 paper cavity.
+    fn fill32(&mut self, p: &Params) {
+        self.configure(p).expect("configure");
+        paper_cavity_particles(32, |k, init| {
+            let r = if k == Kind::Fluid { self.push_fluid(&init) } else { self.push_wall(&init) };
+            assert!(r.is_ok(), "{r:?}");
+        });
+    }
+}

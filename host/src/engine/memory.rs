@@ -44,7 +44,8 @@ pub struct Layout {
     pub base: usize,
     /// Bytes per particle slot: 13 scalar arrays, the kind byte and the sorted index.
     pub particle: usize,
-    /// Bytes per slot of the cell-order copy of the positions (2 scalar arrays).
+    /// Bytes per slot of the cell-order copy of the positions (2 scalar arrays) and the cell
+    /// index of the threaded binning (4 B).
     pub copy: usize,
     /// Bytes per strain-rate slot (3 scalar arrays; the stress viscosity only).
     pub strain: usize,

@@ -115,6 +115,7 @@ impl Threads {
 /// `rayon::join` as the core's executor, splitting ranges down to `grain` particles.
 struct Join {
     grain: usize,
+    threads: usize,
 }
 
 /// Pieces per thread that a particle loop is split into: enough that work stealing evens out
@@ -122,9 +123,13 @@ struct Join {
 /// each piece's scratch buffers stays negligible.
 const PIECES_PER_THREAD: usize = 16;
 
-/// The smallest piece of a particle loop run on its own ([`wcsph_core::Executor::grain`]).
-fn grain(particles: usize, threads: usize) -> usize {
-    (particles / (PIECES_PER_THREAD * threads.max(1))).max(64)
+impl Join {
+    /// The executor for `particles` on `threads`: the smallest piece of a particle loop run on
+    /// its own ([`wcsph_core::Executor::grain`]) is a `PIECES_PER_THREAD`-th of a thread's share.
+    fn new(particles: usize, threads: usize) -> Self {
+        let threads = threads.max(1);
+        Self { grain: (particles / (PIECES_PER_THREAD * threads)).max(64), threads }
+    }
 }
 
 impl wcsph_core::Executor for Join {
@@ -139,6 +144,9 @@ impl wcsph_core::Executor for Join {
     }
     fn grain(&self) -> usize {
         self.grain
+    }
+    fn threads(&self) -> usize {
+        self.threads
     }
 }
 
@@ -210,6 +218,9 @@ impl<E: wcsph_core::Executor> wcsph_core::Executor for Timed<'_, E> {
     fn grain(&self) -> usize {
         self.inner.grain()
     }
+    fn threads(&self) -> usize {
+        self.inner.threads()
+    }
     fn stage(&self, stage: wcsph_core::Stage) {
         self.clock.mark(stage);
     }
@@ -274,8 +285,8 @@ where
         match &threads.pool {
             None => WorldIn::step(self),
             Some(pool) => {
-                let grain = grain(self.len(), threads.threads);
-                pool.install(|| self.step_with(&Join { grain }))
+                let join = Join::new(self.len(), threads.threads);
+                pool.install(|| self.step_with(&join))
             }
         }
     }
@@ -283,7 +294,7 @@ where
         match &threads.pool {
             None => self.step_with(&Timed { inner: &wcsph_core::Serial, clock }),
             Some(pool) => {
-                let join = Join { grain: grain(self.len(), threads.threads) };
+                let join = Join::new(self.len(), threads.threads);
                 pool.install(|| self.step_with(&Timed { inner: &join, clock }))
             }
         }
