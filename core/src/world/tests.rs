@@ -397,32 +397,50 @@ fn the_wall_force_is_the_sum_of_the_particles_terms() {
 
 /// The collision impulse skips the fluid particles with no wall particle in the cells around
 /// them (where the world keeps its cell index, `S = N`): a world without the index (`S = 0`)
-/// scans every fluid particle, and the two step to the same bits, for both impulse forms, with
-/// part of the fluid far enough from the walls to be skipped.
+/// scans every fluid particle, and the two step to the same bits, for the three impulse forms.
+/// The grid is shifted so that a cell boundary runs between the walls and the first fluid
+/// layer: contacts then happen from a neighbouring cell (counted), and part of the fluid is far
+/// enough from the walls to be skipped (counted).
 #[test]
 fn the_impulse_skips_only_particles_with_no_wall_around() {
     use crate::wall::CollisionForm;
+    let dx = crate::scenes::PAPER_DX;
     for form in [CollisionForm::Impulse, CollisionForm::ImpulseUnguarded, CollisionForm::ImpulseNormal] {
-        let wall = WallModel::Collision { r0: crate::scenes::PAPER_DX, d_p: crate::scenes::PAPER_DX, approach_only: true, form };
+        let wall = WallModel::Collision { r0: dx, d_p: dx, approach_only: true, form };
         let mut p = paper_cavity(32, wall);
         p.body_force = [0.0, -2e-2];
+        p.domain.bounds.min = [p.domain.bounds.min[0] - dx, p.domain.bounds.min[1] - dx];
         let mut with = World::<f32, 2048, 1024, 0, 2048, 2048>::new();
         let mut without = World::<f32, 2048, 1024, 0, 0, 2048>::new();
         with.fill32(&p);
         without.fill32(&p);
-        let mut skipped = 0;
+        let (mut skipped, mut across) = (0, 0);
         for step in 0..60 {
+            // counted on the binning the step's impulse sees (the positions are those of the
+            // evaluation): the first step's, then the one the last step left
+            if step > 0 {
+                let w = &with;
+                let (n, start, sorted) = (w.n, &w.start, &w.sorted);
+                let wall_in = |c: usize| (start[c]..start[c + 1]).any(|k| w.kind[sorted[k as usize] as usize] == Kind::Wall);
+                let r0sq = (dx * dx) as f32;
+                for i in (0..n).filter(|&i| w.kind[i] == Kind::Fluid) {
+                    if !crate::grid::any_cell_near(&w.grid, w.x[i], w.y[i], wall_in) {
+                        skipped += 1;
+                    } else if !wall_in(w.grid.cell_of(w.x[i], w.y[i]) as usize) {
+                        let (xi, yi) = (w.x[i], w.y[i]);
+                        let contact = (0..n).any(|j| {
+                            w.kind[j] == Kind::Wall && (xi - w.x[j]) * (xi - w.x[j]) + (yi - w.y[j]) * (yi - w.y[j]) < r0sq
+                        });
+                        across += usize::from(contact);
+                    }
+                }
+            }
             with.step().expect("step");
             without.step().expect("step");
             assert_eq!(with.digest(), without.digest(), "{form:?} step {step}: the skip changes no bit");
-            // the fluid particles the skip leaves out, counted from the binning itself
-            let (n, start, sorted) = (with.n, &with.start, &with.sorted);
-            let wall_in = |c: usize| (start[c]..start[c + 1]).any(|k| with.kind[sorted[k as usize] as usize] == Kind::Wall);
-            skipped += (0..n)
-                .filter(|&i| with.kind[i] == Kind::Fluid && !crate::grid::any_cell_near(&with.grid, with.x[i], with.y[i], wall_in))
-                .count();
         }
         assert!(skipped > 0, "{form:?}: no particle was far enough from the walls to be skipped");
+        assert!(across > 0, "{form:?}: no contact with a wall particle of a neighbouring cell");
     }
 }
 
