@@ -76,13 +76,19 @@ pub trait Executor: Sync {
     #[inline(always)]
     fn stage(&self, _stage: Stage) {}
 
-    /// Runs `a` and `b` and returns both results.
+    /// Runs `a` and `b` and returns both results. The default runs `a`, then `b`, on the
+    /// calling thread.
+    #[inline]
     fn join<A, B, RA, RB>(&self, a: A, b: B) -> (RA, RB)
     where
         A: FnOnce() -> RA + Send,
         B: FnOnce() -> RB + Send,
         RA: Send,
-        RB: Send;
+        RB: Send,
+    {
+        let ra = a();
+        (ra, b())
+    }
 
     /// Ranges at most this long are not split further.
     fn grain(&self) -> usize;
@@ -102,17 +108,6 @@ pub trait Executor: Sync {
 pub struct Serial;
 
 impl Executor for Serial {
-    #[inline]
-    fn join<A, B, RA, RB>(&self, a: A, b: B) -> (RA, RB)
-    where
-        A: FnOnce() -> RA + Send,
-        B: FnOnce() -> RB + Send,
-        RA: Send,
-        RB: Send,
-    {
-        let ra = a();
-        (ra, b())
-    }
     fn grain(&self) -> usize {
         usize::MAX
     }

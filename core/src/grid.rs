@@ -491,16 +491,6 @@ mod tests {
     struct Pieces(usize);
 
     impl Executor for Pieces {
-        fn join<A, B, RA, RB>(&self, a: A, b: B) -> (RA, RB)
-        where
-            A: FnOnce() -> RA + Send,
-            B: FnOnce() -> RB + Send,
-            RA: Send,
-            RB: Send,
-        {
-            let ra = a();
-            (ra, b())
-        }
         fn grain(&self) -> usize {
             7
         }
