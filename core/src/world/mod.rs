@@ -162,7 +162,8 @@ pub struct WorldIn<R: Real, St: Storage> {
     xs: St::Copy<R>,
     ys: St::Copy<R>,
     /// Each particle's cell, for the binning split over threads ([`crate::grid::bin_keyed`]), when
-    /// `S >= n`.
+    /// `S >= n`; after the binning, until the next, the collision impulse's marks of the cells
+    /// that hold a wall particle (one per cell-order slot).
     keys: St::Copy<u32>,
     /// A squared fluid speed reached outside this world (another part of a decomposed domain),
     /// which the shift's scale includes ([`World::set_external_speed2`]).
@@ -254,6 +255,12 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         } else {
             0
         }
+    }
+
+    /// Does the world keep the cell-order copy of the positions and the cell index (`S >= n`;
+    /// the two are one capacity class)?
+    fn cell_order(&self) -> bool {
+        self.xs.len() >= self.n
     }
 
     /// Length of the strain-rate slices in use.

@@ -153,7 +153,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         // holding a wall particle (the index is free until the next binning): a fluid particle
         // with no such cell around it has no contact, and its impulse is its velocity as it is
         let binned = (self.start[cells] as usize).min(n);
-        let walls = self.keys.len() >= n && self.xs.len() >= n;
+        let walls = self.cell_order();
         if walls {
             let (grid, kind, start, sorted) = (&self.grid, &self.kind[..n], &self.start[..cells + 1], &self.sorted[..binned]);
             let (xs, ys) = (&self.xs[..binned], &self.ys[..binned]);
@@ -218,12 +218,12 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
     pub(super) fn evaluate<E: Executor>(&mut self, exec: &E) -> EvalSummary<R> {
         let n = self.n;
         exec.stage(Stage::Bin);
-        if self.keys.len() >= n {
+        if self.cell_order() {
             grid::bin_keyed(exec, &self.grid, &self.x[..n], &self.y[..n], &mut self.keys[..n], &mut self.start, &mut self.sorted[..n]);
         } else {
             grid::bin(&self.grid, &self.x[..n], &self.y[..n], &mut self.start, &mut self.sorted[..n]);
         }
-        if self.xs.len() >= n {
+        if self.cell_order() {
             // the cell-order copy of the positions, `xs[k] = x[sorted[k]]` for the binned
             // particles, split over the executor: each slot is one read, so any split gives the
             // same copy
@@ -255,7 +255,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         let continuity = matches!(self.params.density, DensityMethod::Continuity);
         let none: &[R] = &[];
         // the positions the pair scans read: the cell-order copy when the world keeps one
-        let near = if self.xs.len() >= n {
+        let near = if self.cell_order() {
             Near::CellOrder { x: &self.xs[..n], y: &self.ys[..n] }
         } else {
             Near::Indexed { x: &self.x[..n], y: &self.y[..n] }
