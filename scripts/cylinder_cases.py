@@ -325,3 +325,4 @@ profile = "uniform"
 
 
 open_case(8)
+open_case(12)

@@ -232,6 +232,70 @@ pub fn windowed_strouhal(rows: &[[f64; 5]], t_from: f64, width: f64) -> Vec<[f64
     out
 }
 
+/// The shedding periods of `Cl`, one per cycle, from the upward crossings of its mean, as
+/// `[t, T]` (the cycle's first crossing and its length, L/U), over rows from `t_from` on.
+/// `st` is a first estimate of the frequency (the spectral [`ForceStats::strouhal`]): the lift
+/// is first smoothed by a centred running mean over `1/(8 st)` (an eighth of a period, which
+/// removes the SPH lift's step-scale noise and leaves the crossings of the shedding where they
+/// are), and a crossing counts only after the smoothed lift has been below its mean by 0.3 of
+/// its rms since the last one, so noise around the mean cannot count twice. Where the spectrum
+/// peak is an average over the window, the periods show a frequency that drifts through it.
+/// Empty when `st` is not positive and finite or the window holds under two crossings.
+pub fn shedding_periods(rows: &[[f64; 5]], t_from: f64, st: f64) -> Vec<[f64; 2]> {
+    let w: Vec<&[f64; 5]> = rows.iter().filter(|r| r[0] >= t_from).collect();
+    if !(st.is_finite() && st > 0.0) || w.len() < 8 {
+        return Vec::new();
+    }
+    let span = w[w.len() - 1][0] - w[0][0];
+    if !(span > 0.0) {
+        return Vec::new();
+    }
+    let dt = span / (w.len() - 1) as f64;
+    let half = (0.125 / st / dt / 2.0).round() as usize;
+    if w.len() <= 2 * half + 2 {
+        return Vec::new();
+    }
+    let mut prefix = Vec::with_capacity(w.len() + 1);
+    prefix.push(0.0);
+    for r in &w {
+        prefix.push(prefix[prefix.len() - 1] + r[4]);
+    }
+    let m = (2 * half + 1) as f64;
+    let (t, y): (Vec<f64>, Vec<f64>) = (half..w.len() - half)
+        .map(|k| (w[k][0], (prefix[k + half + 1] - prefix[k - half]) / m))
+        .unzip();
+    let n = y.len() as f64;
+    let mean = y.iter().sum::<f64>() / n;
+    let rms = (y.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt();
+    if !(rms > 0.0) {
+        return Vec::new();
+    }
+    let mut ups: Vec<f64> = Vec::new();
+    let mut armed = false;
+    for k in 1..y.len() {
+        let (a, b) = (y[k - 1] - mean, y[k] - mean);
+        if b < -0.3 * rms {
+            armed = true;
+        }
+        if armed && a < 0.0 && b >= 0.0 {
+            ups.push(t[k - 1] + (t[k] - t[k - 1]) * (-a) / (b - a));
+            armed = false;
+        }
+    }
+    ups.windows(2).map(|p| [p[0], p[1] - p[0]]).collect()
+}
+
+/// The mean frequency of whole shedding cycles: their number over their total length
+/// (NaN when there are none).
+pub fn strouhal_of_periods(periods: &[[f64; 2]]) -> f64 {
+    let total: f64 = periods.iter().map(|p| p[1]).sum();
+    if periods.is_empty() || !(total > 0.0) {
+        f64::NAN
+    } else {
+        periods.len() as f64 / total
+    }
+}
+
 /// A fit `y = a + b ln(x − c)` and its goodness.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct LogFit {

@@ -65,7 +65,8 @@ use serde::Serialize;
 use wcsph_core::WallModel;
 
 use crate::analysis::signal::{
-    fit_log, force_stats, sigma_against, windowed_strouhal, write_forces, ForceStats, LogFit,
+    fit_log, force_stats, shedding_periods, sigma_against, strouhal_of_periods, windowed_strouhal,
+    write_forces, ForceStats, LogFit,
 };
 use crate::engine::output::{fmt, write_atomic};
 use crate::engine::probe::Interp;
@@ -187,6 +188,15 @@ pub struct Summary {
     pub st_windows: Vec<[f64; 3]>,
     /// The same for the reference's force history (`forces.csv`), when one is given.
     pub reference_st_windows: Vec<[f64; 3]>,
+    /// The shedding cycles of the lift over the window, `[start, period]` (L/U), from its
+    /// upward mean crossings ([`shedding_periods`]): whether the frequency drifts in the window.
+    pub shedding_periods: Vec<[f64; 2]>,
+    /// St of those whole cycles: their number over their total length (NaN when none).
+    pub strouhal_periods: f64,
+    /// The same for the reference's force history over the same window.
+    pub reference_shedding_periods: Vec<[f64; 2]>,
+    /// St of the reference's whole cycles in the window.
+    pub reference_strouhal_periods: f64,
     /// Largest summed collision factor `Σ 1/(1 + 5 r²/d_p²)` over walls within r0, at the
     /// start and at the end (0 unless the collision model is on).
     pub collision_factor: [f64; 2],
@@ -458,7 +468,7 @@ pub fn analyse(scene: &Scene, dir: &Path, reference: Option<&Path>, t_avg: Optio
     let recovery_fit = fit_log(&xs, &rec);
     let (mut reference_fit, mut sig_rec, mut sig_tau, mut ref_forces) = (None, None, None, None);
     let (mut ref_rec, mut ref_tau): (Option<Vec<[f64; 2]>>, Option<Vec<[f64; 2]>>) = (None, None);
-    let (mut ref_second, mut ref_windows) = (None, Vec::new());
+    let (mut ref_second, mut ref_windows, mut ref_periods) = (None, Vec::new(), Vec::new());
     if let Some(rd) = reference {
         let rr = channel::read_pairs(&rd.join("recovery.csv"))?;
         let rt = channel::read_pairs(&rd.join("tau_xy.csv"))?;
@@ -472,6 +482,7 @@ pub fn analyse(scene: &Scene, dir: &Path, reference: Option<&Path>, t_avg: Optio
         // second spectral peak over its own (as its summary's St)
         if let Ok(rows) = crate::analysis::signal::read_forces(&rd.join("forces.csv")) {
             ref_windows = windowed_strouhal(&rows, t_avg, ST_WINDOW);
+            ref_periods = shedding_periods(&rows, t_avg, ref_forces.map_or(f64::NAN, |r| r[0]));
             ref_second = channel::read_t_avg(rd).map(|ta| {
                 let s = force_stats(&rows, ta);
                 [s.strouhal_second, s.second_power]
@@ -533,6 +544,7 @@ pub fn analyse(scene: &Scene, dir: &Path, reference: Option<&Path>, t_avg: Optio
         rr.first().and_then(serde_json::Value::as_f64).unwrap_or(f64::NAN) / rho0,
         rr.get(1).and_then(serde_json::Value::as_f64).unwrap_or(f64::NAN) / rho0,
     ];
+    let periods = shedding_periods(&forces, t_avg, stats.strouhal);
     let summary = Summary {
         name: scene.name.clone(),
         wall_model: wname.to_string(),
@@ -557,6 +569,10 @@ pub fn analyse(scene: &Scene, dir: &Path, reference: Option<&Path>, t_avg: Optio
         reference_second_peak: ref_second,
         st_windows: windowed_strouhal(&forces, t_avg, ST_WINDOW),
         reference_st_windows: ref_windows,
+        strouhal_periods: strouhal_of_periods(&periods),
+        shedding_periods: periods,
+        reference_strouhal_periods: strouhal_of_periods(&ref_periods),
+        reference_shedding_periods: ref_periods,
         collision_factor: cf,
         void_fraction: voids,
         penetrations: [int("max_penetrations") as u32, int("penetrations") as u32],
@@ -628,6 +644,21 @@ pub fn print_summary(s: &Summary, out: &Path) {
     }
     if !s.reference_st_windows.is_empty() {
         println!("  reference St per window:  {}", show(&s.reference_st_windows));
+    }
+    let cycles = |p: &[[f64; 2]]| p.iter().map(|c| format!("{:.2}", c[1])).collect::<Vec<_>>().join(" ");
+    if !s.shedding_periods.is_empty() {
+        println!(
+            "  shedding periods (L/U, upward crossings of the lift's mean): {}; St of these cycles {:.4}",
+            cycles(&s.shedding_periods),
+            s.strouhal_periods
+        );
+    }
+    if !s.reference_shedding_periods.is_empty() {
+        println!(
+            "  reference shedding periods, same window:                   {}; St of these cycles {:.4}",
+            cycles(&s.reference_shedding_periods),
+            s.reference_strouhal_periods
+        );
     }
     if let Some(fit) = s.recovery_fit {
         println!(

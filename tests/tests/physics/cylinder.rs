@@ -4,7 +4,8 @@
 
 use wcsph::scenes::case;
 use wcsph::analysis::signal::{
-    fit_log, force_stats, read_forces, spectrum_peaks, strouhal, windowed_strouhal,
+    fit_log, force_stats, read_forces, shedding_periods, spectrum_peaks, strouhal,
+    strouhal_of_periods, windowed_strouhal,
 };
 use wcsph::studies::cylinder;
 use wcsph::engine::observers::SpeedController;
@@ -119,6 +120,46 @@ fn spectrum_peaks_show_a_switching_frequency() {
     assert!(close(w[0][2], f1) && close(w[1][2], f2), "{w:?}");
     let single = force_stats(&rows[..15_000], 30.0);
     assert!(single.second_power == 0.0 && single.strouhal_second.is_nan(), "{single:?}");
+}
+
+/// The shedding periods of a noisy lift whose frequency drifts: each cycle's length is the
+/// signal's to within a few samples, noise at the mean does not add crossings, and the St of
+/// the cycles is the mean frequency of whole cycles.
+#[test]
+fn shedding_periods_follow_a_drifting_frequency() {
+    let pi2 = 2.0 * std::f64::consts::PI;
+    let dt = 0.001;
+    // the phase of a frequency falling linearly from 0.25 to 0.22 over t = 30-60
+    let f = |t: f64| 0.25 - 0.03 * (t - 30.0) / 30.0;
+    let phase = |t: f64| pi2 * (0.25 * (t - 30.0) - 0.015 * (t - 30.0) * (t - 30.0) / 30.0);
+    let mut state = 7u64;
+    let rows: Vec<[f64; 5]> = (0..=30_000)
+        .map(|k| {
+            let t = 30.0 + k as f64 * dt;
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let noise = ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0;
+            [t, 0.0, 0.0, 3.0, 0.1 + 0.8 * (phase(t) + 0.4).sin() + 0.3 * noise]
+        })
+        .collect();
+    let st = force_stats(&rows, 30.0).strouhal;
+    assert!(st > 0.22 && st < 0.25, "{st}");
+    let p = shedding_periods(&rows, 30.0, st);
+    // 30 L/U at a mean frequency of 0.235: 7 cycles, 6 whole ones between crossings
+    assert!(p.len() == 6 || p.len() == 7, "{p:?}");
+    for c in &p {
+        // the period of the cycle starting at c[0] is 1/f at about its middle
+        let mid = c[0] + c[1] / 2.0;
+        assert!((c[1] - 1.0 / f(mid)).abs() < 0.02, "{c:?} against {}", 1.0 / f(mid));
+    }
+    assert!(p.windows(2).all(|w| w[1][1] > w[0][1]), "the periods lengthen: {p:?}");
+    let s = strouhal_of_periods(&p);
+    let whole = p.len() as f64 / (p[p.len() - 1][0] + p[p.len() - 1][1] - p[0][0]);
+    assert!((s - whole).abs() < 1e-12, "{s} {whole}");
+    // no estimate, no periods; a constant lift has none either
+    assert!(shedding_periods(&rows, 30.0, f64::NAN).is_empty());
+    let flat: Vec<[f64; 5]> = rows.iter().map(|r| [r[0], 0.0, 0.0, 3.0, 0.5]).collect();
+    assert!(shedding_periods(&flat, 30.0, 0.2).is_empty());
+    assert!(strouhal_of_periods(&[]).is_nan());
 }
 
 /// The controller holds a first-order plant with drag at the target.
