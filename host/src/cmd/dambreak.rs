@@ -65,7 +65,7 @@ pub fn run(a: &Args) -> Result<()> {
 /// `series.csv` with one row per resolution, wall model and reference.
 fn series(a: &Args, walls: &[String]) -> Result<()> {
     fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let mut rows = String::from("n,wall,reference,up_to,points,max_rel,rms_rel,mean_rel,max_penetrations,wall_seconds,status\n");
+    let mut rows = String::from("n,wall,reference,up_to,points,max_rel,max_at,rms_rel,mean_rel,max_penetrations,wall_seconds,status\n");
     let mut finest: Vec<DamRun> = Vec::new();
     let mut failed = Vec::new();
     for &n in &a.n {
@@ -86,12 +86,13 @@ fn series(a: &Args, walls: &[String]) -> Result<()> {
                 anyhow::bail!("a/{n}: no run for the {} errors", e.wall);
             };
             rows += &format!(
-                "{n},{},{},{},{},{},{},{},{},{},{}\n",
+                "{n},{},{},{},{},{},{},{},{},{},{},{}\n",
                 e.wall,
                 e.reference,
                 fmt(e.up_to),
                 e.points,
                 fmt(e.max_rel),
+                fmt(e.max_at),
                 fmt(e.rms_rel),
                 fmt(e.mean_rel),
                 r.max_penetrations,

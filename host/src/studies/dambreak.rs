@@ -692,6 +692,8 @@ pub struct RefError {
     pub points: usize,
     /// Largest |rel. error|.
     pub max_rel: f64,
+    /// The reference's time (T or τ) of that largest error (NaN without points).
+    pub max_at: f64,
     /// RMS rel. error.
     pub rms_rel: f64,
     /// Mean signed rel. error (positive: SPH ahead / higher).
@@ -707,13 +709,22 @@ pub fn errors(run: &DamRun, refs: &[RefSeries]) -> Vec<RefError> {
     let mut out = Vec::new();
     let mut one = |r: &RefSeries, up_to: f64, label: &str| {
         let sim = if r.front { &front } else { &height };
-        let errs: Vec<f64> = r
+        let at: Vec<(f64, f64)> = r
             .points
             .iter()
             .filter(|p| p.0 <= up_to + 1e-9 && p.0 > 0.0)
-            .map(|p| (interp(sim, p.0) - p.1) / p.1)
-            .filter(|e| e.is_finite())
+            .map(|p| (p.0, (interp(sim, p.0) - p.1) / p.1))
+            .filter(|e| e.1.is_finite())
             .collect();
+        let errs: Vec<f64> = at.iter().map(|e| e.1).collect();
+        // the first of the largest, in the reference's order
+        let max_at = at
+            .iter()
+            .fold(None::<(f64, f64)>, |m, e| match m {
+                Some(b) if b.1.abs() >= e.1.abs() => Some(b),
+                _ => Some(*e),
+            })
+            .map_or(f64::NAN, |e| e.0);
         let n = errs.len();
         let nf = n.max(1) as f64;
         out.push(RefError {
@@ -724,6 +735,7 @@ pub fn errors(run: &DamRun, refs: &[RefSeries]) -> Vec<RefError> {
             max_rel: errs
                 .iter()
                 .fold(if n == 0 { f64::NAN } else { 0.0 }, |m, e| m.max(e.abs())),
+            max_at,
             rms_rel: if n == 0 {
                 f64::NAN
             } else {
@@ -801,6 +813,7 @@ pub fn write_errors(path: &Path, errs: &[RefError]) -> Result<()> {
             "up_to",
             "points",
             "max_rel",
+            "max_at",
             "rms_rel",
             "mean_rel",
         ])?;
@@ -811,6 +824,7 @@ pub fn write_errors(path: &Path, errs: &[RefError]) -> Result<()> {
                 fmt(e.up_to),
                 e.points.to_string(),
                 fmt(e.max_rel),
+                fmt(e.max_at),
                 fmt(e.rms_rel),
                 fmt(e.mean_rel),
             ])?;
@@ -1064,17 +1078,18 @@ pub fn print(runs: &[DamRun], errs: &[RefError]) {
         );
     }
     println!(
-        "{:<14} {:<50} {:>6} {:>4} {:>8} {:>8} {:>8}",
-        "wall", "reference", "up to", "pts", "max rel", "rms rel", "mean"
+        "{:<14} {:<50} {:>6} {:>4} {:>8} {:>6} {:>8} {:>8}",
+        "wall", "reference", "up to", "pts", "max rel", "at", "rms rel", "mean"
     );
     for e in errs {
         println!(
-            "{:<14} {:<50} {:>6.2} {:>4} {:>7.1}% {:>7.1}% {:>+7.1}%",
+            "{:<14} {:<50} {:>6.2} {:>4} {:>7.1}% {:>6.2} {:>7.1}% {:>+7.1}%",
             e.wall,
             e.reference,
             e.up_to,
             e.points,
             100.0 * e.max_rel,
+            e.max_at,
             100.0 * e.rms_rel,
             100.0 * e.mean_rel
         );

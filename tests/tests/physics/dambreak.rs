@@ -44,6 +44,8 @@ fn coarse_dam_break_front_and_no_penetration() {
             {
                 assert!(e.points >= 2, "{wall}: {e:?}");
                 assert!(e.max_rel < 0.10, "{wall}: front error {e:?}");
+                // where it is largest: a reference time in the compared range
+                assert!(e.max_at > 0.0 && e.max_at <= e.up_to + 1e-9, "{wall}: {e:?}");
             }
         }
     }
