@@ -187,7 +187,7 @@ pub const CASES: [(&str, bool, CaseFn); 11] = [
 ];
 
 /// Also run by the full `validate` (not `--quick`): tens of minutes each.
-pub const SLOW_CASES: [(&str, CaseFn); 10] = [
+pub const SLOW_CASES: [(&str, CaseFn); 11] = [
     ("cavity-re100-100", cavity_re100_100),
     ("cavity-re100-accurate-100", cavity_re100_accurate_100),
     ("cavity-re400", cavity_re400),
@@ -197,6 +197,7 @@ pub const SLOW_CASES: [(&str, CaseFn); 10] = [
     ("cylinder-16", cylinder_16),
     ("cylinder-fringe", cylinder_fringe),
     ("cylinder-fringe-16", cylinder_fringe_16),
+    ("cylinder-fringe-20", cylinder_fringe_20),
     ("cylinder-open", cylinder_open),
 ];
 
@@ -366,6 +367,19 @@ fn cylinder_fringe_16(ctx: &Ctx) -> Result<Vec<Row>> {
     )
 }
 
+/// The finest member of the fringe-channel series, dx = L/20
+/// (`cases/square_cylinder_fringe_20.toml`; about an hour per wall model on two threads): the
+/// collision wall as the case has it, the Lennard-Jones wall with the background pressure
+/// p0 = 3 ρU² of its series (`--set fluid.p0=3`: with the case's p0 = 0 its wake cavitates).
+fn cylinder_fringe_20(ctx: &Ctx) -> Result<Vec<Row>> {
+    cylinder_series_with(
+        ctx,
+        "square_cylinder_fringe_20",
+        include_str!("../../../../cases/square_cylinder_fringe_20.toml"),
+        &["fluid.p0=3".to_string()],
+    )
+}
+
 /// Sohankar, Norberg & Davidson (1998)'s open channel at Re = 100
 /// (`cases/square_cylinder_open_8.toml`: periodic sides and a fringe relaxing to the uniform
 /// stream stand in for their inflow, outflow and free-slip sides), both wall models: St and
@@ -511,9 +525,14 @@ impl CylinderRun {
 /// `base` run with the collision wall, then with Lennard-Jones, each into `ctx.out/NAME_WALL`
 /// and analysed against the grid solution in `ref_dir`.
 fn both_walls(ctx: &Ctx, name: &str, base: &Scene, ref_dir: &Path, case: &'static str) -> Result<Vec<CylinderRun>> {
-    let resolution = format!("dx = L/{:.0}", 1.0 / base.params.h);
+    both_walls_of(ctx, name, [base, base], ref_dir, case)
+}
+
+/// [`both_walls`] with a scene of its own for each wall model (collision, Lennard-Jones).
+fn both_walls_of(ctx: &Ctx, name: &str, bases: [&Scene; 2], ref_dir: &Path, case: &'static str) -> Result<Vec<CylinderRun>> {
+    let resolution = format!("dx = L/{:.0}", 1.0 / bases[0].params.h);
     let mut runs = Vec::new();
-    for wall in ["collision", "lennard-jones"] {
+    for (wall, base) in ["collision", "lennard-jones"].into_iter().zip(bases) {
         let mut scene = base.clone();
         scene.set_wall(wall).map_err(anyhow::Error::msg)?;
         let opts = crate::engine::run::RunOptions {
@@ -532,8 +551,20 @@ fn both_walls(ctx: &Ctx, name: &str, base: &Scene, ref_dir: &Path, case: &'stati
 }
 
 fn cylinder_series(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
+    cylinder_series_with(ctx, name, text, &[])
+}
+
+/// [`cylinder_series`] with case keys set for the Lennard-Jones run only (`KEY=VALUE`, as
+/// `--set`).
+fn cylinder_series_with(ctx: &Ctx, name: &str, text: &str, lj_sets: &[String]) -> Result<Vec<Row>> {
     use crate::reference::channel;
     let (base, t_end, t_avg) = written_case(ctx, name, text)?;
+    let lj = if lj_sets.is_empty() {
+        base.clone()
+    } else {
+        let edited = crate::scenes::overrides::apply(text, lj_sets)?;
+        case::parse(&edited, &format!("{name}.toml"))?
+    };
     let mut cfg = channel::ChannelConfig::paper(1.0 / base.params.nu, 40);
     cfg.t_end = t_end;
     cfg.t_avg = t_avg;
@@ -553,7 +584,7 @@ fn cylinder_series(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
     let ref_dir = channel_reference(ctx, &ref_name, &cfg)?;
     let label = if f.on() { "cylinder, fringe" } else { "cylinder" };
     let mut rows = Vec::new();
-    for run in both_walls(ctx, name, &base, &ref_dir, label)? {
+    for run in both_walls_of(ctx, name, [&base, &lj], &ref_dir, label)? {
         let (s, row) = (&run.summary, |m: &str, v: f64, r: String, t: Target| run.row(m, v, r, t));
         let rf = s.reference_forces.unwrap_or([f64::NAN; 3]);
         let rel = |v: f64, r: f64| (v / r - 1.0).abs();
