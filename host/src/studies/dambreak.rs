@@ -717,14 +717,11 @@ pub fn errors(run: &DamRun, refs: &[RefSeries]) -> Vec<RefError> {
             .filter(|e| e.1.is_finite())
             .collect();
         let errs: Vec<f64> = at.iter().map(|e| e.1).collect();
-        // the first of the largest, in the reference's order
-        let max_at = at
-            .iter()
-            .fold(None::<(f64, f64)>, |m, e| match m {
-                Some(b) if b.1.abs() >= e.1.abs() => Some(b),
-                _ => Some(*e),
-            })
-            .map_or(f64::NAN, |e| e.0);
+        // the largest error and where it is (the first of equals, in the reference's order)
+        let worst = at.iter().fold(None::<(f64, f64)>, |m, e| match m {
+            Some(b) if b.1.abs() >= e.1.abs() => Some(b),
+            _ => Some(*e),
+        });
         let n = errs.len();
         let nf = n.max(1) as f64;
         out.push(RefError {
@@ -732,10 +729,8 @@ pub fn errors(run: &DamRun, refs: &[RefSeries]) -> Vec<RefError> {
             reference: format!("{}{label}", r.name),
             up_to,
             points: n,
-            max_rel: errs
-                .iter()
-                .fold(if n == 0 { f64::NAN } else { 0.0 }, |m, e| m.max(e.abs())),
-            max_at,
+            max_rel: worst.map_or(f64::NAN, |e| e.1.abs()),
+            max_at: worst.map_or(f64::NAN, |e| e.0),
             rms_rel: if n == 0 {
                 f64::NAN
             } else {
