@@ -189,7 +189,7 @@ for n in (8, 16, 32):
 case("square_cylinder_dplus_8_c20", 8, "delta-plus", 60, 30,
      "The L/8 member of the series at twice the sound speed (c = 20 U): is the error compressibility?",
      c=20.0, dt=0.001)
-for n in (8, 12, 16, 20):
+for n in (8, 12, 16, 20, 32):
     case(f"square_cylinder_fringe_{n}", n, "delta-plus", 60, 30,
          f"The L/{n} member of the series with a fringe over x = 17-20 L: the wake is wiped and a "
          "developed channel flow re-enters, so the shedding is not driven by its own re-entering "
