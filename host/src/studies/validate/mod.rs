@@ -187,7 +187,7 @@ pub const CASES: [(&str, bool, CaseFn); 11] = [
 ];
 
 /// Also run by the full `validate` (not `--quick`): tens of minutes each.
-pub const SLOW_CASES: [(&str, CaseFn); 11] = [
+pub const SLOW_CASES: [(&str, CaseFn); 12] = [
     ("cavity-re100-100", cavity_re100_100),
     ("cavity-re100-accurate-100", cavity_re100_accurate_100),
     ("cavity-re400", cavity_re400),
@@ -199,6 +199,7 @@ pub const SLOW_CASES: [(&str, CaseFn); 11] = [
     ("cylinder-fringe-16", cylinder_fringe_16),
     ("cylinder-fringe-20", cylinder_fringe_20),
     ("cylinder-open", cylinder_open),
+    ("cylinder-open-12", cylinder_open_12),
 ];
 
 // ---------------------------------------------------------------- dam break, cylinder
@@ -388,9 +389,21 @@ fn cylinder_fringe_20(ctx: &Ctx) -> Result<Vec<Row>> {
 /// (`wcsph reference channel --sohankar --periodic-sides`); penetrations (0). About an hour per
 /// wall model on one thread.
 fn cylinder_open(ctx: &Ctx) -> Result<Vec<Row>> {
+    open_channel(ctx, "square_cylinder_open_8", include_str!("../../../../cases/square_cylinder_open_8.toml"))
+}
+
+/// [`cylinder_open`] at dx = L/12 (`cases/square_cylinder_open_12.toml`: 74 736 fluid
+/// particles, 75 000 steps; about 100 minutes per wall model on one thread), against the same
+/// grid.
+fn cylinder_open_12(ctx: &Ctx) -> Result<Vec<Row>> {
+    open_channel(ctx, "square_cylinder_open_12", include_str!("../../../../cases/square_cylinder_open_12.toml"))
+}
+
+/// The open-channel rows of the case `name` (its text `text`): both wall models against
+/// Sohankar et al.'s finest grid and the grid of the same layout.
+fn open_channel(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
     use crate::reference::channel;
-    let name = "square_cylinder_open_8";
-    let (base, t_end, t_avg) = written_case(ctx, name, include_str!("../../../../cases/square_cylinder_open_8.toml"))?;
+    let (base, t_end, t_avg) = written_case(ctx, name, text)?;
     let [st_ref, cd_ref] = sohankar_finest(&crate::studies::dambreak::reference_dir())?;
     let g = crate::studies::cylinder::geometry(&base)?;
     let f = base.params.fringe;
