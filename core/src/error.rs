@@ -21,6 +21,7 @@ pub enum Param {
     WallExponents,
     P0,
     TransportPressure,
+    WallGuard,
     Shifting,
     ShiftingDx,
     Fringe,
@@ -48,6 +49,7 @@ impl Param {
             Param::WallExponents => "wall.n1/n2",
             Param::P0 => "p0",
             Param::TransportPressure => "transport_pressure",
+            Param::WallGuard => "wall.collision.guard",
             Param::Shifting => "shifting",
             Param::ShiftingDx => "dx",
             Param::Fringe => "fringe",
@@ -61,6 +63,13 @@ impl Param {
 pub enum ParamError {
     /// Must be finite and > 0.
     NotPositive {
+        /// Which.
+        what: Param,
+        /// Value given.
+        value: f64,
+    },
+    /// Must be finite, > 0 and < 1.
+    NotAFraction {
         /// Which.
         what: Param,
         /// Value given.
@@ -149,6 +158,9 @@ impl core::fmt::Display for ParamError {
         match *self {
             ParamError::NotPositive { what, value } => {
                 write!(f, "`{}` must be a finite number > 0, got {value}", what.name())
+            }
+            ParamError::NotAFraction { what, value } => {
+                write!(f, "`{}` must be a finite number > 0 and < 1, got {value}", what.name())
             }
             ParamError::Negative { what, value } => {
                 write!(f, "`{}` must be a finite number >= 0, got {value}", what.name())

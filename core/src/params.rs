@@ -267,6 +267,13 @@ pub struct Params {
     /// How wall particles enter the SPH sums. Default [`WallSums::Fixed`]. The generalised
     /// wall needs the world's auxiliary arrays.
     pub wall_sums: WallSums,
+    /// The collision wall's drift guard ([`crate::CollisionForm::Impulse`]): the closest the
+    /// drift may bring a fluid particle in contact to the wall particles' line, as a fraction
+    /// of the local wall-particle spacing s. Default 0.25. Where the wall particles sit s/2
+    /// outside the wall's face (a lattice wall: fluid and wall particles at the centres of the
+    /// cells tiling fluid and solid), 0.5 puts the bound on the face, the line the penetration
+    /// count uses.
+    pub wall_guard: f64,
     /// Background pressure `p_b` (Pa) of the transport-velocity formulation (Adami, Hu &
     /// Adams 2013, J. Comput. Phys. 241:292); 0 = off. Particles are advected with
     /// `ṽ = v + (dt/2) a_b`, `a_b = -p_b Σ_j m_j (1/ρ_i² + 1/ρ_j²) ∇_i W_ij` (their Eq. 13 in
@@ -310,6 +317,7 @@ impl Params {
         shifting: Shifting { factor: 0.0, dx: 0.0 },
         wall: WallModel::None,
         wall_sums: WallSums::Fixed,
+        wall_guard: 0.25,
         transport_pressure: 0.0,
         walls_are_sources: true,
         measured_walls: None,
@@ -420,6 +428,9 @@ impl Params {
         non_negative(self.xsph, Param::Xsph)?;
         non_negative(self.density_diffusion, Param::DensityDiffusion)?;
         non_negative(self.transport_pressure, Param::TransportPressure)?;
+        if !(self.wall_guard.is_finite() && self.wall_guard > 0.0 && self.wall_guard < 1.0) {
+            return Err(E::NotAFraction { what: Param::WallGuard, value: self.wall_guard });
+        }
         non_negative(self.shifting.factor, Param::Shifting)?;
         if self.shifting.factor > 0.0 {
             positive(self.shifting.dx, Param::ShiftingDx)?;

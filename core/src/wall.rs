@@ -227,6 +227,8 @@ pub(crate) enum WallConsts<R> {
         approach_only: bool,
         impulse: bool,
         guard: bool,
+        /// The guard's bound as a fraction of the wall spacing ([`crate::Params::wall_guard`]).
+        guard_frac: R,
         normal: bool,
     },
 }
@@ -238,6 +240,7 @@ pub(crate) struct ImpulseConsts<R> {
     pub five_over_dp2: R,
     pub approach_only: bool,
     pub guard: bool,
+    pub guard_frac: R,
     pub normal: bool,
 }
 
@@ -249,7 +252,7 @@ pub(crate) struct WallKick<R> {
 }
 
 impl<R: Real> WallConsts<R> {
-    pub(crate) fn new(model: &WallModel, dt: f64) -> Self {
+    pub(crate) fn new(model: &WallModel, dt: f64, guard_frac: f64) -> Self {
         match *model {
             WallModel::None => WallConsts::None,
             WallModel::LennardJones { d, r0, n1, n2 } => WallConsts::LennardJones {
@@ -271,6 +274,7 @@ impl<R: Real> WallConsts<R> {
                 approach_only,
                 impulse: form != CollisionForm::Literal,
                 guard: matches!(form, CollisionForm::Impulse | CollisionForm::ImpulseNormal),
+                guard_frac: R::from_f64(guard_frac),
                 normal: form == CollisionForm::ImpulseNormal,
             },
         }
@@ -305,9 +309,10 @@ impl<R: Real> WallConsts<R> {
                 approach_only,
                 impulse: true,
                 guard,
+                guard_frac,
                 normal,
                 ..
-            } => Some(ImpulseConsts { r0sq, five_over_dp2, approach_only, guard, normal }),
+            } => Some(ImpulseConsts { r0sq, five_over_dp2, approach_only, guard, guard_frac, normal }),
             _ => None,
         }
     }
@@ -380,6 +385,8 @@ pub(crate) struct Contacts<'a, R> {
     pub approach_only: bool,
     /// Apply the drift guard.
     pub guard: bool,
+    /// The guard's bound as a fraction of the local wall spacing.
+    pub guard_frac: R,
     /// Damp only the relative velocity along the line of centres ([`CollisionForm::ImpulseNormal`]).
     pub normal: bool,
     /// `min(2 r0, support)²`: where the drift guard looks for the wall line.
@@ -558,7 +565,7 @@ impl<R: Real> Contacts<'_, R> {
     /// it (not farther from it than 1.1 × the distance `s` of its nearest wall neighbour, so a
     /// straight wall's two neighbours, a corner's two, never a diagonal). Where i projects onto
     /// such a segment, at distance d from it with unit normal n toward i, the drift may bring it
-    /// no closer than `d_min = s/4`: the normal velocity relative to the wall (the larger of the
+    /// no closer than `d_min = g s` (`g` = [`crate::Params::wall_guard`], default 1/4): the normal velocity relative to the wall (the larger of the
     /// segment ends' normal speeds) must be at least `(d_min - d)/dt`, or 0 once `d ≤ d_min`.
     /// A velocity below that is reflected half-way back inside the bound (restitution ½), so
     /// particles do not stack on the line `d = d_min` exactly. The velocity change counts in
@@ -594,7 +601,7 @@ impl<R: Real> Contacts<'_, R> {
             return;
         }
         let adjacent = R::from_f64(1.21) * s2;
-        let dmin = R::from_f64(0.25) * s2.sqrt();
+        let dmin = self.guard_frac * s2.sqrt();
         let j1 = near[k1].j as usize;
         let (mlo, mhi) = self.measured;
         let measured = (j1 as u32) >= mlo && (j1 as u32) < mhi;
@@ -656,6 +663,7 @@ type NearWalls<R> = heapless::Vec<Near<R>, NEAR_WALLS>;
 mod tests {
     use super::*;
     use crate::scenes::PAPER_COLLISION;
+    use crate::Params;
 
     #[test]
     fn names_list_every_model_and_form() {
@@ -693,6 +701,7 @@ mod tests {
                 form: CollisionForm::Literal,
             },
             dt,
+            Params::DEFAULT.wall_guard,
         );
         let (x, y) = (1.0e-5, -0.5e-5);
         let r2 = x * x + y * y;
@@ -716,6 +725,7 @@ mod tests {
                 form: CollisionForm::Literal,
             },
             0.1,
+            Params::DEFAULT.wall_guard,
         );
         // i at +x of j moving +x: separating
         assert_eq!(w.acceleration(0.5, 0.0, 0.25, 1.0, 0.0).ax, 0.0);
@@ -732,6 +742,7 @@ mod tests {
                 n2: 4,
             },
             5e-5,
+            Params::DEFAULT.wall_guard,
         );
         let k = w.acceleration(1e-5, 0.0, 1e-10, 0.0, 0.0);
         let s: f64 = 1.25e-5 / 1e-5;

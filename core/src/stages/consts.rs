@@ -262,7 +262,7 @@ impl<R: Real> Consts<R> {
             shift: R::from_f64(-2.0 * p.shifting.factor * p.dt * p.support()),
             shift_on: p.shifting.factor > 0.0,
             inv_wdx: R::from_f64(if wdx > 0.0 { 1.0 / wdx } else { 0.0 }),
-            wall: WallConsts::new(&p.wall, p.dt),
+            wall: WallConsts::new(&p.wall, p.dt, p.wall_guard),
             wall_r2: R::from_f64(r0 * r0),
             measured: p.measured_walls.unwrap_or((0, 0)),
             fringe: FringeConsts::new(&p.fringe),

@@ -173,6 +173,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             five_over_dp2: k.five_over_dp2,
             approach_only: k.approach_only,
             guard: k.guard,
+            guard_frac: k.guard_frac,
             normal: k.normal,
             guard_r2: R::from_f64(reach * reach),
             reach: R::from_f64(if k.guard { reach } else { self.params.wall.range() }),

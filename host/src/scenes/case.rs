@@ -83,6 +83,10 @@
 //!                                   # (unstable where the contact weights add up past about 1.2)
 //! approach_only = true              # collide only approaching pairs; default true for the
 //!                                   # impulse form, false for the literal one
+//! guard = 0.25                      # the drift guard's bound, as a fraction of the wall
+//!                                   # spacing s from the wall particles' line (default 0.25);
+//!                                   # 0.5 holds it on the face of walls whose particles sit
+//!                                   # s/2 outside the container (the penetration count's line)
 //! [wall.lennard_jones]              # optional; defaults (Liu & Liu): d = 1e-2, r0 = fluid.dx/2
 //! d = 1e-2
 //! r0 = 1.25e-5
@@ -811,6 +815,8 @@ struct RawCollision {
     d_p: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     approach_only: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    guard: Option<f64>,
     #[serde(default)]
     form: RawCollisionForm,
 }
@@ -1087,6 +1093,7 @@ impl Builder<'_, '_> {
             }
             ParamError::NotPositive { what, .. }
             | ParamError::Negative { what, .. }
+            | ParamError::NotAFraction { what, .. }
             | ParamError::BadExponent { what, .. } => param_key(what.name(), wall_block),
             ParamError::NotFinite { what, index, .. } => {
                 format!("{}[{index}]", param_key(what.name(), wall_block))
@@ -1316,6 +1323,7 @@ impl Builder<'_, '_> {
             body_force: raw.sph.body_force.0,
             wall,
             wall_sums,
+            wall_guard: col.and_then(|c| c.guard).unwrap_or(Params::DEFAULT.wall_guard),
             transport_pressure: raw.sph.transport_pressure,
             walls_are_sources: raw.wall.sources,
             measured_walls: None,
@@ -2232,6 +2240,13 @@ max = [1e-3, 1e-3]
         let text = format!("{BASE}[wall]\nmodel = \"collision\"\n[wall.collision]\nform = \"implicit\"\n");
         let e = parse(&text, "dir/form.toml").expect_err("unknown form");
         assert_eq!(e.key(), Some("wall.collision.form"), "{e}");
+        // the drift guard's bound: 1/4 by default, the key sets it, and it must lie in (0, 1)
+        assert_eq!(s.params.wall_guard, 0.25);
+        let text = format!("{BASE}[wall]\nmodel = \"collision\"\n[wall.collision]\nguard = 0.5\n");
+        assert_eq!(parse(&text, "dir/guard.toml").expect("parses").params.wall_guard, 0.5);
+        let text = format!("{BASE}[wall]\nmodel = \"collision\"\n[wall.collision]\nguard = 1.5\n");
+        let e = parse(&text, "dir/guard.toml").expect_err("guard past the wall line");
+        assert_eq!(e.key(), Some("wall.collision.guard"), "{e}");
         assert_eq!(
             s.wall_choices.get("lennard-jones").unwrap_or_default(),
             WallModel::LennardJones {

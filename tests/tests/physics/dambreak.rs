@@ -67,3 +67,36 @@ fn hydrostatic_case_key_is_the_dam_breaks_start() {
     dambreak::prepare(&mut again).expect("prepare");
     assert_eq!(again.particles, keyed.particles);
 }
+
+/// The sampled penetration depth: 0 for the initial column, and the distance beyond the wall
+/// line, in spacings, of a fluid particle put past the far wall or under the floor; the
+/// container's own count (`Barriers::penetrated`) agrees on which particles are through.
+#[test]
+fn penetration_depth_is_the_distance_beyond_the_wall_line() {
+    let mut scene = wcsph::scenes::case::parse(&dambreak::case_toml(20), "dam_break_a20.toml").expect("parses");
+    let geo = dambreak::prepare(&mut scene).expect("prepare");
+    let fluid: Vec<usize> = (0..scene.particles.len())
+        .filter(|&i| scene.particles[i].kind == wcsph::scenes::Kind::Fluid)
+        .collect();
+    let mut snap = wcsph::engine::sim::Snapshot {
+        kind: scene.particles.iter().map(|p| p.kind).collect(),
+        x: scene.particles.iter().map(|p| p.x[0]).collect(),
+        y: scene.particles.iter().map(|p| p.x[1]).collect(),
+        ..Default::default()
+    };
+    assert_eq!(dambreak::penetration_depth(&snap, &scene, geo.dx), 0.0);
+    let through = |s: &wcsph::engine::sim::Snapshot| {
+        fluid.iter().filter(|&&i| scene.params.barriers.penetrated(scene.params.domain.periodic, s.x[i], s.y[i])).count()
+    };
+    assert_eq!(through(&snap), 0);
+    // one particle 0.3 dx past the far wall (x = 4 a), one 0.1 dx under the floor
+    snap.x[fluid[0]] = geo.x_wall + 4.0 * geo.a + 0.3 * geo.dx;
+    snap.y[fluid[1]] = geo.y_floor - 0.1 * geo.dx;
+    let d = dambreak::penetration_depth(&snap, &scene, geo.dx);
+    assert!((d - 0.3).abs() < 1e-9, "depth {d}");
+    assert_eq!(through(&snap), 2);
+    // a wall particle outside the container is not a penetration
+    let w = (0..scene.particles.len()).find(|&i| scene.particles[i].kind != wcsph::scenes::Kind::Fluid).expect("walls");
+    snap.x[w] = geo.x_wall - 10.0 * geo.dx;
+    assert!((dambreak::penetration_depth(&snap, &scene, geo.dx) - 0.3).abs() < 1e-9);
+}

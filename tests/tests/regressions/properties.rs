@@ -642,3 +642,77 @@ mod reordering {
         assert!(digest_differs);
     }
 }
+
+/// The collision wall's drift guard ([`Params::wall_guard`]) against a lattice wall: a row of
+/// wall particles at spacing s, s/2 below the face y = 0, and one fluid particle above it
+/// approaching. The drift may bring the particle no closer than `guard · s` to the wall
+/// particles' line, so with the default 1/4 a particle can end up to s/4 past the face, and
+/// with 1/2 it never crosses the face.
+mod drift_guard {
+    use super::*;
+
+    /// The fluid particle's y after one step, starting at `y0` with vertical velocity `vy`.
+    fn landing(guard: f64, y0: f64, vx: f64, vy: f64) -> f64 {
+        let s = 1.0;
+        let mut p = Params::DEFAULT;
+        p.h = s;
+        p.dt = 0.1;
+        p.c = 1.0;
+        p.viscosity = Viscosity::None;
+        p.walls_are_sources = false;
+        p.wall = WallModel::Collision { r0: s, d_p: s, approach_only: true, form: CollisionForm::Impulse };
+        p.wall_guard = guard;
+        p.domain = Domain { bounds: Aabb::new([-10.0, -10.0], [10.0, 10.0]), periodic: [false, false] };
+        let mut w = World::<f64, 32, 256>::new();
+        w.configure(&p).expect("configure");
+        for k in -6..=6 {
+            w.push_wall(&ParticleInit { x: [f64::from(k) * s, -0.5 * s], v: [0.0, 0.0], rho: 1000.0, mass: 1.0 })
+                .expect("wall");
+        }
+        w.push_fluid(&ParticleInit { x: [0.1 * s, y0], v: [vx, vy], rho: 1000.0, mass: 1.0 }).expect("fluid");
+        w.step().expect("step");
+        w.y()[13]
+    }
+
+    /// A particle at 0.3 s above the face (0.8 s from the wall particles' line, in contact)
+    /// whose drift would end 0.15 s past the face: the default guard leaves it there, within
+    /// its s/4 band; the guard at 1/2 holds it on the fluid side.
+    #[test]
+    fn the_default_band_lies_past_the_face_and_half_a_spacing_holds_it() {
+        // the impulse (one contact at r = 0.8 s, weight 1/(1 + 5 · 0.64)) leaves 76 % of v
+        let vy = -(0.3 + 0.15) / (0.1 * (1.0 - 1.0 / (1.0 + 5.0 * 0.8f64.hypot(0.1).powi(2))));
+        let y_default = landing(0.25, 0.3, 0.0, vy);
+        assert!(y_default < 0.0 && y_default > -0.25, "default guard: y = {y_default}");
+        let y_face = landing(0.5, 0.3, 0.0, vy);
+        assert!(y_face > 0.0, "guard 1/2: y = {y_face}");
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        /// However fast and from wherever in contact it approaches, with the guard at 1/2 the
+        /// particle does not end the step past the face.
+        #[test]
+        fn half_a_spacing_keeps_the_fluid_off_the_face(
+            y0 in 0.0f64..0.45,
+            vx in -5.0f64..5.0,
+            vy in -20.0f64..0.0,
+        ) {
+            let y = landing(0.5, y0, vx, vy);
+            prop_assert!(y >= 0.0, "y0 {} v ({}, {}): ended at y = {}", y0, vx, vy, y);
+        }
+    }
+}
+
+/// `wall.collision.guard` must lie strictly between 0 and 1.
+#[test]
+fn wall_guard_outside_zero_one_is_refused() {
+    for g in [0.0, -0.1, 1.0, 1.5, f64::NAN, f64::INFINITY] {
+        let mut p = one_pair_params(KernelKind::Quintic, true, CollisionForm::Impulse, 2.5e-5);
+        p.wall_guard = g;
+        let e = p.validate().expect_err("refused");
+        assert!(e.to_string().contains("wall.collision.guard"), "{g}: {e}");
+    }
+    let mut p = one_pair_params(KernelKind::Quintic, true, CollisionForm::Impulse, 2.5e-5);
+    p.wall_guard = 0.5;
+    p.validate().expect("0.5 is valid");
+}
