@@ -187,7 +187,7 @@ pub const CASES: [(&str, bool, CaseFn); 11] = [
 ];
 
 /// Also run by the full `validate` (not `--quick`): tens of minutes each.
-pub const SLOW_CASES: [(&str, CaseFn); 12] = [
+pub const SLOW_CASES: [(&str, CaseFn); 13] = [
     ("cavity-re100-100", cavity_re100_100),
     ("cavity-re100-accurate-100", cavity_re100_accurate_100),
     ("cavity-re400", cavity_re400),
@@ -198,6 +198,7 @@ pub const SLOW_CASES: [(&str, CaseFn); 12] = [
     ("cylinder-fringe", cylinder_fringe),
     ("cylinder-fringe-16", cylinder_fringe_16),
     ("cylinder-fringe-20", cylinder_fringe_20),
+    ("cylinder-fringe-32", cylinder_fringe_32),
     ("cylinder-open", cylinder_open),
     ("cylinder-open-12", cylinder_open_12),
 ];
@@ -377,6 +378,18 @@ fn cylinder_fringe_20(ctx: &Ctx) -> Result<Vec<Row>> {
         ctx,
         "square_cylinder_fringe_20",
         include_str!("../../../../cases/square_cylinder_fringe_20.toml"),
+        &["fluid.p0=3".to_string()],
+    )
+}
+
+/// The finest member of the fringe-channel series, dx = L/32
+/// (`cases/square_cylinder_fringe_32.toml`: 101 376 fluid particles, 120 000 steps; about two
+/// hours per wall model on two threads), set up as [`cylinder_fringe_20`].
+fn cylinder_fringe_32(ctx: &Ctx) -> Result<Vec<Row>> {
+    cylinder_series_with(
+        ctx,
+        "square_cylinder_fringe_32",
+        include_str!("../../../../cases/square_cylinder_fringe_32.toml"),
         &["fluid.p0=3".to_string()],
     )
 }
