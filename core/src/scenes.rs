@@ -132,7 +132,7 @@ pub fn paper_cavity(per_side: u32, wall: WallModel) -> Params {
         shifting: crate::params::Shifting { factor: 0.0, dx: 0.0 },
         wall,
         wall_sums: crate::params::WallSums::Fixed,
-        wall_guard: 0.25,
+        wall_guard: Params::DEFAULT.wall_guard,
         transport_pressure: 0.0,
         walls_are_sources: true,
         measured_walls: None,

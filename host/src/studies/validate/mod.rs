@@ -374,24 +374,20 @@ fn cylinder_fringe_16(ctx: &Ctx) -> Result<Vec<Row>> {
 /// collision wall as the case has it, the Lennard-Jones wall with the background pressure
 /// p0 = 3 ρU² of its series (`--set fluid.p0=3`: with the case's p0 = 0 its wake cavitates).
 fn cylinder_fringe_20(ctx: &Ctx) -> Result<Vec<Row>> {
-    cylinder_series_with(
-        ctx,
-        "square_cylinder_fringe_20",
-        include_str!("../../../../cases/square_cylinder_fringe_20.toml"),
-        &["fluid.p0=3".to_string()],
-    )
+    fringe_series_member(ctx, "square_cylinder_fringe_20", include_str!("../../../../cases/square_cylinder_fringe_20.toml"))
+}
+
+/// A member of the fringe-channel series: the collision wall as the case has it, the
+/// Lennard-Jones wall with the series' background pressure p0 = 3 ρU².
+fn fringe_series_member(ctx: &Ctx, name: &str, text: &str) -> Result<Vec<Row>> {
+    cylinder_series_with(ctx, name, text, &["fluid.p0=3".to_string()])
 }
 
 /// The finest member of the fringe-channel series, dx = L/32
 /// (`cases/square_cylinder_fringe_32.toml`: 101 376 fluid particles, 120 000 steps; about two
 /// hours per wall model on two threads), set up as [`cylinder_fringe_20`].
 fn cylinder_fringe_32(ctx: &Ctx) -> Result<Vec<Row>> {
-    cylinder_series_with(
-        ctx,
-        "square_cylinder_fringe_32",
-        include_str!("../../../../cases/square_cylinder_fringe_32.toml"),
-        &["fluid.p0=3".to_string()],
-    )
+    fringe_series_member(ctx, "square_cylinder_fringe_32", include_str!("../../../../cases/square_cylinder_fringe_32.toml"))
 }
 
 /// Sohankar, Norberg & Davidson (1998)'s open channel at Re = 100
