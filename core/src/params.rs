@@ -158,15 +158,37 @@ impl Barriers {
     /// Is a fluid particle at `(x, y)` through a wall: outside the container (on an axis that
     /// is not `periodic`) or inside a solid (SPEC §3)?
     pub fn penetrated(&self, periodic: [bool; 2], x: f64, y: f64) -> bool {
-        let mut pen = false;
-        if let Some(cb) = self.container {
-            let outside = |v: f64, a: usize| !(periodic[a] || (v >= cb.min[a] && v <= cb.max[a]));
-            pen |= outside(x, 0) || outside(y, 1);
-        }
+        let mut pen = self.beyond_container(periodic, x, y) > 0.0;
         for s in self.solids.iter().flatten() {
             pen |= x > s.min[0] && x < s.max[0] && y > s.min[1] && y < s.max[1];
         }
         pen
+    }
+
+    /// How far `(x, y)` lies outside the container, on the axes that are not `periodic`: the
+    /// larger of the two axes' distances beyond the lines, 0 inside or on them (and with no
+    /// container). A NaN coordinate on a checked axis is `+∞` away, so [`Self::penetrated`],
+    /// which is this distance being positive (or a solid holding the point), counts it.
+    pub fn beyond_container(&self, periodic: [bool; 2], x: f64, y: f64) -> f64 {
+        let Some(cb) = self.container else {
+            return 0.0;
+        };
+        let mut d = 0.0f64;
+        for (a, v) in [x, y].into_iter().enumerate() {
+            if periodic[a] || (v >= cb.min[a] && v <= cb.max[a]) {
+                continue;
+            }
+            // x ≠ y gives x − y ≠ 0 in IEEE arithmetic, so a point just past a line is > 0 away
+            let e = if v < cb.min[a] {
+                cb.min[a] - v
+            } else if v > cb.max[a] {
+                v - cb.max[a]
+            } else {
+                f64::INFINITY
+            };
+            d = d.max(e);
+        }
+        d
     }
 }
 

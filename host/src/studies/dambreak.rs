@@ -463,23 +463,14 @@ pub struct DamRun {
 }
 
 /// How far the farthest fluid particle lies beyond the container's lines (the wall lines the
-/// penetration count uses), in spacings `dx`; 0 when every fluid particle is inside, or the
-/// scene has no container.
+/// penetration count uses: `Barriers::beyond_container`), in spacings `dx`; 0 when every fluid
+/// particle is inside, or the scene has no container.
 pub fn penetration_depth(s: &Snapshot, scene: &Scene, dx: f64) -> f64 {
-    let Some(c) = scene.params.barriers.container else {
-        return 0.0;
-    };
-    let mut depth = 0.0f64;
-    for i in 0..s.len() {
-        if s.kind[i] != Kind::Fluid {
-            continue;
-        }
-        for (a, v) in [s.x[i], s.y[i]].into_iter().enumerate() {
-            if !scene.params.domain.periodic[a] {
-                depth = depth.max(c.min[a] - v).max(v - c.max[a]);
-            }
-        }
-    }
+    let (b, periodic) = (&scene.params.barriers, scene.params.domain.periodic);
+    let depth = (0..s.len())
+        .filter(|&i| s.kind[i] == Kind::Fluid)
+        .map(|i| b.beyond_container(periodic, s.x[i], s.y[i]))
+        .fold(0.0f64, f64::max);
     depth / dx
 }
 

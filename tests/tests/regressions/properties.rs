@@ -716,3 +716,57 @@ fn wall_guard_outside_zero_one_is_refused() {
     p.wall_guard = 0.5;
     p.validate().expect("0.5 is valid");
 }
+
+/// `Barriers::beyond_container`, the distance the dam break's `pen_depth_dx` reports, and the
+/// penetration count's container test agree: a point is through exactly where it is a positive
+/// distance away, that distance is the farther axis's overshoot, and a periodic axis is never
+/// checked.
+mod beyond_container {
+    use super::*;
+    use wcsph_core::{Barriers, MAX_SOLIDS};
+
+    fn unit_box() -> Barriers {
+        Barriers { container: Some(Aabb::new([0.0, 0.0], [1.0, 2.0])), solids: [None; MAX_SOLIDS] }
+    }
+
+    #[test]
+    fn lines_nan_and_no_container() {
+        let b = unit_box();
+        let open = [false, false];
+        // on the lines and at the corners: inside
+        for (x, y) in [(0.0, 0.0), (1.0, 2.0), (0.5, 2.0), (0.0, 1.3)] {
+            assert_eq!(b.beyond_container(open, x, y), 0.0, "({x}, {y})");
+            assert!(!b.penetrated(open, x, y));
+        }
+        // the smallest step past a line is through
+        let x = 1.0f64.next_up();
+        assert!(b.beyond_container(open, x, 1.0) > 0.0);
+        assert!(b.penetrated(open, x, 1.0));
+        // NaN on a checked axis is infinitely far (and through); on a periodic axis it is not checked
+        assert_eq!(b.beyond_container(open, f64::NAN, 1.0), f64::INFINITY);
+        assert!(b.penetrated(open, 0.5, f64::NAN));
+        assert_eq!(b.beyond_container([true, false], f64::NAN, 1.0), 0.0);
+        let none = Barriers::default();
+        assert_eq!(none.beyond_container(open, -5.0, 9.0), 0.0);
+        assert!(!none.penetrated(open, -5.0, 9.0));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(512))]
+        #[test]
+        fn the_distance_is_the_larger_overshoot_and_positive_exactly_when_through(
+            x in -3.0f64..4.0,
+            y in -3.0f64..5.0,
+            px in any::<bool>(),
+            py in any::<bool>(),
+        ) {
+            let b = unit_box();
+            let periodic = [px, py];
+            let over = |v: f64, lo: f64, hi: f64, p: bool| if p { 0.0 } else { (lo - v).max(v - hi).max(0.0) };
+            let want = over(x, 0.0, 1.0, px).max(over(y, 0.0, 2.0, py));
+            let d = b.beyond_container(periodic, x, y);
+            prop_assert_eq!(d, want);
+            prop_assert_eq!(b.penetrated(periodic, x, y), d > 0.0);
+        }
+    }
+}
