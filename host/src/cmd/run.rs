@@ -158,6 +158,12 @@ pub struct ResumeArgs {
     /// Write a checkpoint every N steps from here on (0: none).
     #[arg(long)]
     pub checkpoint_every: Option<u64>,
+    /// Re-sort the fluid particles into cell order every N steps from here on (0: never),
+    /// instead of the run's own interval. It restores the memory order a long run loses as the
+    /// flow mixes its particles, but it is part of the numerics: the sums meet their terms in
+    /// another order, so the digest from here on differs from the uninterrupted run's.
+    #[arg(long)]
+    pub sort_every: Option<u64>,
 }
 
 /// `wcsph run`.
@@ -184,7 +190,7 @@ pub fn run(a: RunArgs) -> Result<()> {
 
 /// `wcsph resume`.
 pub fn resume(a: ResumeArgs) -> Result<()> {
-    let ResumeArgs { dir, threads, json, steps, output_every, checkpoint_every } = a;
+    let ResumeArgs { dir, threads, json, steps, output_every, checkpoint_every, sort_every } = a;
     let ck = crate::engine::checkpoint::read(&dir)?;
     let mut origin = ck.origin.clone();
     if let Some(n) = steps {
@@ -201,6 +207,16 @@ pub fn resume(a: ResumeArgs) -> Result<()> {
     }
     if let Some(n) = checkpoint_every {
         origin.checkpoint_every = n;
+    }
+    if let Some(n) = sort_every {
+        if n != origin.sort_every {
+            eprintln!(
+                "note: re-sorting every {n} steps from step {} (the run's own interval: {}); the \
+                 digest from here on differs from the uninterrupted run's",
+                ck.step, origin.sort_every
+            );
+        }
+        origin.sort_every = n;
     }
     let scene = crate::engine::scene_of(&origin)?;
     execute(&scene, &origin, dir, threads, json, Some(ck))

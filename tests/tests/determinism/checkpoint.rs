@@ -173,3 +173,47 @@ fn resume_can_end_elsewhere_and_dump_more_often_without_changing_the_bits() {
         .code(1)
         .stderr(predicate::str::contains("at step 20"));
 }
+
+/// `wcsph resume --sort-every N` re-sorts into cell order from the checkpoint on: the sort is
+/// applied (the digest differs from the plain resume's, and a note says so), the result is the
+/// same on one and two threads, and the checkpoints written after it keep the new interval, so
+/// a run resumed with it once and then resumed again without the flag has the bits of the run
+/// resumed with it straight through.
+#[test]
+fn resume_can_change_the_sort_interval_and_keeps_it() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let base = tmp.path().join("base");
+    let out = wcsph_tests::wcsph()
+        .args(["run", "cases/cavity_paper.toml", "--steps", "25", "--checkpoint-every", "10", "--json", "--out"])
+        .arg(&base)
+        .current_dir(repo(""))
+        .output()
+        .expect("run");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let copy = |name: &str| {
+        let d = tmp.path().join(name);
+        fs::create_dir_all(&d).expect("mkdir");
+        for e in fs::read_dir(&base).expect("read") {
+            let p = e.expect("entry").path();
+            fs::copy(&p, d.join(p.file_name().expect("name"))).expect("copy");
+        }
+        d
+    };
+    let resume = |dir: &Path, extra: &[&str]| {
+        let out = wcsph_tests::wcsph().arg("resume").arg(dir).args(extra).arg("--json").output().expect("resume");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        (digest_of(&out.stdout), String::from_utf8_lossy(&out.stderr).to_string())
+    };
+    // the checkpoint is at step 20
+    let (plain, _) = resume(&copy("plain"), &["--steps", "40"]);
+    let (sorted, note) = resume(&copy("sorted"), &["--steps", "40", "--sort-every", "5", "--threads", "1"]);
+    assert!(note.contains("re-sorting every 5 steps from step 20"), "{note}");
+    assert_ne!(sorted, plain, "the sort was applied");
+    let (sorted2, _) = resume(&copy("sorted2"), &["--steps", "40", "--sort-every", "5", "--threads", "2"]);
+    assert_eq!(sorted2, sorted, "one and two threads");
+    // resumed with the flag to step 35 (a checkpoint at 30), then on to 40 without it
+    let twice = copy("twice");
+    resume(&twice, &["--steps", "35", "--sort-every", "5"]);
+    let (then, _) = resume(&twice, &["--steps", "40"]);
+    assert_eq!(then, sorted, "the checkpoint kept the interval");
+}
