@@ -109,12 +109,29 @@ pub(crate) fn scan<R: Real, F: FnMut(&mut Pairs<R>)>(
     yi: R,
     cut2: R,
     b: &mut Pairs<R>,
+    eval: F,
+) {
+    scan_coded::<R, F, false>(grid, bins, near, xi, yi, cut2, b, eval)
+}
+
+/// [`scan`]; with `CODE`, each pair's `k` also carries the periodic shift of its run in its top
+/// bits ([`SHIFT_BITS`]), as the pair list stores it (`k` must then be below [`LIST_MAX`]).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn scan_coded<R: Real, F: FnMut(&mut Pairs<R>), const CODE: bool>(
+    grid: &Grid<R>,
+    bins: &Bins<'_>,
+    near: Near<'_, R>,
+    xi: R,
+    yi: R,
+    cut2: R,
+    b: &mut Pairs<R>,
     mut eval: F,
 ) {
     if let Some((cx, cy)) = grid.cell_xy(xi, yi) {
         let [nx, ny] = grid.dims();
         let (cx, nx) = (cx as usize, nx as usize);
-        let mut run = |row: usize, lo: usize, hi: usize, sx: R, sy: R| {
+        let mut run = |row: usize, lo: usize, hi: usize, sx: R, sy: R, code: u32| {
             // cells lo..=hi of the row
             let (Some(&s), Some(&e)) = (bins.start.get(row + lo), bins.start.get(row + hi + 1)) else {
                 return;
@@ -164,7 +181,7 @@ pub(crate) fn scan<R: Real, F: FnMut(&mut Pairs<R>)>(
                 let mut n = b.n;
                 for t in 0..len {
                     let m = n & (BATCH - 1);
-                    b.k[m] = (at + t) as u32;
+                    b.k[m] = if CODE { (at + t) as u32 | code } else { (at + t) as u32 };
                     b.xij[m] = dx[t];
                     b.yij[m] = dy[t];
                     b.r2[m] = d2[t];
@@ -183,6 +200,7 @@ pub(crate) fn scan<R: Real, F: FnMut(&mut Pairs<R>)>(
         for dy in -1i32..=1 {
             let mut ky = cy as i32 + dy;
             let mut sy = R::ZERO;
+            let mut code_y = 0u32;
             if ky < 0 || ky >= ny as i32 {
                 if !grid.periodic(1) {
                     continue;
@@ -190,9 +208,11 @@ pub(crate) fn scan<R: Real, F: FnMut(&mut Pairs<R>)>(
                 if ky < 0 {
                     ky += ny as i32;
                     sy = -grid.extent(1);
+                    code_y = SHIFT_Y_MINUS;
                 } else {
                     ky -= ny as i32;
                     sy = grid.extent(1);
+                    code_y = SHIFT_Y_PLUS;
                 }
             }
             let row = ky as usize * nx;
@@ -202,18 +222,151 @@ pub(crate) fn scan<R: Real, F: FnMut(&mut Pairs<R>)>(
                 // the stencil's left cell across the lower bound, the row, its right cell across
                 // the upper bound: in the order dx = -1, 0, 1 (a periodic axis has >= 3 cells)
                 if cx == 0 {
-                    run(row, nx - 1, nx - 1, -grid.extent(0), sy);
+                    run(row, nx - 1, nx - 1, -grid.extent(0), sy, code_y | SHIFT_X_MINUS);
                 }
-                run(row, lo, hi, R::ZERO, sy);
+                run(row, lo, hi, R::ZERO, sy, code_y);
                 if cx + 1 >= nx {
-                    run(row, 0, 0, grid.extent(0), sy);
+                    run(row, 0, 0, grid.extent(0), sy, code_y | SHIFT_X_PLUS);
                 }
             } else {
-                run(row, lo, hi, R::ZERO, sy);
+                run(row, lo, hi, R::ZERO, sy, code_y);
             }
         }
     }
     eval(b);
+}
+
+/// The top bits of a pair list entry: the periodic shift of the neighbour's image.
+pub(crate) const SHIFT_BITS: u32 = 4;
+/// Cell-order slots a pair list can name (the entries' low bits).
+pub(crate) const LIST_MAX: usize = 1 << (32 - SHIFT_BITS);
+const SLOT_MASK: u32 = (LIST_MAX - 1) as u32;
+const SHIFT_X_MINUS: u32 = 1 << 28;
+const SHIFT_X_PLUS: u32 = 2 << 28;
+const SHIFT_Y_MINUS: u32 = 4 << 28;
+const SHIFT_Y_PLUS: u32 = 8 << 28;
+/// A row's count when its particle's pairs are not in the list (too many, or not recorded).
+pub(crate) const NOT_LISTED: u32 = u32::MAX;
+
+/// The pair list of one step: for each particle a row of `pairs + 1` entries, its pair count
+/// (or [`NOT_LISTED`]) and then its pairs in the scan's order, each the neighbour's cell-order
+/// slot with the periodic shift of its image in the top bits. It is filled once after the
+/// binning ([`record`]) and read by every pair pass of the step ([`List::pairs`]): the
+/// positions do not change between the passes, so the pairs and their order are those of a
+/// fresh scan, and so are the bits.
+#[derive(Clone, Copy)]
+pub(crate) struct List<'a> {
+    pub rows: &'a [u32],
+    /// Pairs per row (0: no list).
+    pub pairs: usize,
+}
+
+impl List<'_> {
+    /// No list: every pass scans.
+    pub(crate) const NONE: List<'static> = List { rows: &[], pairs: 0 };
+
+    /// Particle i's pairs, if the list holds them.
+    #[inline(always)]
+    fn row(&self, i: usize) -> Option<&[u32]> {
+        if self.pairs == 0 {
+            return None;
+        }
+        let w = self.pairs + 1;
+        let row = self.rows.get(i * w..(i + 1) * w)?;
+        let n = row[0];
+        if n == NOT_LISTED {
+            return None;
+        }
+        row.get(1..1 + n as usize)
+    }
+
+    /// Particle i's pairs into `b`, calling `eval` as [`scan`] does: read from the list where
+    /// it holds them, else scanned. The same pairs in the same order with the same values
+    /// (`x_ij`, `y_ij`, `r²` are [`scan`]'s expressions), so every sum meets the same terms in
+    /// the same order.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn pairs<R: Real, F: FnMut(&mut Pairs<R>)>(
+        &self,
+        grid: &Grid<R>,
+        bins: &Bins<'_>,
+        near: Near<'_, R>,
+        i: usize,
+        xi: R,
+        yi: R,
+        cut2: R,
+        b: &mut Pairs<R>,
+        mut eval: F,
+    ) {
+        let Some(row) = self.row(i) else {
+            scan(grid, bins, near, xi, yi, cut2, b, eval);
+            return;
+        };
+        let (ex, ey) = (grid.extent(0), grid.extent(1));
+        let sxs = [R::ZERO, -ex, ex, R::ZERO];
+        let sys = [R::ZERO, -ey, ey, R::ZERO];
+        for &e in row {
+            let k = (e & SLOT_MASK) as usize;
+            let s = e >> 28;
+            let (sx, sy) = (sxs[(s & 3) as usize], sys[(s >> 2) as usize]);
+            let (xj, yj) = match near {
+                Near::CellOrder { x, y } => match (x.get(k), y.get(k)) {
+                    (Some(&xj), Some(&yj)) => (xj, yj),
+                    _ => continue,
+                },
+                Near::Indexed { x, y } => {
+                    let j = bins.sorted.get(k).map_or(usize::MAX, |&j| j as usize);
+                    match (x.get(j), y.get(j)) {
+                        (Some(&xj), Some(&yj)) => (xj, yj),
+                        _ => continue,
+                    }
+                }
+            };
+            let dx = xi - (xj + sx);
+            let dy = yi - (yj + sy);
+            let m = b.n & (BATCH - 1);
+            b.k[m] = k as u32;
+            b.xij[m] = dx;
+            b.yij[m] = dy;
+            b.r2[m] = dx * dx + dy * dy;
+            b.n = m + 1;
+            if b.n == BATCH {
+                eval(b);
+            }
+        }
+        eval(b);
+    }
+}
+
+/// Fills particle i's row of the pair list (`row`, `pairs + 1` entries) with the pairs of its
+/// scan, or marks it [`NOT_LISTED`] when they do not fit. `b` is scratch.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn record<R: Real>(
+    grid: &Grid<R>,
+    bins: &Bins<'_>,
+    near: Near<'_, R>,
+    xi: R,
+    yi: R,
+    cut2: R,
+    b: &mut Pairs<R>,
+    row: &mut [u32],
+) {
+    let cap = row.len().saturating_sub(1);
+    let mut n = 0usize;
+    b.n = 0;
+    scan_coded::<R, _, true>(grid, bins, near, xi, yi, cut2, b, |b| {
+        for &k in &b.k[..b.len()] {
+            if n < cap {
+                row[1 + n] = k;
+            }
+            n += 1;
+        }
+        b.n = 0;
+    });
+    if let Some(c) = row.first_mut() {
+        *c = if n <= cap { n as u32 } else { NOT_LISTED };
+    }
 }
 
 /// Lanes of values, one per pair of a batch.

@@ -52,6 +52,8 @@ pub mod wall;
 pub mod world;
 
 pub use exec::{Executor, Serial, Stage};
+/// The most particles a world's pair list can name ([`Capacity::pairs`]).
+pub const LIST_SLOTS: usize = batch::LIST_MAX;
 pub use kernel::KernelKind;
 pub use error::{Param, ParamError};
 pub use geometry::{Aabb, Domain};

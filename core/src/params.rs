@@ -420,6 +420,36 @@ impl Params {
         matches!(self.viscosity, Viscosity::Stress)
     }
 
+    /// How many of a step's batched pair passes (the strain rates, the wall state, the shift,
+    /// the forces) scan a fluid particle's and a wall particle's neighbours. Where a kind has two
+    /// or more, a world with a pair list ([`crate::Capacity::pairs`]) finds its pairs once per
+    /// step and every pass reads them.
+    pub fn pair_passes(&self) -> (usize, usize) {
+        let [g, t, d, s] = self.wall_state_uses().map(|(_, on)| on);
+        let state = g || t || d || s;
+        let stress = self.needs_strain();
+        let fluid = 1 + usize::from(stress) + usize::from(t || d || s) + usize::from(s);
+        let wall = usize::from(stress && self.walls_are_sources) + usize::from(state && g);
+        (fluid, wall)
+    }
+
+    /// Pairs per particle a pair list should hold for this scene with particles of spacing
+    /// `dx`: 1.5 times the particles of such a lattice inside the support, rounded up to a
+    /// multiple of 4; 0 when no kind of particle is scanned twice in a step
+    /// ([`Params::pair_passes`]).
+    pub fn list_pairs(&self, dx: f64) -> usize {
+        let (fluid, wall) = self.pair_passes();
+        if fluid < 2 && wall < 2 {
+            return 0;
+        }
+        let q = self.support() / dx;
+        let m = 1.5 * core::f64::consts::PI * q * q;
+        if !(m.is_finite() && m > 0.0 && m < 4096.0) {
+            return 0;
+        }
+        ((m as usize) / 4 + 1) * 4
+    }
+
     /// Dynamic viscosity μ = ρ0 ν.
     pub fn mu(&self) -> f64 {
         self.rho0 * self.nu

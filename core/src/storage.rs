@@ -22,6 +22,9 @@ pub trait Storage {
     type Strain<T: Copy>: Deref<Target = [T]> + DerefMut;
     /// The cell start indices (capacity `C`).
     type Cells: Deref<Target = [u32]> + DerefMut;
+    /// The pair list shared by a step's pair passes ([`Capacity::pairs`]; none in a
+    /// [`Fixed`] world).
+    type List: Deref<Target = [u32]> + DerefMut;
     /// Does the storage live outside the world value (its bytes are not in `size_of`)?
     const HEAP: bool;
 }
@@ -57,6 +60,7 @@ impl<const N: usize, const C: usize, const A: usize, const S: usize, const E: us
     type Copy<T: Copy> = Arr<T, S>;
     type Strain<T: Copy> = Arr<T, E>;
     type Cells = Arr<u32, C>;
+    type List = Arr<u32, 0>;
     const HEAP: bool = false;
 }
 
@@ -73,6 +77,7 @@ impl Storage for Heap {
     type Copy<T: Copy> = alloc::boxed::Box<[T]>;
     type Strain<T: Copy> = alloc::boxed::Box<[T]>;
     type Cells = alloc::boxed::Box<[u32]>;
+    type List = alloc::boxed::Box<[u32]>;
     const HEAP: bool = true;
 }
 
@@ -90,6 +95,11 @@ pub struct Capacity {
     /// Slots of the strain rates: 0, or at least the particle count for a scene with the stress
     /// viscosity ([`crate::Params::needs_strain`]).
     pub strain: usize,
+    /// Pairs kept per particle in the pair list that a step with more than one pair pass
+    /// (summation density, the wall state, the strain rates) fills once and every pass reads
+    /// (one `u32` per pair and one for the count): 0 for none. A particle with more pairs is
+    /// scanned by every pass, as without the list; the results are the same bits either way.
+    pub pairs: usize,
 }
 
 impl Capacity {
@@ -101,6 +111,16 @@ impl Capacity {
             + self.copy * (2 * r + 4)
             + self.strain * STRAIN_ARRAYS * r
             + self.cells * 4
+            + self.list_len() * 4
+    }
+
+    /// Length of the pair list: a row of `pairs + 1` slots per particle, or 0.
+    pub const fn list_len(&self) -> usize {
+        if self.pairs == 0 {
+            0
+        } else {
+            self.particles * (self.pairs + 1)
+        }
     }
 }
 

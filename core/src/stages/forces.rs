@@ -1,6 +1,6 @@
 //! The force pass (batched): pressure, viscous, body and wall forces, continuity and energy rates.
 
-use crate::batch::{grad_select, scan, Pairs};
+use crate::batch::{grad_select, Pairs};
 use crate::kernel::Kernel;
 use crate::particle::Kind;
 use crate::real::Real;
@@ -320,7 +320,7 @@ impl<R: Real> Ctx<'_, R> {
         let mut sums = ForceSums::default();
         let ForceScratch { b, g, t } = w;
         b.n = 0;
-        scan(self.grid, &self.bins, self.near, f.x[fi.i], f.y[fi.i], self.c.kernel.support2, b, |b| {
+        self.list.pairs(self.grid, &self.bins, self.near, fi.i, f.x[fi.i], f.y[fi.i], self.c.kernel.support2, b, |b| {
             self.force_batch::<K, AUX, DIFF, DELTA, GEN, TV>(b, g, t, fi, with_continuity, &mut sums);
         });
         sums

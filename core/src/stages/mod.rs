@@ -6,7 +6,7 @@
 //! bit-identical results. Pair quantities follow PySPH's names: `x_ij = x_i - x_j`,
 //! `v_ij = v_i - v_j`, `∇_i W_ij = (x_ij / r_ij) dW/dr`.
 
-use crate::batch::{lane, Lane, Near, Pairs, BATCH};
+use crate::batch::{lane, Lane, List, Near, Pairs, BATCH};
 use crate::grid::{Bins, Grid};
 use crate::particle::Kind;
 use crate::real::Real;
@@ -109,6 +109,9 @@ pub(crate) struct Ctx<'a, R> {
     pub bins: Bins<'a>,
     /// The positions the pair scans read.
     pub near: Near<'a, R>,
+    /// The step's pair list, which the batched passes read instead of scanning where it holds
+    /// a particle's pairs ([`List::NONE`]: every pass scans).
+    pub list: List<'a>,
     pub f: Fields<'a, R>,
 }
 

@@ -1,7 +1,7 @@
 //! The wall-state pass (the generalised wall, the transport velocity, δ-SPH's density gradient,
 //! shifting's `λ`) and the δ⁺ shift (batched).
 
-use crate::batch::{lane, scan, Lane, Pairs, BATCH};
+use crate::batch::{lane, Lane, Pairs, BATCH};
 use crate::kernel::Kernel;
 use crate::particle::Kind;
 use crate::real::Real;
@@ -179,7 +179,7 @@ impl<R: Real> Ctx<'_, R> {
         if f.kind[i] == Kind::Wall && c.generalised {
             // Σ W, Σ p W, Σ ρ x W, Σ v W over fluid neighbours
             let mut s = [R::ZERO; 6];
-            scan(self.grid, &self.bins, self.near, f.x[i], f.y[i], c.kernel.support2, b, |b| {
+            self.list.pairs(self.grid, &self.bins, self.near, i, f.x[i], f.y[i], c.kernel.support2, b, |b| {
                 self.wall_batch::<K>(b, g, t, &mut s);
             });
             self.finish_wall(i, s, &mut out);
@@ -188,7 +188,7 @@ impl<R: Real> Ctx<'_, R> {
             let rhoi = f.rho[i];
             let inv_i = R::ONE / (rhoi * rhoi);
             let mut s = FluidSums::default();
-            scan(self.grid, &self.bins, self.near, f.x[i], f.y[i], c.kernel.support2, b, |b| {
+            self.list.pairs(self.grid, &self.bins, self.near, i, f.x[i], f.y[i], c.kernel.support2, b, |b| {
                 match (transport, delta || shifting) {
                     (true, true) => self.fluid_batch::<K, true, true>(b, g, t, rhoi, inv_i, &mut s),
                     (true, false) => self.fluid_batch::<K, true, false>(b, g, t, rhoi, inv_i, &mut s),
@@ -384,7 +384,7 @@ impl<R: Real> Ctx<'_, R> {
         let mut s = [z; 7];
         let StateScratch { b, g, t } = w;
         b.n = 0;
-        scan(self.grid, &self.bins, self.near, f.x[i], f.y[i], c.kernel.support2, b, |b| {
+        self.list.pairs(self.grid, &self.bins, self.near, i, f.x[i], f.y[i], c.kernel.support2, b, |b| {
             self.shift_batch::<K>(b, g, t, interior, &mut near, &mut s);
         });
         let [mxx, mxy, myy, kx, ky, hx, hy] = s;

@@ -1,6 +1,6 @@
 //! The strain rate pass (batched).
 
-use crate::batch::{grad_select, scan, Lane, Pairs};
+use crate::batch::{grad_select, Lane, Pairs};
 use crate::kernel::Kernel;
 use crate::particle::Kind;
 use crate::real::Real;
@@ -30,7 +30,7 @@ impl<R: Real> Ctx<'_, R> {
         let (vxi, vyi) = (f.vx[i], f.vy[i]);
         let StrainScratch { b, g, t } = w;
         b.n = 0;
-        scan(self.grid, &self.bins, self.near, f.x[i], f.y[i], c.kernel.support2, b, |b| {
+        self.list.pairs(self.grid, &self.bins, self.near, i, f.x[i], f.y[i], c.kernel.support2, b, |b| {
             self.strain_batch::<K>(b, g, t, vxi, vyi, cont, &mut sums);
         });
         ((sums[0], sums[1], sums[2]), sums[3])

@@ -165,6 +165,9 @@ pub struct WorldIn<R: Real, St: Storage> {
     /// `S >= n`; after the binning, until the next, the collision impulse's marks of the cells
     /// that hold a wall particle (one per cell-order slot).
     keys: St::Copy<u32>,
+    /// The pair list of the step's pair passes: per particle a row of its count and its pairs
+    /// ([`crate::batch::List`]; empty when the world has none).
+    list: St::List,
     /// A squared fluid speed reached outside this world (another part of a decomposed domain),
     /// which the shift's scale includes ([`World::set_external_speed2`]).
     external_speed2: Option<R>,
@@ -220,6 +223,7 @@ impl<R: Real, const N: usize, const C: usize, const A: usize, const S: usize, co
             xs: Arr([R::ZERO; S]),
             ys: Arr([R::ZERO; S]),
             keys: Arr([0; S]),
+            list: Arr([]),
             external_speed2: None,
         }
     }
@@ -289,6 +293,17 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             aux: self.xsx.len(),
             copy: self.xs.len(),
             strain: self.exx.len(),
+            pairs: self.list_pairs(),
+        }
+    }
+
+    /// Pairs per row of the pair list (0: no list).
+    fn list_pairs(&self) -> usize {
+        let particles = self.kind.len();
+        if particles == 0 || self.list.len() < particles * 2 {
+            0
+        } else {
+            self.list.len() / particles - 1
         }
     }
 
@@ -697,6 +712,7 @@ impl<R: Real> WorldIn<R, Heap> {
             xs: boxed(cap.copy, z)?,
             ys: boxed(cap.copy, z)?,
             keys: boxed(cap.copy, 0)?,
+            list: boxed(cap.list_len(), 0)?,
             external_speed2: None,
         })
     }

@@ -11,7 +11,7 @@ use crate::particle::Kind;
 use crate::real::Real;
 use crate::report::StepReport;
 use crate::wall::{Contacts, ImpulseConsts};
-use crate::batch::Near;
+use crate::batch::{self, List, Near, Pairs, LIST_MAX};
 use crate::stages::{Ctx, Fields, ForceScratch, PairStats, StateScratch, StrainScratch, WallState};
 
 impl<R: Real, St: Storage> WorldIn<R, St> {
@@ -261,6 +261,27 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         } else {
             Near::Indexed { x: &self.x[..n], y: &self.y[..n] }
         };
+        // the pair list: where a kind of particle is scanned by more than one batched pass
+        // (strain rates, wall state, shift, forces), its pairs are found once here and read by
+        // each pass (the positions do not move in between: the same pairs in the same order)
+        let wall_state = self.wall_state_on();
+        let (fluid_passes, wall_passes) = self.params.pair_passes();
+        let pairs = self.list_pairs();
+        let listed = (fluid_passes >= 2, wall_passes >= 2);
+        let list = if pairs > 0 && (listed.0 || listed.1) && n < LIST_MAX && self.list.len() >= n * (pairs + 1) {
+            let (kind, x, y, b) = (&self.kind[..n], &self.x[..n], &self.y[..n], bins());
+            let rows = &mut self.list[..n * (pairs + 1)];
+            exec::rows(exec, 0, rows, pairs + 1, n, &Pairs::new, &|s, row, i| {
+                if (kind[i] == Kind::Fluid && listed.0) || (kind[i] == Kind::Wall && listed.1) {
+                    batch::record(grid, &b, near, x[i], y[i], c.kernel.support2, s, row);
+                } else if let Some(r) = row.first_mut() {
+                    *r = batch::NOT_LISTED;
+                }
+            });
+            List { rows: &self.list[..n * (pairs + 1)], pairs }
+        } else {
+            List::NONE
+        };
 
         // density: summation here; the continuity rate is summed in the strain-rate pass when it
         // runs, else in the force loop, over the same pairs (one traversal fewer, same bits)
@@ -271,6 +292,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
                 grid,
                 bins: bins(),
                 near,
+                list: List::NONE,
                 f: Fields::base(&self.kind[..n], &self.x[..n], &self.y[..n], &self.vpx[..n], &self.vpy[..n], &self.rhoe[..n], &self.m[..n]),
             };
             // into `drho` first so that every sum sees the previous densities
@@ -292,13 +314,13 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             });
         }
         // the wall state (generalised wall, transport velocity), still in the EOS stage
-        let wall_state = self.wall_state_on();
         if wall_state {
             let ctx = Ctx {
                 c,
                 grid,
                 bins: bins(),
                 near,
+                list,
                 f: Fields { p: &self.p[..n], ..Fields::base(&self.kind[..n], &self.x[..n], &self.y[..n], &self.vpx[..n], &self.vpy[..n], &self.rhoe[..n], &self.m[..n]) },
             };
             let out = (
@@ -327,6 +349,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
                     grid,
                     bins: bins(),
                     near,
+                    list,
                     f: Fields { lam: &self.lam[..n], ..ctx.f },
                 };
                 let out = (&mut self.shx[..n], &mut self.shy[..n]);
@@ -364,6 +387,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
                 grid,
                 bins: bins(),
                 near,
+                list,
                 f: Fields::base(&self.kind[..n], &self.x[..n], &self.y[..n], gvx, gvy, &self.rhoe[..n], &self.m[..n]),
             };
             let out = (
@@ -386,6 +410,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             grid,
             bins: bins(),
             near,
+            list,
             f: Fields {
                 p: &self.p[..n],
                 exx: &self.exx[..ns],

@@ -67,6 +67,7 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             c: &self.consts,
             grid: &self.grid,
             bins: Bins { start: &self.start[..cells + 1], sorted: &self.sorted[..n] },
+            list: crate::batch::List::NONE,
             near: if self.xs.len() >= n {
                 Near::CellOrder { x: &self.xs[..n], y: &self.ys[..n] }
             } else {

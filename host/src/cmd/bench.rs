@@ -44,6 +44,10 @@ pub struct Args {
     /// With --perf: cell-order sort every N steps within a run (0: never, as `wcsph run`).
     #[arg(long, default_value_t = 0)]
     pub sort_every: u64,
+    /// With --perf: keep the pair list shared by the step's pair passes (as `wcsph run
+    /// --pair-list`).
+    #[arg(long)]
+    pub pair_list: bool,
 }
 
 /// Runs `wcsph bench`.
@@ -67,6 +71,7 @@ pub fn run(a: &Args) -> Result<()> {
             p.budget = b;
         }
         p.sort_every = a.sort_every;
+        p.pair_list = a.pair_list;
         crate::studies::perf::run(&p)?;
         return Ok(());
     }

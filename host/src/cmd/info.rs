@@ -85,6 +85,18 @@ pub fn run(a: &Args) -> Result<()> {
         f32m.host_bytes as f64 / h.particles.max(1) as f64,
         f32m.host_bytes as f64 / f32m.exact_bytes.max(1) as f64
     );
+    if h.list_pairs > 0 {
+        let (fluid, wall) = p.pair_passes();
+        println!(
+            "pair list (--pair-list): {} pairs per particle, {} more bytes per particle; it serves {} pair passes per step for a fluid particle, {} for a wall particle",
+            h.list_pairs,
+            4 * (h.list_pairs + 1),
+            fluid,
+            wall
+        );
+    } else {
+        println!("pair list (--pair-list): none (no particle is scanned twice in a step)");
+    }
     println!("memory:");
     if mem.needs_aux {
         println!(

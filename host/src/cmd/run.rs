@@ -52,6 +52,11 @@ pub struct RunArgs {
     /// `--set wall.collision.r0=0.1`, `--set probe[0].points=50` (repeatable, applied in order).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+    /// Keep a pair list shared by the step's pair passes: faster where a step scans the same
+    /// particles twice or more (the stress viscosity, the generalised walls), at 4 B per pair
+    /// and particle (`wcsph info` prints how many). The results are the same bits either way.
+    #[arg(long)]
+    pub pair_list: bool,
 }
 
 fn execute(
@@ -165,6 +170,10 @@ pub struct ResumeArgs {
     /// another order, so the digest from here on differs from the uninterrupted run's.
     #[arg(long)]
     pub sort_every: Option<u64>,
+    /// Keep a pair list shared by the step's pair passes (as `wcsph run --pair-list`; not part
+    /// of the numerics, so a run may be resumed with it or without).
+    #[arg(long)]
+    pub pair_list: bool,
 }
 
 /// `wcsph run`.
@@ -185,14 +194,15 @@ pub fn run(a: RunArgs) -> Result<()> {
         checkpoint_every: a.checkpoint_every,
         sets: a.sets.clone(),
     };
-    let scene = crate::engine::scene_of(&origin)?;
+    let mut scene = crate::engine::scene_of(&origin)?;
+    scene.pair_list = a.pair_list;
     let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
     execute(&scene, &origin, out, a.threads, a.json, a.sort_every, None)
 }
 
 /// `wcsph resume`.
 pub fn resume(a: ResumeArgs) -> Result<()> {
-    let ResumeArgs { dir, threads, json, steps, output_every, checkpoint_every, sort_every } = a;
+    let ResumeArgs { dir, threads, json, steps, output_every, checkpoint_every, sort_every, pair_list } = a;
     let ck = crate::engine::checkpoint::read(&dir)?;
     let mut origin = ck.origin.clone();
     if let Some(n) = steps {
@@ -220,6 +230,7 @@ pub fn resume(a: ResumeArgs) -> Result<()> {
         }
         origin.sort_every = n;
     }
-    let scene = crate::engine::scene_of(&origin)?;
+    let mut scene = crate::engine::scene_of(&origin)?;
+    scene.pair_list = pair_list;
     execute(&scene, &origin, dir, threads, json, Some(origin.sort_every), Some(ck))
 }

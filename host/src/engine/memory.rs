@@ -187,6 +187,10 @@ pub struct HostCapacity {
     pub copy: usize,
     /// Strain-rate slots.
     pub strain: usize,
+    /// Pairs per particle of the pair list that `--pair-list` keeps (0: the scene scans each
+    /// particle once per step, so it has none); it adds `4 × (list_pairs + 1)` bytes per
+    /// particle slot to the host world, which the other fields here leave out.
+    pub list_pairs: usize,
 }
 
 /// The memory report.
@@ -287,6 +291,7 @@ pub fn memory(scene: &Scene, firmware: &[PathBuf]) -> Result<Memory> {
             aux: host.aux,
             copy: host.copy,
             strain: host.strain,
+            list_pairs: sim::list_pairs(scene, host.particles),
         },
         needs_aux: aux,
         needs_strain: strain,
@@ -526,13 +531,13 @@ mod tests {
     /// hold: the same bytes per particle, auxiliary, copy and cell slot.
     fn heap_matches<R: Real>() {
         let l = Layout::of::<R>();
-        let one = |particles, cells, aux, copy, strain| Capacity { particles, cells, aux, copy, strain }.buffer_bytes::<R>();
+        let one = |particles, cells, aux, copy, strain| Capacity { particles, cells, aux, copy, strain, pairs: 0 }.buffer_bytes::<R>();
         assert_eq!(one(1, 0, 0, 0, 0), l.particle);
         assert_eq!(one(0, 1, 0, 0, 0), l.cell);
         assert_eq!(one(0, 0, 1, 0, 0), l.aux);
         assert_eq!(one(0, 0, 0, 1, 0), l.copy);
         assert_eq!(one(0, 0, 0, 0, 1), l.strain);
-        let cap = Capacity { particles: 37, cells: 11, aux: 37, copy: 37, strain: 37 };
+        let cap = Capacity { particles: 37, cells: 11, aux: 37, copy: 37, strain: 37, pairs: 0 };
         let w = WorldIn::<R, Heap>::with_capacity(cap).unwrap();
         assert_eq!(w.capacities(), cap);
         assert_eq!(w.bytes(), core::mem::size_of::<WorldIn<R, Heap>>() + one(37, 11, 37, 37, 37));

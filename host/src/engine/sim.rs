@@ -404,7 +404,25 @@ pub fn capacity_for(scene: &Scene, n: usize) -> Result<Capacity> {
     );
     let aux = if scene.params.needs_auxiliary() { particles } else { 0 };
     let strain = if scene.params.needs_strain() { particles } else { 0 };
-    Ok(Capacity { particles, cells, aux, copy: particles, strain })
+    let pairs = if scene.pair_list { list_pairs(scene, particles) } else { 0 };
+    Ok(Capacity { particles, cells, aux, copy: particles, strain, pairs })
+}
+
+/// Pairs per particle of the scene's pair list ([`Scene::pair_list`]) in a world of `particles`
+/// slots: 0 where no kind of particle is scanned twice in a step, or where the list's entries
+/// could not name every slot. Sized for the finest fluid spacing, sqrt(m/ρ) in 2-D.
+pub fn list_pairs(scene: &Scene, particles: usize) -> usize {
+    let dx = scene
+        .particles
+        .iter()
+        .filter(|p| p.kind == wcsph_core::Kind::Fluid && p.rho > 0.0 && p.mass > 0.0)
+        .map(|p| (p.mass / p.rho).sqrt())
+        .fold(f64::INFINITY, f64::min);
+    if particles < wcsph_core::LIST_SLOTS && dx.is_finite() {
+        scene.params.list_pairs(dx)
+    } else {
+        0
+    }
 }
 
 fn fill<R: Real, St: Storage>(w: &mut WorldIn<R, St>, scene: &Scene) -> Result<()> {

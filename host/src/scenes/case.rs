@@ -1496,6 +1496,7 @@ impl Builder<'_, '_> {
             wall_choices: WallChoices(vec![lennard_jones, collision]),
             control,
             hydrostatic: raw.initial.as_ref().is_some_and(|i| i.hydrostatic),
+            pair_list: false,
         })
     }
 

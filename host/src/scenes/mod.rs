@@ -100,6 +100,10 @@ pub struct Scene {
     pub control: Option<Control>,
     /// The fluid starts at its hydrostatic density (`[initial] hydrostatic`).
     pub hydrostatic: bool,
+    /// Keep a pair list that the step's pair passes share (`--pair-list`): faster where a
+    /// step scans the same particles more than once, at 4 B per listed pair and particle. Not
+    /// part of the numerics: the results are the same bits with it or without.
+    pub pair_list: bool,
 }
 
 /// Sets the fluid particles to the hydrostatic density of their column under gravity `g`

@@ -51,6 +51,8 @@ pub struct PerfArgs {
     pub budget: f64,
     /// Cell-order sort every this many steps within a run (0: never, as `wcsph run`).
     pub sort_every: u64,
+    /// Keep the pair list shared by the step's pair passes ([`crate::scenes::Scene::pair_list`]).
+    pub pair_list: bool,
     /// Output directory.
     pub out: PathBuf,
 }
@@ -65,6 +67,7 @@ impl PerfArgs {
             repeats: if quick { 3 } else { 5 },
             budget: if quick { 1.0e5 } else { 1.5e6 },
             sort_every: 0,
+            pair_list: false,
             out,
         }
     }
@@ -194,7 +197,8 @@ fn one_run(
 
 /// Measures one case at one refinement; returns a row per thread count.
 fn measure(path: &Path, k: u32, a: &PerfArgs, pools: &[Threads]) -> Result<Vec<PerfRow>> {
-    let scene = crate::scenes::refine::load(path, k)?;
+    let mut scene = crate::scenes::refine::load(path, k)?;
+    scene.pair_list = a.pair_list;
     let n = scene.particles.len();
     let steps = ((a.budget / n as f64).ceil() as u64).max(1);
     eprintln!("bench --perf: {} ×{k}: {n} particles, {steps} steps per run ...", scene.name);

@@ -311,6 +311,59 @@ fn heap_storage_does_not_change_the_digest() {
     compare::<f32>("cases/dam_break.toml", &["wall.model=lennard-jones"], 20);
 }
 
+/// The pair list is not part of the computation: a world whose batched passes read each
+/// particle's pairs from the list filled once per step, one without a list (every pass scans)
+/// and one whose rows are too short for most particles (those scanned, the rest listed) give
+/// the same digest at every step. Scenes with two or more batched passes for a kind of
+/// particle: the stress viscosity (the paper cavity, walls as sources); the generalised wall
+/// with the transport velocity; δ⁺-SPH with the generalised wall in a channel periodic in x
+/// (the cylinder with a fringe) and in x and y (Sohankar's open channel), whose pairs across
+/// the periodic bounds carry the shift of their image.
+#[test]
+fn pair_list_does_not_change_the_digest() {
+    use wcsph_core::{Capacity, Heap, WorldIn};
+    fn compare<R: Real + Send>(case: &str, set: &[&str], steps: u64, short: usize) {
+        let sets: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        let mut scene = wcsph::scenes::overrides::load(&repo(case), &sets).expect("case");
+        let parts = scene_parts(&scene);
+        let params = scene.params;
+        assert_eq!(wcsph::engine::sim::capacity_for(&scene, 0).expect("capacity").pairs, 0, "{case}: no list unless asked");
+        scene.pair_list = true;
+        let cap = wcsph::engine::sim::capacity_for(&scene, 0).expect("capacity");
+        assert!(cap.pairs > 0, "{case}: `--pair-list` gives the scene a pair list");
+        let run = |pairs: usize| {
+            let (parts, params) = (parts.clone(), params);
+            big_stack(move || {
+                let mut w = WorldIn::<R, Heap>::with_capacity(Capacity { pairs, ..cap }).expect("world");
+                assert_eq!(w.capacities().pairs, pairs);
+                w.configure(&params).expect("configure");
+                for (k, p) in &parts {
+                    w.push(*k, p).expect("push");
+                }
+                let mut d = vec![w.digest()];
+                for _ in 0..steps {
+                    w.step().expect("steps");
+                    d.push(w.digest());
+                }
+                d
+            })
+        };
+        let listed = run(cap.pairs);
+        assert_eq!(listed, run(0), "{case}: with and without the pair list");
+        assert_eq!(listed, run(short), "{case}: rows of {short} pairs");
+        assert!(listed.windows(2).all(|w| w[0] != w[1]), "{case}: the state moves");
+    }
+    compare::<f32>("cases/cavity_paper.toml", &[], 20, 30);
+    compare::<f64>("cases/cavity_paper.toml", &[], 5, 30);
+    compare::<f32>("cases/cavity_re100_accurate.toml", &[], 15, 24);
+    compare::<f32>("cases/square_cylinder_fringe_8.toml", &[], 5, 24);
+    compare::<f32>("cases/square_cylinder_open_8.toml", &[], 3, 24);
+    // a scene that scans each particle once per step pays nothing for the flag
+    let mut dam = wcsph::scenes::overrides::load(&repo("cases/dam_break.toml"), &[]).expect("case");
+    dam.pair_list = true;
+    assert_eq!(wcsph::engine::sim::capacity_for(&dam, 0).expect("capacity").pairs, 0, "dam break: one pass, no list");
+}
+
 /// `core/examples/digest.rs` built with `cargo build` (the dev profile: opt-level 0, debug
 /// assertions and overflow checks) into its own target directory.
 fn debug_example() -> PathBuf {
