@@ -22,6 +22,8 @@
 //! Lanes beyond a batch's count hold a previous batch's pairs (or zeros): they are computed and
 //! never summed.
 
+use core::sync::atomic::{AtomicU32, Ordering::Relaxed};
+
 use crate::grid::{Bins, Grid};
 use crate::real::Real;
 
@@ -245,18 +247,23 @@ const SHIFT_X_MINUS: u32 = 1 << 28;
 const SHIFT_X_PLUS: u32 = 2 << 28;
 const SHIFT_Y_MINUS: u32 = 4 << 28;
 const SHIFT_Y_PLUS: u32 = 8 << 28;
-/// A row's count when its particle's pairs are not in the list (too many, or not recorded).
+/// A row's count when its particle's pairs are not in the list (too many, or a kind of particle
+/// scanned once per step): every pass scans it.
 pub(crate) const NOT_LISTED: u32 = u32::MAX;
+/// A row's count before the first pass of the step that reads it: that pass scans and fills it.
+pub(crate) const UNRECORDED: u32 = u32::MAX - 1;
 
 /// The pair list of one step: for each particle a row of `pairs + 1` entries, its pair count
-/// (or [`NOT_LISTED`]) and then its pairs in the scan's order, each the neighbour's cell-order
-/// slot with the periodic shift of its image in the top bits. It is filled once after the
-/// binning ([`record`]) and read by every pair pass of the step ([`List::pairs`]): the
-/// positions do not change between the passes, so the pairs and their order are those of a
-/// fresh scan, and so are the bits.
+/// (or [`NOT_LISTED`], [`UNRECORDED`]) and then its pairs in the scan's order, each the
+/// neighbour's cell-order slot with the periodic shift of its image in the top bits. The step
+/// marks the rows after the binning ([`mark`]); the first pass that reads a particle's pairs
+/// scans and fills its row, the later ones read it ([`List::pairs`]). The positions do not
+/// change between the passes, so the pairs and their order are those of a fresh scan, and so
+/// are the bits. A row is written only by the pass's work on its own particle, so any split of
+/// a pass over threads fills the same rows; the passes of a step do not overlap.
 #[derive(Clone, Copy)]
 pub(crate) struct List<'a> {
-    pub rows: &'a [u32],
+    pub rows: &'a [AtomicU32],
     /// Pairs per row (0: no list).
     pub pairs: usize,
 }
@@ -265,25 +272,21 @@ impl List<'_> {
     /// No list: every pass scans.
     pub(crate) const NONE: List<'static> = List { rows: &[], pairs: 0 };
 
-    /// Particle i's pairs, if the list holds them.
+    /// Particle i's row, if the list has one.
     #[inline(always)]
-    fn row(&self, i: usize) -> Option<&[u32]> {
+    fn row(&self, i: usize) -> Option<&[AtomicU32]> {
         if self.pairs == 0 {
             return None;
         }
         let w = self.pairs + 1;
-        let row = self.rows.get(i * w..(i + 1) * w)?;
-        let n = row[0];
-        if n == NOT_LISTED {
-            return None;
-        }
-        row.get(1..1 + n as usize)
+        self.rows.get(i * w..(i + 1) * w)
     }
 
     /// Particle i's pairs into `b`, calling `eval` as [`scan`] does: read from the list where
-    /// it holds them, else scanned. The same pairs in the same order with the same values
-    /// (`x_ij`, `y_ij`, `r²` are [`scan`]'s expressions), so every sum meets the same terms in
-    /// the same order.
+    /// it holds them; else scanned, and recorded into i's row if it is not yet filled. The same
+    /// pairs in the same order with the same values (`x_ij`, `y_ij`, `r²` are [`scan`]'s
+    /// expressions, and `eval` sees [`scan`]'s `k`), so every sum meets the same terms in the
+    /// same order.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn pairs<R: Real, F: FnMut(&mut Pairs<R>)>(
@@ -298,14 +301,42 @@ impl List<'_> {
         b: &mut Pairs<R>,
         mut eval: F,
     ) {
-        let Some(row) = self.row(i) else {
+        let Some((head, entries)) = self.row(i).and_then(|r| r.split_first()) else {
+            scan(grid, bins, near, xi, yi, cut2, b, eval);
+            return;
+        };
+        let count = head.load(Relaxed);
+        if count == NOT_LISTED {
+            scan(grid, bins, near, xi, yi, cut2, b, eval);
+            return;
+        }
+        if count == UNRECORDED {
+            // the first pass to read the row: scan with the shifts coded into `k`, copy each
+            // batch's pairs into the row, then hand `eval` the batch with the codes taken off
+            let mut n = 0usize;
+            scan_coded::<R, _, true>(grid, bins, near, xi, yi, cut2, b, |b| {
+                let len = b.len();
+                for k in &mut b.k[..len] {
+                    if let Some(slot) = entries.get(n) {
+                        slot.store(*k, Relaxed);
+                    }
+                    n += 1;
+                    *k &= SLOT_MASK;
+                }
+                eval(b);
+            });
+            head.store(if n <= entries.len() { n as u32 } else { NOT_LISTED }, Relaxed);
+            return;
+        }
+        let Some(row) = entries.get(..count as usize) else {
             scan(grid, bins, near, xi, yi, cut2, b, eval);
             return;
         };
         let (ex, ey) = (grid.extent(0), grid.extent(1));
         let sxs = [R::ZERO, -ex, ex, R::ZERO];
         let sys = [R::ZERO, -ey, ey, R::ZERO];
-        for &e in row {
+        for e in row {
+            let e = e.load(Relaxed);
             let k = (e & SLOT_MASK) as usize;
             let s = e >> 28;
             let (sx, sy) = (sxs[(s & 3) as usize], sys[(s >> 2) as usize]);
@@ -338,34 +369,12 @@ impl List<'_> {
     }
 }
 
-/// Fills particle i's row of the pair list (`row`, `pairs + 1` entries) with the pairs of its
-/// scan, or marks it [`NOT_LISTED`] when they do not fit. `b` is scratch.
+/// Marks particle i's row (`row`, `pairs + 1` slots) before a step's passes: to be filled by the
+/// first pass that reads it ([`UNRECORDED`]), or scanned by every pass ([`NOT_LISTED`]).
 #[inline]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn record<R: Real>(
-    grid: &Grid<R>,
-    bins: &Bins<'_>,
-    near: Near<'_, R>,
-    xi: R,
-    yi: R,
-    cut2: R,
-    b: &mut Pairs<R>,
-    row: &mut [u32],
-) {
-    let cap = row.len().saturating_sub(1);
-    let mut n = 0usize;
-    b.n = 0;
-    scan_coded::<R, _, true>(grid, bins, near, xi, yi, cut2, b, |b| {
-        for &k in &b.k[..b.len()] {
-            if n < cap {
-                row[1 + n] = k;
-            }
-            n += 1;
-        }
-        b.n = 0;
-    });
+pub(crate) fn mark(row: &mut [AtomicU32], listed: bool) {
     if let Some(c) = row.first_mut() {
-        *c = if n <= cap { n as u32 } else { NOT_LISTED };
+        *c.get_mut() = if listed { UNRECORDED } else { NOT_LISTED };
     }
 }
 

@@ -253,11 +253,12 @@ where
 /// Calls `f(scratch, row, lo + k)` with the k-th row of `stride` entries of `rows`, for every
 /// k < `len`, splitting the range with `exec` like [`fill_with`]: each particle writes only
 /// its own row, so any split gives the same rows.
-pub(crate) fn rows<E, W, N, F>(exec: &E, lo: usize, rows: &mut [u32], stride: usize, len: usize, scratch: &N, f: &F)
+pub(crate) fn rows<E, T, W, N, F>(exec: &E, lo: usize, rows: &mut [T], stride: usize, len: usize, scratch: &N, f: &F)
 where
     E: Executor,
+    T: Send,
     N: Fn() -> W + Sync,
-    F: Fn(&mut W, &mut [u32], usize) + Sync,
+    F: Fn(&mut W, &mut [T], usize) + Sync,
 {
     if stride == 0 {
         return;

@@ -5,6 +5,7 @@
 //! The step reads and writes the arrays only as slices, so both give the same bits.
 
 use core::ops::{Deref, DerefMut};
+use core::sync::atomic::AtomicU32;
 
 use crate::particle::Kind;
 use crate::real::Real;
@@ -23,8 +24,9 @@ pub trait Storage {
     /// The cell start indices (capacity `C`).
     type Cells: Deref<Target = [u32]> + DerefMut;
     /// The pair list shared by a step's pair passes ([`Capacity::pairs`]; none in a
-    /// [`Fixed`] world).
-    type List: Deref<Target = [u32]> + DerefMut;
+    /// [`Fixed`] world). Atomic slots, written with plain (relaxed) stores: each particle fills
+    /// its own row in the first pass that reads it, from whichever thread runs that particle.
+    type List: Deref<Target = [AtomicU32]> + DerefMut;
     /// Does the storage live outside the world value (its bytes are not in `size_of`)?
     const HEAP: bool;
 }
@@ -60,7 +62,7 @@ impl<const N: usize, const C: usize, const A: usize, const S: usize, const E: us
     type Copy<T: Copy> = Arr<T, S>;
     type Strain<T: Copy> = Arr<T, E>;
     type Cells = Arr<u32, C>;
-    type List = Arr<u32, 0>;
+    type List = Arr<AtomicU32, 0>;
     const HEAP: bool = false;
 }
 
@@ -77,7 +79,7 @@ impl Storage for Heap {
     type Copy<T: Copy> = alloc::boxed::Box<[T]>;
     type Strain<T: Copy> = alloc::boxed::Box<[T]>;
     type Cells = alloc::boxed::Box<[u32]>;
-    type List = alloc::boxed::Box<[u32]>;
+    type List = alloc::boxed::Box<[AtomicU32]>;
     const HEAP: bool = true;
 }
 
@@ -95,9 +97,10 @@ pub struct Capacity {
     /// Slots of the strain rates: 0, or at least the particle count for a scene with the stress
     /// viscosity ([`crate::Params::needs_strain`]).
     pub strain: usize,
-    /// Pairs kept per particle in the pair list that a step with more than one pair pass
-    /// (summation density, the wall state, the strain rates) fills once and every pass reads
-    /// (one `u32` per pair and one for the count): 0 for none. A particle with more pairs is
+    /// Pairs kept per particle in the pair list of a step with more than one batched pair pass
+    /// for a kind of particle (the wall state, the shift, the strain rates, the forces): the
+    /// first pass that scans a particle fills its row and the later ones read it (4 B per pair
+    /// and 4 for the count): 0 for none. A particle with more pairs is
     /// scanned by every pass, as without the list; the results are the same bits either way.
     pub pairs: usize,
 }
@@ -136,5 +139,14 @@ pub(crate) fn boxed<T: Copy>(len: usize, v: T) -> Result<alloc::boxed::Box<[T]>,
     let mut b = alloc::vec::Vec::new();
     b.try_reserve_exact(len).map_err(|_| len.saturating_mul(core::mem::size_of::<T>()))?;
     b.resize(len, v);
+    Ok(b.into_boxed_slice())
+}
+
+/// [`boxed`] for the pair list's atomic slots, all 0.
+#[cfg(feature = "alloc")]
+pub(crate) fn boxed_atomic(len: usize) -> Result<alloc::boxed::Box<[AtomicU32]>, usize> {
+    let mut b = alloc::vec::Vec::new();
+    b.try_reserve_exact(len).map_err(|_| len.saturating_mul(core::mem::size_of::<AtomicU32>()))?;
+    b.resize_with(len, || AtomicU32::new(0));
     Ok(b.into_boxed_slice())
 }

@@ -16,7 +16,7 @@ use crate::real::Real;
 use crate::stages::Consts;
 use crate::storage::{Arr, Capacity, Fixed, Storage};
 #[cfg(feature = "alloc")]
-use crate::storage::{boxed, Heap};
+use crate::storage::{boxed, boxed_atomic, Heap};
 
 
 /// A particle to add.
@@ -712,7 +712,7 @@ impl<R: Real> WorldIn<R, Heap> {
             xs: boxed(cap.copy, z)?,
             ys: boxed(cap.copy, z)?,
             keys: boxed(cap.copy, 0)?,
-            list: boxed(cap.list_len(), 0)?,
+            list: boxed_atomic(cap.list_len())?,
             external_speed2: None,
         })
     }

@@ -11,7 +11,7 @@ use crate::particle::Kind;
 use crate::real::Real;
 use crate::report::StepReport;
 use crate::wall::{Contacts, ImpulseConsts};
-use crate::batch::{self, List, Near, Pairs, LIST_MAX};
+use crate::batch::{self, List, Near, LIST_MAX};
 use crate::stages::{Ctx, Fields, ForceScratch, PairStats, StateScratch, StrainScratch, WallState};
 
 impl<R: Real, St: Storage> WorldIn<R, St> {
@@ -262,21 +262,18 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
             Near::Indexed { x: &self.x[..n], y: &self.y[..n] }
         };
         // the pair list: where a kind of particle is scanned by more than one batched pass
-        // (strain rates, wall state, shift, forces), its pairs are found once here and read by
-        // each pass (the positions do not move in between: the same pairs in the same order)
+        // (strain rates, wall state, shift, forces), the first pass that scans a particle
+        // records its pairs and the later passes read them (the positions do not move in
+        // between: the same pairs in the same order); its rows are marked here
         let wall_state = self.wall_state_on();
         let (fluid_passes, wall_passes) = self.params.pair_passes();
         let pairs = self.list_pairs();
         let listed = (fluid_passes >= 2, wall_passes >= 2);
         let list = if pairs > 0 && (listed.0 || listed.1) && n < LIST_MAX && self.list.len() >= n * (pairs + 1) {
-            let (kind, x, y, b) = (&self.kind[..n], &self.x[..n], &self.y[..n], bins());
+            let kind = &self.kind[..n];
             let rows = &mut self.list[..n * (pairs + 1)];
-            exec::rows(exec, 0, rows, pairs + 1, n, &Pairs::new, &|s, row, i| {
-                if (kind[i] == Kind::Fluid && listed.0) || (kind[i] == Kind::Wall && listed.1) {
-                    batch::record(grid, &b, near, x[i], y[i], c.kernel.support2, s, row);
-                } else if let Some(r) = row.first_mut() {
-                    *r = batch::NOT_LISTED;
-                }
+            exec::rows(exec, 0, rows, pairs + 1, n, &|| (), &|_, row, i| {
+                batch::mark(row, (kind[i] == Kind::Fluid && listed.0) || (kind[i] == Kind::Wall && listed.1));
             });
             List { rows: &self.list[..n * (pairs + 1)], pairs }
         } else {

@@ -265,6 +265,26 @@ fn capacity_does_not_change_the_digest() {
     });
 }
 
+/// The digest of an empty world `w` filled with `parts` under `params`, then after each of
+/// `steps` steps.
+fn step_digests<R: Real, St: wcsph_core::Storage>(
+    w: &mut wcsph_core::WorldIn<R, St>,
+    params: &wcsph_core::Params,
+    parts: &[(Kind, ParticleInit)],
+    steps: u64,
+) -> Vec<u64> {
+    w.configure(params).expect("configure");
+    for (k, p) in parts {
+        w.push(*k, p).expect("push");
+    }
+    let mut d = vec![w.digest()];
+    for _ in 0..steps {
+        w.step().expect("steps");
+        d.push(w.digest());
+    }
+    d
+}
+
 /// The storage is not part of the computation: the host's heap-backed world of the scene's
 /// exact capacities (`wcsph::engine::sim::world_for`, [`wcsph_core::Heap`]) and a
 /// fixed-capacity world of other capacities give the same digest at every step, for scenes
@@ -285,16 +305,7 @@ fn heap_storage_does_not_change_the_digest() {
         assert_eq!(cap.strain, if params.needs_strain() { parts.len() } else { 0 }, "{case}");
         let fixed = big_stack(move || {
             let mut w = Box::new(World::<R, 8192, 16384, 8192>::new());
-            w.configure(&params).expect("configure");
-            for (k, p) in &parts {
-                w.push(*k, p).expect("push");
-            }
-            let mut d = vec![w.digest()];
-            for _ in 0..steps {
-                w.step().expect("steps");
-                d.push(w.digest());
-            }
-            d
+            step_digests(&mut *w, &params, &parts, steps)
         });
         let mut d = vec![heap.digest()];
         for _ in 0..steps {
@@ -336,16 +347,7 @@ fn pair_list_does_not_change_the_digest() {
             big_stack(move || {
                 let mut w = WorldIn::<R, Heap>::with_capacity(Capacity { pairs, ..cap }).expect("world");
                 assert_eq!(w.capacities().pairs, pairs);
-                w.configure(&params).expect("configure");
-                for (k, p) in &parts {
-                    w.push(*k, p).expect("push");
-                }
-                let mut d = vec![w.digest()];
-                for _ in 0..steps {
-                    w.step().expect("steps");
-                    d.push(w.digest());
-                }
-                d
+                step_digests(&mut w, &params, &parts, steps)
             })
         };
         let listed = run(cap.pairs);
