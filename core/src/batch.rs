@@ -306,10 +306,6 @@ impl List<'_> {
             return;
         };
         let count = head.load(Relaxed);
-        if count == NOT_LISTED {
-            scan(grid, bins, near, xi, yi, cut2, b, eval);
-            return;
-        }
         if count == UNRECORDED {
             // the first pass to read the row: scan with the shifts coded into `k`, copy each
             // batch's pairs into the row, then hand `eval` the batch with the codes taken off
@@ -328,6 +324,7 @@ impl List<'_> {
             head.store(if n <= entries.len() { n as u32 } else { NOT_LISTED }, Relaxed);
             return;
         }
+        // a row not listed ([`NOT_LISTED`] is longer than any row) is scanned
         let Some(row) = entries.get(..count as usize) else {
             scan(grid, bins, near, xi, yi, cut2, b, eval);
             return;

@@ -250,34 +250,6 @@ where
     split(exec, lo, out, len, &|| (), &|_: &mut (), o: &O, k, i| f(i, o.get(k)))
 }
 
-/// Calls `f(scratch, row, lo + k)` with the k-th row of `stride` entries of `rows`, for every
-/// k < `len`, splitting the range with `exec` like [`fill_with`]: each particle writes only
-/// its own row, so any split gives the same rows.
-pub(crate) fn rows<E, T, W, N, F>(exec: &E, lo: usize, rows: &mut [T], stride: usize, len: usize, scratch: &N, f: &F)
-where
-    E: Executor,
-    T: Send,
-    N: Fn() -> W + Sync,
-    F: Fn(&mut W, &mut [T], usize) + Sync,
-{
-    if stride == 0 {
-        return;
-    }
-    if len <= exec.grain() || len < 2 {
-        let mut w = scratch();
-        for (k, row) in rows.chunks_exact_mut(stride).take(len).enumerate() {
-            f(&mut w, row, lo + k);
-        }
-    } else {
-        let mid = len / 2;
-        let (a, b) = rows.split_at_mut((mid * stride).min(rows.len()));
-        exec.join(
-            || self::rows(exec, lo, a, stride, mid, scratch, f),
-            || self::rows(exec, lo + mid, b, stride, len - mid, scratch, f),
-        );
-    }
-}
-
 /// Sets `out[k]` to `f(scratch, out, k, lo + k).0` for every k, halving the range with `exec`
 /// down to its grain (one scratch value per undivided range), and merges the statistics.
 fn split<E, O, S, W, N, F>(exec: &E, lo: usize, mut out: O, len: usize, scratch: &N, f: &F) -> S

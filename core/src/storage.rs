@@ -100,8 +100,8 @@ pub struct Capacity {
     /// Pairs kept per particle in the pair list of a step with more than one batched pair pass
     /// for a kind of particle (the wall state, the shift, the strain rates, the forces): the
     /// first pass that scans a particle fills its row and the later ones read it (4 B per pair
-    /// and 4 for the count): 0 for none. A particle with more pairs is
-    /// scanned by every pass, as without the list; the results are the same bits either way.
+    /// and 4 for the count): 0 for none. A particle with more pairs is scanned by every pass,
+    /// as without the list; the results are the same bits either way.
     pub pairs: usize,
 }
 

@@ -270,11 +270,10 @@ impl<R: Real, St: Storage> WorldIn<R, St> {
         let pairs = self.list_pairs();
         let listed = (fluid_passes >= 2, wall_passes >= 2);
         let list = if pairs > 0 && (listed.0 || listed.1) && n < LIST_MAX && self.list.len() >= n * (pairs + 1) {
-            let kind = &self.kind[..n];
-            let rows = &mut self.list[..n * (pairs + 1)];
-            exec::rows(exec, 0, rows, pairs + 1, n, &|| (), &|_, row, i| {
-                batch::mark(row, (kind[i] == Kind::Fluid && listed.0) || (kind[i] == Kind::Wall && listed.1));
-            });
+            // one store per row
+            for (row, &k) in self.list[..n * (pairs + 1)].chunks_exact_mut(pairs + 1).zip(&self.kind[..n]) {
+                batch::mark(row, (k == Kind::Fluid && listed.0) || (k == Kind::Wall && listed.1));
+            }
             List { rows: &self.list[..n * (pairs + 1)], pairs }
         } else {
             List::NONE
