@@ -156,6 +156,9 @@ impl<R: Real> Ctx<'_, R> {
         let (gvx, gvy) = if on!(GEN, fi, generalised) { (&f.gvx[..len], &f.gvy[..len]) } else { (&[][..], &[][..]) };
         let (tvx, tvy) = if on!(TV, fi, transport) { (&f.tvx[..len], &f.tvy[..len]) } else { (&[][..], &[][..]) };
         let (grx, gry) = if on!(DELTA, fi, delta) { (&f.grx[..len], &f.gry[..len]) } else { (&[][..], &[][..]) };
+        // the sums in locals for the batch (kept in registers, not stored back at every pair);
+        // the same additions in the same order
+        let mut acc = *sums;
         for k in 0..n {
             let j = sorted.get(b.k[k] as usize).map_or(len, |&j| j as usize);
             g.src[k] = false;
@@ -171,7 +174,7 @@ impl<R: Real> Ctx<'_, R> {
             let src = !wall || sources;
             g.src[k] = src;
             g.fluid[k] = kind[j] == Kind::Fluid;
-            sums.neighbours += u32::from(src);
+            acc.neighbours += u32::from(src);
             g.vx[k] = vx[j];
             g.vy[k] = vy[j];
             g.m[k] = m[j];
@@ -199,9 +202,9 @@ impl<R: Real> Ctx<'_, R> {
             // wall model: every wall particle inside its range, whether or not walls are sources
             if wall && wall_on && b.r2[k] < c.wall_r2 {
                 let w = c.wall.acceleration(b.xij[k], b.yij[k], b.r2[k], fi.vx - vx[j], fi.vy - vy[j]);
-                sums.wx += w.ax;
-                sums.wy += w.ay;
-                sums.coincident += u32::from(w.coincident);
+                acc.wx += w.ax;
+                acc.wy += w.ay;
+                acc.coincident += u32::from(w.coincident);
                 if measured {
                     kick = (w.ax, w.ay);
                 }
@@ -217,32 +220,33 @@ impl<R: Real> Ctx<'_, R> {
         for k in 0..n {
             if measuring {
                 // the measured share meets a pair's kick before its source term
-                sums.bx += t.kick_x[k];
-                sums.by += t.kick_y[k];
+                acc.bx += t.kick_x[k];
+                acc.by += t.kick_y[k];
             }
             if !g.src[k] {
                 continue;
             }
-            sums.ax += t.ax[k];
-            sums.ay += t.ay[k];
+            acc.ax += t.ax[k];
+            acc.ay += t.ay[k];
             if with_continuity {
-                sums.drho += t.cont[k];
+                acc.drho += t.cont[k];
             }
             if on!(DIFF, fi, diffusion) && g.fluid[k] {
-                sums.diff += t.diff[k];
+                acc.diff += t.diff[k];
             }
             if measuring && t.measured[k] {
-                sums.bx += t.ax[k];
-                sums.by += t.ay[k];
+                acc.bx += t.ax[k];
+                acc.by += t.ay[k];
             }
             if energy {
-                sums.du += t.du[k];
+                acc.du += t.du[k];
             }
             if xsph {
-                sums.xsx -= t.xs[k];
-                sums.xsy -= t.ys[k];
+                acc.xsx -= t.xs[k];
+                acc.xsy -= t.ys[k];
             }
         }
+        *sums = acc;
         b.n = 0;
     }
 

@@ -284,7 +284,7 @@ struct ForceI<R> {
 }
 
 /// The sums of the force stage, in pair order.
-#[derive(Default)]
+#[derive(Default, Clone, Copy)]
 struct ForceSums<R> {
     ax: R,
     ay: R,

@@ -61,7 +61,7 @@ enum Gather {
 }
 
 /// The running sums of a fluid particle's wall-state pass.
-#[derive(Default)]
+#[derive(Default, Clone, Copy)]
 pub(super) struct FluidSums<R> {
     /// Transport: `Σ m_j (1/ρ_i² + 1/ρ_j²) ∇W`.
     pub(super) sx: R,
@@ -270,18 +270,20 @@ impl<R: Real> Ctx<'_, R> {
             tvx[k] = g.vx[k] * w;
             tvy[k] = g.vy[k] * w;
         }
-        let [sw, sp, srx, sry, svx, svy] = s;
+        // the sums in locals for the batch (in registers); the same additions in the same order
+        let [mut sw, mut sp, mut srx, mut sry, mut svx, mut svy] = *s;
         for k in 0..n {
             if !(g.src[k] && g.fluid[k]) {
                 continue;
             }
-            *sw += tw[k];
-            *sp += tp[k];
-            *srx += tx[k];
-            *sry += ty[k];
-            *svx += tvx[k];
-            *svy += tvy[k];
+            sw += tw[k];
+            sp += tp[k];
+            srx += tx[k];
+            sry += ty[k];
+            svx += tvx[k];
+            svy += tvy[k];
         }
+        *s = [sw, sp, srx, sry, svx, svy];
         b.n = 0;
     }
 
@@ -331,30 +333,33 @@ impl<R: Real> Ctx<'_, R> {
             }
         }
         let (delta, shifting) = (c.delta_sph, c.shift_on);
+        // the sums in locals for the batch (in registers); the same additions in the same order
+        let mut acc = *s;
         for k in 0..n {
             // i itself and coincident pairs have no direction
             if !g.src[k] || rr[k] <= R::ZERO {
                 continue;
             }
             if TV {
-                s.sx += t0[k];
-                s.sy += t1[k];
+                acc.sx += t0[k];
+                acc.sy += t1[k];
             }
             if MAT {
                 if delta && g.fluid[k] {
-                    s.fxx -= axx[k];
-                    s.fxy -= axy[k];
-                    s.fyy -= ayy[k];
-                    s.bx += dx[k];
-                    s.by += dy[k];
+                    acc.fxx -= axx[k];
+                    acc.fxy -= axy[k];
+                    acc.fyy -= ayy[k];
+                    acc.bx += dx[k];
+                    acc.by += dy[k];
                 }
                 if shifting {
-                    s.mxx -= axx[k];
-                    s.mxy -= axy[k];
-                    s.myy -= ayy[k];
+                    acc.mxx -= axx[k];
+                    acc.mxy -= axy[k];
+                    acc.myy -= ayy[k];
                 }
             }
         }
+        *s = acc;
         b.n = 0;
     }
 
@@ -430,21 +435,25 @@ impl<R: Real> Ctx<'_, R> {
             hx[k] = fac * x;
             hy[k] = fac * y;
         }
-        let [mxx, mxy, myy, kx, ky, sx, sy] = s;
+        // the sums in locals for the batch (in registers); the same additions in the same order
+        let [mut mxx, mut mxy, mut myy, mut kx, mut ky, mut sx, mut sy] = *s;
+        let mut close = *near;
         for k in 0..n {
             // i itself and coincident pairs have no direction
             if !g.src[k] || rr[k] <= R::ZERO {
                 continue;
             }
-            *near |= g.fluid[k] && g.lam[k] < interior;
-            *mxx -= axx[k];
-            *mxy -= axy[k];
-            *myy -= ayy[k];
-            *kx += gx[k];
-            *ky += gy[k];
-            *sx += hx[k];
-            *sy += hy[k];
+            close |= g.fluid[k] && g.lam[k] < interior;
+            mxx -= axx[k];
+            mxy -= axy[k];
+            myy -= ayy[k];
+            kx += gx[k];
+            ky += gy[k];
+            sx += hx[k];
+            sy += hy[k];
         }
+        *s = [mxx, mxy, myy, kx, ky, sx, sy];
+        *near = close;
         b.n = 0;
     }
 }

@@ -87,7 +87,8 @@ impl<R: Real> Ctx<'_, R> {
             txy[k] = vol * (dvx * gy + dvy * gx);
             tyy[k] = vol * (two * dvy * gy - two_thirds * div);
         }
-        let [sxx, sxy, syy, drho] = sums;
+        // the sums in locals for the batch (in registers); the same additions in the same order
+        let [mut sxx, mut sxy, mut syy, mut drho] = *sums;
         for k in 0..n {
             if !g.src[k] {
                 continue;
@@ -96,12 +97,13 @@ impl<R: Real> Ctx<'_, R> {
             // of adding m_j (v_ij · ∇W) (negation is exact; the two can differ only in the sign
             // of a zero term, and a sum that starts at +0 never becomes -0)
             if cont {
-                *drho -= tm[k];
+                drho -= tm[k];
             }
-            *sxx += txx[k];
-            *sxy += txy[k];
-            *syy += tyy[k];
+            sxx += txx[k];
+            sxy += txy[k];
+            syy += tyy[k];
         }
+        *sums = [sxx, sxy, syy, drho];
         b.n = 0;
     }
 }
