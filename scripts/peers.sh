@@ -244,9 +244,10 @@ if [ "${SKIP_DSPH:-0}" != 1 ]; then
                         np=$(awk '/"fluid_particles"|"wall_particles"/ { gsub(",", ""); s += $2 } END { print s }' "$work/wd.json")
                         label="wcsph $(basename "$case")"
                         [ "$case" = "$near" ] && label="wcsph, DualSPHysics's set-up (dp $DSPH_DP, Wendland)"
-                        printf '%-52s %7s %16.0f %10.2f  %s particles, %s steps; / DualSPHysics: %s\n' "$label" "$threads" "$r" "$t" "$np" "$steps" "$(ratio "$r" "$d_rate")"
+                        rr=$(ratio "$r" "$d_rate")
+                        printf '%-52s %7s %16.0f %10.2f  %s particles, %s steps; / DualSPHysics: %s\n' "$label" "$threads" "$r" "$t" "$np" "$steps" "$rr"
                         if [ "$d_rate" != failed ]; then
-                            printf '%s\t%s\t%s\n' "$threads" "$label" "$(ratio "$r" "$d_rate")" >>"$work/dsph_ratios.txt"
+                            printf '%s\t%s\t%s\n' "$threads" "$label" "$rr" >>"$work/dsph_ratios.txt"
                         fi
                     else
                         echo "  wcsph $case, $threads threads: $(tail -n 1 "$work/wd.txt")"
@@ -256,12 +257,12 @@ if [ "${SKIP_DSPH:-0}" != 1 ]; then
         done
         if [ "$DSPH_ROUNDS" -gt 1 ] && [ -s "$work/dsph_ratios.txt" ]; then
             echo "wcsph / DualSPHysics per particle-step over $DSPH_ROUNDS alternated rounds (median, lowest, highest):"
-            sort -t"$(printf '\t')" -k1,1 -k2,2 "$work/dsph_ratios.txt" | awk -F'\t' '
+            # grouped by thread count and set-up, each group's ratios in increasing order
+            sort -t"$(printf '\t')" -k1,1 -k2,2 -k3,3g "$work/dsph_ratios.txt" | awk -F'\t' '
                 function flush() { if (n) { m = (n % 2) ? v[(n + 1) / 2] : (v[n / 2] + v[n / 2 + 1]) / 2
                     printf "  %-50s %s thread(s): %.2f x (%.2f-%.2f, %d rounds)\n", key2, key1, m, v[1], v[n], n } }
-                { sub(/ x$/, "", $3) }
                 $1 != key1 || $2 != key2 { flush(); n = 0; key1 = $1; key2 = $2 }
-                { x = $3 + 0; i = ++n; while (i > 1 && v[i - 1] > x) { v[i] = v[i - 1]; i-- } v[i] = x }
+                { v[++n] = $3 + 0 }
                 END { flush() }'
         fi
     else
